@@ -1,0 +1,333 @@
+"""Constrained equilibrium of the discrete rod: Newton on the KKT system, ``O(N)`` per step.
+
+Problem (supplement, sections A and B)
+--------------------------------------
+``min_theta E(theta; kappa0)  subject to  c(theta) = 0``, with Lagrangian
+``L = E + lam . c``.  Equilibrium: ``grad E + A^T lam = 0`` and ``c = 0``.
+
+Newton step: with ``W = Hess E + sum lam_i Hess c_i`` (tridiagonal, see
+:mod:`rodsim.constraints`), solve
+
+``[W A^T; A 0] [d; lam+] = [-grad E; -c]``
+
+by the ``O(N)`` Schur-complement solver of :mod:`rodsim.linalg`.
+
+Globalisation (``mode="minimize"``, the default)
+-------------------------------------------------
+* Inertia-free curvature test (Chiang & Zavala, Comput. Optim. Appl. 64, 2016): the tangential
+  part ``t`` of the step must satisfy ``t.W t >= eta |t|^2``; otherwise ``W <- W + delta I``
+  with growing ``delta`` (as in IPOPT's inertia correction).
+* Backtracking Armijo line search on the exact l1 merit ``phi = E + rho |c|_1`` with
+  ``rho > |lam+|_inf`` (Nocedal & Wright, Numerical Optimization, Alg. 18.3); a full step that
+  halves the KKT residual is accepted (avoids the Maratos effect near the solution).
+* At convergence the exact inertia is computed (:func:`rodsim.stability.reduced_count`).  If the
+  point is a saddle, the solver steps along the unstable mode and continues (``max_escapes``
+  times); if it still ends on a saddle it says so (``status=3``), it never reports a saddle as a
+  minimum.
+
+``mode="newton"`` takes undamped-direction Newton steps with a line search on the KKT residual
+norm: it converges to the nearest KKT point, stable or not (used to follow unstable branches,
+e.g. the antisymmetric buckled mode).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+from rodsim import rod as rodmod
+from rodsim.constraints import stack
+from rodsim.linalg import SingularKKT, solve_kkt, tridiag_matvec
+from rodsim.rod import Rod
+from rodsim.stability import lowest_modes, reduced_count
+
+__all__ = ["EquilibriumProblem", "EquilibriumResult", "solve_equilibrium"]
+
+STATUS_MESSAGES = {
+    0: "converged to a stable equilibrium",
+    1: "converged to an equilibrium (stability not checked)",
+    2: "converged to an unstable equilibrium (saddle) in newton mode",
+    3: "converged to a saddle point and could not escape it",
+    4: "maximum number of iterations reached",
+    5: "line search failed: no decrease of the merit function",
+    6: "KKT system singular even after regularisation",
+    7: "non-finite values encountered",
+}
+
+
+@dataclass(frozen=True)
+class EquilibriumProblem:
+    """A rod and its constraints.
+
+    Parameters
+    ----------
+    rod : Rod
+    constraints : tuple
+        Constraint objects (:mod:`rodsim.constraints`).
+    """
+
+    rod: Rod
+    constraints: tuple = ()
+
+    @property
+    def n_multipliers(self) -> int:
+        return int(sum(c.size for c in self.constraints))
+
+    def lagrangian_hessian(self, theta: np.ndarray, lam: np.ndarray):
+        """``W = Hess E + sum lam_i Hess c_i`` as ``(diag, off)``; also returns ``A``."""
+        _, a, hd = stack(self.constraints, theta, lam)
+        return self.rod.hess_diag + hd, self.rod.hess_off, a
+
+    def kkt_residual(self, theta, kappa0, lam):
+        """Return ``(grad_theta L, c)``."""
+        g = rodmod.gradient(self.rod, theta, kappa0)
+        c, a, _ = stack(self.constraints, theta, None)
+        return g + a.T @ lam, c
+
+    def reactions(self, lam: np.ndarray) -> dict[str, np.ndarray]:
+        """Reaction of each constraint on the rod, ``-lam`` (see :mod:`rodsim.conventions`)."""
+        out, i = {}, 0
+        for c in self.constraints:
+            out[c.name] = -np.asarray(lam[i : i + c.size])
+            i += c.size
+        return out
+
+
+class EquilibriumResult(OptimizeResult):
+    """Result of :func:`solve_equilibrium` (a :class:`scipy.optimize.OptimizeResult`).
+
+    Attributes
+    ----------
+    theta : ndarray
+        Free segment angles at the solution.
+    multipliers : ndarray
+        Lagrange multipliers ``lam`` (stacked over constraints).
+    reactions : dict
+        ``-lam`` per constraint name: the physical force (or moment) the constraint applies.
+    force : ndarray or None
+        Reaction of the end-position / closure constraint, if any (units B/L^2).
+    energy : float
+        Bending energy (units B/L).
+    nit : int
+        Newton iterations.
+    success : bool
+        True when a KKT point was found (and, in ``minimize`` mode, it is a minimum).
+    status : int
+        See ``STATUS_MESSAGES``.
+    message : str
+    stable : bool or None
+        Reduced Hessian positive definite (None if not checked).
+    n_negative : int or None
+        Number of negative reduced eigenvalues.
+    residuals : list of (float, float)
+        ``(|grad L|_inf / h, |c|_inf)`` at every iterate (for convergence-order checks).
+    """
+
+
+def _merit(rod, constraints, theta, kappa0, rho):
+    c, _, _ = stack(constraints, theta, None) if constraints else (np.zeros(0), None, None)
+    return rodmod.energy(rod, theta, kappa0) + rho * float(np.sum(np.abs(c)))
+
+
+def solve_equilibrium(
+    problem: EquilibriumProblem,
+    kappa0: np.ndarray,
+    theta0: np.ndarray,
+    lam0: np.ndarray | None = None,
+    *,
+    mode: str = "minimize",
+    gtol: float = 1e-9,
+    ctol: float = 1e-12,
+    maxiter: int = 100,
+    check_stability: bool = True,
+    max_escapes: int = 3,
+) -> EquilibriumResult:
+    """Find an equilibrium of the rod for the natural curvature ``kappa0``.
+
+    Parameters
+    ----------
+    problem : EquilibriumProblem
+    kappa0 : ndarray, shape (n_joints,)
+        Natural curvature at the joints (1/L).
+    theta0 : ndarray, shape (M,)
+        Starting free angles (warm start: the previous state).
+    lam0 : ndarray, optional
+        Starting multipliers (warm start).
+    mode : {"minimize", "newton"}
+        ``minimize`` seeks a (local) minimum and escapes saddles; ``newton`` converges to the
+        nearest KKT point whatever its stability.
+    gtol : float
+        Tolerance on ``|grad L|_inf / h`` (a force, units B/L^2), relative to ``max(1, |lam|)``.
+    ctol : float
+        Tolerance on ``|c|_inf`` (units L).
+    maxiter : int
+        Cap on Newton iterations.
+    check_stability : bool
+        Compute the inertia of the reduced Hessian at the solution (``O(N)``).
+    max_escapes : int
+        In ``minimize`` mode, how many times to leave a saddle along its unstable mode.
+
+    Returns
+    -------
+    EquilibriumResult
+    """
+    if mode not in ("minimize", "newton"):
+        raise ValueError(f"mode must be 'minimize' or 'newton', got {mode!r}")
+    rod = problem.rod
+    cons = problem.constraints
+    k = problem.n_multipliers
+    h = rod.h
+    kappa0 = np.asarray(kappa0, dtype=float)
+    if kappa0.shape != (rod.n_joints,):
+        raise ValueError(f"kappa0 must have shape ({rod.n_joints},), got {kappa0.shape}")
+    theta = np.array(theta0, dtype=float)
+    if theta.shape != (rod.n_free,):
+        raise ValueError(f"theta0 must have shape ({rod.n_free},), got {theta.shape}")
+    lam = np.zeros(k) if lam0 is None else np.array(lam0, dtype=float)
+    hdiag0, off = rod.hess_diag, rod.hess_off
+    scale_diag = float(np.max(hdiag0))
+    residuals: list[tuple[float, float]] = []
+    rho = 0.0
+    escapes = 0
+    status = 4
+    nit = 0
+    minimize = mode == "minimize"
+    eta = 1e-8 * scale_diag
+
+    def evaluate(th, lm):
+        g = rodmod.gradient(rod, th, kappa0)
+        c, a, hd = stack(cons, th, lm)
+        return g, c, a, hd
+
+    g, c, a, hd = evaluate(theta, lam)
+    while True:
+        dual = g + a.T @ lam if k else g
+        rd = float(np.max(np.abs(dual))) / h
+        rc = float(np.max(np.abs(c))) if k else 0.0
+        residuals.append((rd, rc))
+        if not (np.isfinite(rd) and np.isfinite(rc)):
+            status = 7
+            break
+        if rd <= gtol * max(1.0, float(np.max(np.abs(lam), initial=0.0))) and rc <= ctol:
+            status = 1
+            if check_stability or minimize:
+                wd = hdiag0 + hd
+                try:
+                    nneg = reduced_count(wd, off, a, 0.0)
+                except SingularKKT:
+                    nneg = 0
+                if nneg > 0 and minimize and escapes < max_escapes:
+                    modes = lowest_modes(wd, off, a, n=1)
+                    v = modes.vectors[:, 0]
+                    # step along the unstable mode: size from the quadratic model, capped
+                    step = min(0.5, max(1e-3, np.sqrt(abs(modes.values[0]) / scale_diag)))
+                    theta = theta + step * v * np.sign(v[np.argmax(np.abs(v))])
+                    escapes += 1
+                    g, c, a, hd = evaluate(theta, lam)
+                    continue
+                status = 0 if nneg == 0 else (3 if minimize else 2)
+            break
+        if nit >= maxiter:
+            status = 4
+            break
+        nit += 1
+        wd = hdiag0 + hd
+        delta = 0.0
+        step = None
+        for _ in range(40):
+            try:
+                sol = solve_kkt(wd + delta if delta else wd, off, a, -g, -c)
+            except SingularKKT:
+                delta = max(1e-8 * scale_diag, 10 * delta)
+                continue
+            d = sol.x
+            lam_new = sol.y
+            if not minimize:
+                step = (d, lam_new)
+                break
+            # tangential curvature test
+            if k:
+                t = d - a.T @ np.linalg.solve(a @ a.T, a @ d)
+            else:
+                t = d
+            tt = float(t @ t)
+            curv = float(t @ tridiag_matvec(wd, off, t))
+            rho = max(rho, 1.1 * float(np.max(np.abs(lam_new), initial=0.0)) + 1e-12)
+            dphi = float(g @ d) - rho * float(np.sum(np.abs(c)))
+            if curv >= eta * tt and (dphi < 0 or tt == 0.0):
+                step = (d, lam_new)
+                break
+            delta = max(1e-6 * scale_diag, 10 * delta)
+        if step is None:
+            status = 6
+            break
+        d, lam_new = step
+        # line search
+        alpha = 1.0
+        accepted = False
+        if minimize:
+            phi0 = rodmod.energy(rod, theta, kappa0) + rho * float(np.sum(np.abs(c)))
+            dphi = float(g @ d) - rho * float(np.sum(np.abs(c)))
+            res0 = np.hypot(rd * h, rc)
+            for ls in range(40):
+                th_t = theta + alpha * d
+                phi_t = _merit(rod, cons, th_t, kappa0, rho)
+                if phi_t <= phi0 + 1e-4 * alpha * dphi:
+                    accepted = True
+                    break
+                if ls == 0:
+                    # full step that halves the KKT residual: accept (Maratos safeguard)
+                    gt, ct, at, hdt = evaluate(th_t, lam_new)
+                    dual_t = gt + at.T @ lam_new if k else gt
+                    res_t = np.hypot(np.max(np.abs(dual_t)), np.max(np.abs(ct)) if k else 0.0)
+                    if res_t <= 0.5 * res0:
+                        accepted = True
+                        break
+                alpha *= 0.5
+        else:
+            res0 = rd * h + rc
+            for _ls in range(40):
+                th_t = theta + alpha * d
+                lm_t = lam + alpha * (lam_new - lam)
+                gt, ct, at, hdt = evaluate(th_t, lm_t)
+                dual_t = gt + at.T @ lm_t if k else gt
+                res_t = float(np.max(np.abs(dual_t))) + (float(np.max(np.abs(ct))) if k else 0.0)
+                if res_t <= (1 - 1e-4 * alpha) * res0 or res_t < 1e-14:
+                    accepted = True
+                    break
+                alpha *= 0.5
+        if not accepted:
+            status = 5
+            break
+        theta = theta + alpha * d
+        lam = lam + alpha * (lam_new - lam)
+        g, c, a, hd = evaluate(theta, lam)
+
+    success = status in (0, 1, 2)
+    stable = None
+    n_negative = None
+    if status in (0, 2, 3):
+        stable = status == 0
+        n_negative = 0 if stable else max(1, int(reduced_count(hdiag0 + hd, off, a, 0.0)))
+    reactions = problem.reactions(lam)
+    force = None
+    for name in ("end", "closure"):
+        if name in reactions:
+            force = reactions[name]
+    return EquilibriumResult(
+        theta=theta,
+        multipliers=lam,
+        reactions=reactions,
+        force=force,
+        energy=rodmod.energy(rod, theta, kappa0),
+        nit=nit,
+        success=success,
+        status=status,
+        message=STATUS_MESSAGES[status],
+        stable=stable,
+        n_negative=n_negative,
+        escapes=escapes,
+        residuals=residuals,
+    )

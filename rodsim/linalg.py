@@ -1,0 +1,116 @@
+"""O(N) linear algebra for tridiagonal-plus-few-constraints KKT systems.
+
+The Newton step of the constrained equilibrium solves
+
+``[W  A^T] [x]   [r]``
+``[A   0 ] [y] = [c]``
+
+with ``W`` symmetric tridiagonal (``M x M``) and ``A`` a ``k x M`` matrix, ``k`` small.  By
+block elimination (Schur complement on the ``k`` constraint rows),
+
+``W [x0, X] = [r, A^T]``,  ``S = A X``,  ``S y = A x0 - c``,  ``x = x0 - X y``,
+
+one banded LU (LAPACK ``dgtsv``, partial pivoting, so ``W`` may be indefinite) with
+``1 + k`` right-hand sides and a ``k x k`` dense solve: ``O(N k)`` work, no ``M x M``
+matrix anywhere.  The inertia of ``K`` follows from Haynsworth's formula,
+``In(K) = In(W) + In(-S)``, so the number of negative eigenvalues of the Hessian reduced to
+the tangent space ``{u : A u = 0}`` is ``neg(W) + pos(S) - k`` (Nocedal & Wright, Numerical
+Optimization, 2nd ed., Thm 16.3 and section 16.2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import lapack
+
+__all__ = ["KKTSolution", "SingularKKT", "solve_kkt", "sturm_count", "tridiag_matvec"]
+
+_dgtsv = lapack.dgtsv
+
+
+class SingularKKT(np.linalg.LinAlgError):
+    """The tridiagonal block ``W`` or the Schur complement ``S`` is singular."""
+
+
+@dataclass
+class KKTSolution:
+    x: np.ndarray
+    y: np.ndarray
+    schur: np.ndarray  # S = A W^{-1} A^T, k x k
+    winv_at: np.ndarray  # X = W^{-1} A^T, M x k
+
+
+def solve_kkt(
+    diag: np.ndarray, off: np.ndarray, a: np.ndarray, r: np.ndarray, c: np.ndarray
+) -> KKTSolution:
+    """Solve the bordered tridiagonal system above in ``O(M k)``.
+
+    Parameters
+    ----------
+    diag, off : ndarray
+        Diagonal (``M``) and off-diagonal (``M - 1``) of the symmetric tridiagonal ``W``.
+    a : ndarray, shape (k, M)
+        Constraint Jacobian.
+    r : ndarray, shape (M,)
+    c : ndarray, shape (k,)
+
+    Returns
+    -------
+    KKTSolution
+        ``x``, ``y`` and the Schur complement ``S = A W^{-1} A^T`` (used for the inertia).
+
+    Raises
+    ------
+    SingularKKT
+        If ``W`` or ``S`` is numerically singular.
+    """
+    k = a.shape[0]
+    rhs = np.empty((diag.size, 1 + k))
+    rhs[:, 0] = r
+    rhs[:, 1:] = a.T
+    _, _, _, sol, info = _dgtsv(off, diag, off, rhs)
+    if info != 0:
+        raise SingularKKT(f"tridiagonal block singular (dgtsv info={info})")
+    x0 = sol[:, 0]
+    if k == 0:
+        return KKTSolution(x0, np.zeros(0), np.zeros((0, 0)), sol[:, 1:])
+    xa = sol[:, 1:]
+    s = a @ xa
+    rhs_y = a @ x0 - c
+    try:
+        y = np.linalg.solve(s, rhs_y) if k > 1 else rhs_y / s[0]
+    except np.linalg.LinAlgError as exc:  # pragma: no cover - exact singularity
+        raise SingularKKT("Schur complement singular") from exc
+    if not np.all(np.isfinite(y)):
+        raise SingularKKT("Schur complement singular")
+    return KKTSolution(x0 - xa @ y, y, s, xa)
+
+
+def tridiag_matvec(diag: np.ndarray, off: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``W v`` for a symmetric tridiagonal ``W = (diag, off)``."""
+    w = diag * v
+    w[:-1] += off * v[1:]
+    w[1:] += off * v[:-1]
+    return w
+
+
+def sturm_count(diag: np.ndarray, off: np.ndarray, mu: float = 0.0) -> int:
+    """Number of eigenvalues of the tridiagonal ``W`` strictly below ``mu``.
+
+    Sylvester's law of inertia applied to the ``LDL^T`` pivots of ``W - mu I``
+    (the Sturm sequence; Golub & Van Loan, Matrix Computations, section 8.4.1).
+    """
+    d = (diag - mu).tolist()
+    e2 = (off * off).tolist()
+    tiny = 1e-300
+    q = d[0]
+    count = 1 if q < 0 else 0
+    for i in range(1, len(d)):
+        if q == 0.0:
+            q = tiny
+        q = d[i] - e2[i - 1] / q
+        if q < 0:
+            count += 1
+    return count
