@@ -39,7 +39,7 @@ from scipy.optimize import OptimizeResult
 
 from rodsim import rod as rodmod
 from rodsim.constraints import stack
-from rodsim.linalg import SingularKKT, solve_kkt, tridiag_matvec
+from rodsim.linalg import SingularKKT, lowest_eigenvalue, solve_kkt, tridiag_matvec
 from rodsim.rod import Rod
 from rodsim.stability import lowest_modes, reduced_count
 
@@ -129,6 +129,45 @@ class EquilibriumResult(OptimizeResult):
 def _merit(rod, constraints, theta, kappa0, rho):
     c, _, _ = stack(constraints, theta, None) if constraints else (np.zeros(0), None, None)
     return rodmod.energy(rod, theta, kappa0) + rho * float(np.sum(np.abs(c)))
+
+
+def _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho):
+    """Newton step with inertia-free regularisation.
+
+    Returns ``(d, lam_new, rho, regularised)`` or None.  In ``minimize`` mode the step is kept
+    when the tangential curvature ``t.W t >= eta |t|^2`` and it descends the l1 merit;
+    otherwise ``W`` is shifted just past positive definiteness (``delta > -lambda_min(W)``),
+    which makes the Schur complement SPD and the step a descent direction (Nocedal & Wright,
+    Thm 18.2), and the shift is grown until those tests pass.
+    """
+    delta = 0.0
+    dual_reg = 0.0
+    for _ in range(30):
+        w = wd + delta if delta else wd
+        try:
+            sol = solve_kkt(w, off, a, -g, -c, dual_reg)
+        except SingularKKT:
+            sol = None
+        if sol is not None and np.all(np.isfinite(sol.x)):
+            d, lam_new = sol.x, sol.y
+            if not minimize:
+                return d, lam_new, rho, False
+            t = d - a.T @ np.linalg.solve(a @ a.T, a @ d) if k and not dual_reg else d
+            tt = float(t @ t)
+            curv = float(t @ tridiag_matvec(w, off, t))
+            rho_t = max(rho, 1.1 * float(np.max(np.abs(lam_new), initial=0.0)) + 1e-12)
+            dphi = float(g @ d) - rho_t * float(np.sum(np.abs(c)))
+            tiny = float(np.max(np.abs(d), initial=0.0)) < 1e-12
+            if tiny or (curv >= eta * tt and dphi < 0):
+                return d, lam_new, rho_t, delta > 0
+        if delta == 0.0:
+            lmin = lowest_eigenvalue(wd, off)
+            delta = max(-1.5 * lmin, 0.0) + 1e-6 * scale_diag
+        else:
+            delta *= 4.0
+        if sol is None:
+            dual_reg = max(1e-10 * scale_diag, 4 * dual_reg)
+    return None
 
 
 def solve_equilibrium(
@@ -221,8 +260,8 @@ def solve_equilibrium(
                 if nneg > 0 and minimize and escapes < max_escapes:
                     modes = lowest_modes(wd, off, a, n=1)
                     v = modes.vectors[:, 0]
-                    # step along the unstable mode: size from the quadratic model, capped
-                    step = min(0.5, max(1e-3, np.sqrt(abs(modes.values[0]) / scale_diag)))
+                    # step along the unstable mode: ~0.1 rad per angle (|v| = 1 over M angles)
+                    step = 0.1 * np.sqrt(v.size)
                     theta = theta + step * v * np.sign(v[np.argmax(np.abs(v))])
                     escapes += 1
                     g, c, a, hd = evaluate(theta, lam)
@@ -234,36 +273,11 @@ def solve_equilibrium(
             break
         nit += 1
         wd = hdiag0 + hd
-        delta = 0.0
-        step = None
-        for _ in range(40):
-            try:
-                sol = solve_kkt(wd + delta if delta else wd, off, a, -g, -c)
-            except SingularKKT:
-                delta = max(1e-8 * scale_diag, 10 * delta)
-                continue
-            d = sol.x
-            lam_new = sol.y
-            if not minimize:
-                step = (d, lam_new)
-                break
-            # tangential curvature test
-            if k:
-                t = d - a.T @ np.linalg.solve(a @ a.T, a @ d)
-            else:
-                t = d
-            tt = float(t @ t)
-            curv = float(t @ tridiag_matvec(wd, off, t))
-            rho = max(rho, 1.1 * float(np.max(np.abs(lam_new), initial=0.0)) + 1e-12)
-            dphi = float(g @ d) - rho * float(np.sum(np.abs(c)))
-            if curv >= eta * tt and (dphi < 0 or tt == 0.0):
-                step = (d, lam_new)
-                break
-            delta = max(1e-6 * scale_diag, 10 * delta)
+        step = _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho)
         if step is None:
             status = 6
             break
-        d, lam_new = step
+        d, lam_new, rho, regularised = step
         # line search
         alpha = 1.0
         accepted = False
@@ -274,10 +288,11 @@ def solve_equilibrium(
             for ls in range(40):
                 th_t = theta + alpha * d
                 phi_t = _merit(rod, cons, th_t, kappa0, rho)
-                if phi_t <= phi0 + 1e-4 * alpha * dphi:
+                # Armijo, with a round-off slack so that a negligible step is accepted
+                if phi_t <= phi0 + 1e-4 * alpha * dphi + 1e-13 * (1.0 + abs(phi0)):
                     accepted = True
                     break
-                if ls == 0:
+                if ls == 0 and not regularised:
                     # full step that halves the KKT residual: accept (Maratos safeguard)
                     gt, ct, at, hdt = evaluate(th_t, lam_new)
                     dual_t = gt + at.T @ lam_new if k else gt

@@ -25,7 +25,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import lapack
 
-__all__ = ["KKTSolution", "SingularKKT", "solve_kkt", "sturm_count", "tridiag_matvec"]
+__all__ = [
+    "KKTSolution",
+    "SingularKKT",
+    "lowest_eigenvalue",
+    "solve_kkt",
+    "sturm_count",
+    "tridiag_matvec",
+]
 
 _dgtsv = lapack.dgtsv
 
@@ -43,7 +50,12 @@ class KKTSolution:
 
 
 def solve_kkt(
-    diag: np.ndarray, off: np.ndarray, a: np.ndarray, r: np.ndarray, c: np.ndarray
+    diag: np.ndarray,
+    off: np.ndarray,
+    a: np.ndarray,
+    r: np.ndarray,
+    c: np.ndarray,
+    dual_reg: float = 0.0,
 ) -> KKTSolution:
     """Solve the bordered tridiagonal system above in ``O(M k)``.
 
@@ -55,6 +67,9 @@ def solve_kkt(
         Constraint Jacobian.
     r : ndarray, shape (M,)
     c : ndarray, shape (k,)
+    dual_reg : float
+        Optional regularisation ``-dual_reg I`` in the (2,2) block (for rank-deficient ``A``):
+        the Schur system becomes ``(S + dual_reg I) y = A x0 - c``.
 
     Returns
     -------
@@ -79,6 +94,8 @@ def solve_kkt(
     xa = sol[:, 1:]
     s = a @ xa
     rhs_y = a @ x0 - c
+    if dual_reg:
+        s = s + dual_reg * np.eye(k)
     try:
         y = np.linalg.solve(s, rhs_y) if k > 1 else rhs_y / s[0]
     except np.linalg.LinAlgError as exc:  # pragma: no cover - exact singularity
@@ -114,3 +131,12 @@ def sturm_count(diag: np.ndarray, off: np.ndarray, mu: float = 0.0) -> int:
         if q < 0:
             count += 1
     return count
+
+
+def lowest_eigenvalue(diag: np.ndarray, off: np.ndarray) -> float:
+    """Smallest eigenvalue of the symmetric tridiagonal ``W`` (LAPACK bisection, ``O(N)``)."""
+    from scipy.linalg import eigh_tridiagonal
+
+    return float(
+        eigh_tridiagonal(diag, off, eigvals_only=True, select="i", select_range=(0, 0))[0]
+    )

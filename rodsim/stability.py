@@ -33,6 +33,7 @@ from rodsim.linalg import SingularKKT, solve_kkt, sturm_count, tridiag_matvec
 
 __all__ = [
     "Modes",
+    "row_basis",
     "lowest_modes",
     "projected_eigenvalues_dense",
     "reduced_count",
@@ -54,6 +55,20 @@ def _n_positive(s: np.ndarray) -> int:
     return int(np.sum(np.linalg.eigvalsh(0.5 * (s + s.T)) > 0))
 
 
+def row_basis(a: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """Orthonormal basis of the row space of ``A`` (``k x M``, ``k`` small), ``O(M k^2)``.
+
+    Dependent or vanishing constraint gradients (e.g. ``dc_x/dtheta = 0`` on a straight
+    beam) are dropped, as the supplement's Gram-Schmidt process does.
+    """
+    a = np.atleast_2d(a)
+    if a.shape[0] == 0:
+        return a
+    u, sv, vt = np.linalg.svd(a, full_matrices=False)
+    keep = sv > rtol * max(float(sv[0]), 1e-300)
+    return vt[keep]
+
+
 def reduced_count(diag: np.ndarray, off: np.ndarray, a: np.ndarray, mu: float = 0.0) -> int:
     """Number of eigenvalues below ``mu`` of ``W`` reduced to ``{u : A u = 0}``.
 
@@ -71,6 +86,7 @@ def reduced_count(diag: np.ndarray, off: np.ndarray, a: np.ndarray, mu: float = 
     int
         ``neg(W - mu I) + pos(A (W - mu I)^{-1} A^T) - k``.
     """
+    a = row_basis(a)
     k = a.shape[0]
     shift = mu
     for attempt in range(4):
@@ -159,7 +175,7 @@ def lowest_modes(
     Modes
     """
     m = diag.size
-    a = np.atleast_2d(np.asarray(a, dtype=float)).reshape(-1, m)
+    a = row_basis(np.atleast_2d(np.asarray(a, dtype=float)).reshape(-1, m))
     values, vectors = [], []
     aa = a
     lo_bound = float(np.min(diag) - 2 * np.max(np.abs(off), initial=0.0))
