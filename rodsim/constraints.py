@@ -73,13 +73,11 @@ class EndPosition:
         return -self.h * (lam[0] * np.cos(theta) + lam[1] * np.sin(theta))
 
     def evaluate(self, theta: np.ndarray, lam: np.ndarray):
-        hc = self.h * np.cos(theta)
-        hs = self.h * np.sin(theta)
-        val = np.array([hc.sum(), hs.sum()]) + self.offset
         jac = np.empty((2, theta.size))
-        np.negative(hs, out=jac[0])
-        jac[1] = hc
-        hd = -(lam[0] * hc + lam[1] * hs)
+        np.multiply(np.sin(theta), -self.h, out=jac[0])  # -h sin
+        np.multiply(np.cos(theta), self.h, out=jac[1])  # h cos
+        val = np.array([jac[1].sum(), -jac[0].sum()]) + self.offset
+        hd = lam[1] * jac[0] - lam[0] * jac[1]
         return val, jac, hd
 
 

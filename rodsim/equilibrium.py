@@ -126,17 +126,25 @@ class EquilibriumResult(OptimizeResult):
     """
 
 
-def _merit(rod, constraints, theta, kappa0, rho):
-    c, _, _ = stack(constraints, theta, None) if constraints else (np.zeros(0), None, None)
-    return rodmod.energy(rod, theta, kappa0) + rho * float(np.sum(np.abs(c)))
+def _tangential(a: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Component of ``d`` in the tangent space ``{u : A u = 0}``."""
+    g = a @ a.T
+    b = a @ d
+    if g.shape == (2, 2):
+        det = g[0, 0] * g[1, 1] - g[0, 1] * g[1, 0]
+        y = np.array([g[1, 1] * b[0] - g[0, 1] * b[1], g[0, 0] * b[1] - g[1, 0] * b[0]]) / det
+    else:
+        y = np.linalg.solve(g, b)
+    return d - y @ a
 
 
-def _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho):
+def _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho, slack):
     """Newton step with inertia-free regularisation.
 
     Returns ``(d, lam_new, rho, regularised)`` or None.  In ``minimize`` mode the step is kept
     when the tangential curvature ``t.W t >= eta |t|^2`` and it descends the l1 merit;
-    otherwise ``W`` is shifted just past positive definiteness (``delta > -lambda_min(W)``),
+    (``slack``: the merit's round-off level); otherwise ``W`` is shifted just past
+    positive definiteness (``delta > -lambda_min(W)``),
     which makes the Schur complement SPD and the step a descent direction (Nocedal & Wright,
     Thm 18.2), and the shift is grown until those tests pass.
     """
@@ -152,13 +160,13 @@ def _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho):
             d, lam_new = sol.x, sol.y
             if not minimize:
                 return d, lam_new, rho, False
-            t = d - a.T @ np.linalg.solve(a @ a.T, a @ d) if k and not dual_reg else d
+            t = _tangential(a, d) if k and not dual_reg else d
             tt = float(t @ t)
             curv = float(t @ tridiag_matvec(w, off, t))
-            rho_t = max(rho, 1.1 * float(np.max(np.abs(lam_new), initial=0.0)) + 1e-12)
-            dphi = float(g @ d) - rho_t * float(np.sum(np.abs(c)))
-            tiny = float(np.max(np.abs(d), initial=0.0)) < 1e-12
-            if tiny or (curv >= eta * tt and dphi < 0):
+            rho_t = max(rho, 1.1 * float(np.abs(lam_new).max()) + 1e-12) if k else 0.0
+            dphi = float(g @ d) - (rho_t * float(np.abs(c).sum()) if k else 0.0)
+            tiny = float(np.abs(d).max()) < 1e-12
+            if tiny or (curv >= eta * tt and dphi < slack):
                 return d, lam_new, rho_t, delta > 0
         if delta == 0.0:
             lmin = lowest_eigenvalue(wd, off)
@@ -204,7 +212,10 @@ def solve_equilibrium(
     maxiter : int
         Cap on Newton iterations.
     check_stability : bool
-        Compute the inertia of the reduced Hessian at the solution (``O(N)``).
+        Compute the inertia of the reduced Hessian at the solution (``O(N)``) and, in
+        ``minimize`` mode, escape saddles.  When False the result is a KKT point reached by
+        descent with ``stable=None`` (not checked); callers that track the lowest eigenvalue
+        themselves (the snapping beam) use this.
     max_escapes : int
         In ``minimize`` mode, how many times to leave a saddle along its unstable mode.
 
@@ -226,7 +237,7 @@ def solve_equilibrium(
         raise ValueError(f"theta0 must have shape ({rod.n_free},), got {theta.shape}")
     lam = np.zeros(k) if lam0 is None else np.array(lam0, dtype=float)
     hdiag0, off = rod.hess_diag, rod.hess_off
-    scale_diag = float(np.max(hdiag0))
+    scale_diag = float(hdiag0.max())
     residuals: list[tuple[float, float]] = []
     rho = 0.0
     escapes = 0
@@ -234,37 +245,39 @@ def solve_equilibrium(
     nit = 0
     minimize = mode == "minimize"
     eta = 1e-8 * scale_diag
+    natural_turning = rod.joint_lengths * kappa0
 
     def evaluate(th, lm):
-        g = rodmod.gradient(rod, th, kappa0)
+        e, g = rodmod.energy_and_gradient(rod, th, natural_turning)
         c, a, hd = stack(cons, th, lm)
-        return g, c, a, hd
+        return e, g, c, a, hd
 
-    g, c, a, hd = evaluate(theta, lam)
+    def norms(g, c, a, lm):
+        dual = g + lm @ a if k else g
+        return float(np.abs(dual).max()) / h, (float(np.abs(c).max()) if k else 0.0)
+
+    cur = evaluate(theta, lam)
     while True:
-        dual = g + a.T @ lam if k else g
-        rd = float(np.max(np.abs(dual))) / h
-        rc = float(np.max(np.abs(c))) if k else 0.0
+        e, g, c, a, hd = cur
+        rd, rc = norms(g, c, a, lam)
         residuals.append((rd, rc))
-        if not (np.isfinite(rd) and np.isfinite(rc)):
+        if not (np.isfinite(rd) and np.isfinite(rc) and np.isfinite(e)):
             status = 7
             break
-        if rd <= gtol * max(1.0, float(np.max(np.abs(lam), initial=0.0))) and rc <= ctol:
+        if rd <= gtol * max(1.0, float(np.abs(lam).max()) if k else 0.0) and rc <= ctol:
             status = 1
-            if check_stability or minimize:
+            if check_stability:
                 wd = hdiag0 + hd
                 try:
                     nneg = reduced_count(wd, off, a, 0.0)
                 except SingularKKT:
                     nneg = 0
                 if nneg > 0 and minimize and escapes < max_escapes:
-                    modes = lowest_modes(wd, off, a, n=1)
-                    v = modes.vectors[:, 0]
+                    v = lowest_modes(wd, off, a, n=1).vectors[:, 0]
                     # step along the unstable mode: ~0.1 rad per angle (|v| = 1 over M angles)
-                    step = 0.1 * np.sqrt(v.size)
-                    theta = theta + step * v * np.sign(v[np.argmax(np.abs(v))])
+                    theta = theta + 0.1 * np.sqrt(v.size) * v * np.sign(v[np.argmax(np.abs(v))])
                     escapes += 1
-                    g, c, a, hd = evaluate(theta, lam)
+                    cur = evaluate(theta, lam)
                     continue
                 status = 0 if nneg == 0 else (3 if minimize else 2)
             break
@@ -272,60 +285,49 @@ def solve_equilibrium(
             status = 4
             break
         nit += 1
-        wd = hdiag0 + hd
-        step = _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho)
+        slack = 1e-13 * (1.0 + abs(e))  # round-off level of the merit function
+        step = _newton_step(hdiag0 + hd, off, a, g, c, k, minimize, eta, scale_diag, rho, slack)
         if step is None:
             status = 6
             break
         d, lam_new, rho, regularised = step
-        # line search
+        # line search: l1 merit (minimize) or KKT residual norm (newton)
+        csum = float(np.abs(c).sum()) if k else 0.0
+        phi0 = e + rho * csum
+        dphi = float(g @ d) - rho * csum
+        res0 = rd * h + rc
         alpha = 1.0
-        accepted = False
-        if minimize:
-            phi0 = rodmod.energy(rod, theta, kappa0) + rho * float(np.sum(np.abs(c)))
-            dphi = float(g @ d) - rho * float(np.sum(np.abs(c)))
-            res0 = np.hypot(rd * h, rc)
-            for ls in range(40):
-                th_t = theta + alpha * d
-                phi_t = _merit(rod, cons, th_t, kappa0, rho)
+        trial = None
+        for ls in range(40):
+            th_t = theta + alpha * d
+            lm_t = lam_new if alpha == 1.0 else lam + alpha * (lam_new - lam)
+            trial = evaluate(th_t, lm_t)
+            if minimize:
+                phi_t = trial[0] + rho * (float(np.abs(trial[2]).sum()) if k else 0.0)
                 # Armijo, with a round-off slack so that a negligible step is accepted
-                if phi_t <= phi0 + 1e-4 * alpha * dphi + 1e-13 * (1.0 + abs(phi0)):
-                    accepted = True
+                if phi_t <= phi0 + 1e-4 * alpha * dphi + slack:
                     break
                 if ls == 0 and not regularised:
                     # full step that halves the KKT residual: accept (Maratos safeguard)
-                    gt, ct, at, hdt = evaluate(th_t, lam_new)
-                    dual_t = gt + at.T @ lam_new if k else gt
-                    res_t = np.hypot(np.max(np.abs(dual_t)), np.max(np.abs(ct)) if k else 0.0)
-                    if res_t <= 0.5 * res0:
-                        accepted = True
+                    rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
+                    if rdt * h + rct <= 0.5 * res0:
                         break
-                alpha *= 0.5
-        else:
-            res0 = rd * h + rc
-            for _ls in range(40):
-                th_t = theta + alpha * d
-                lm_t = lam + alpha * (lam_new - lam)
-                gt, ct, at, hdt = evaluate(th_t, lm_t)
-                dual_t = gt + at.T @ lm_t if k else gt
-                res_t = float(np.max(np.abs(dual_t))) + (float(np.max(np.abs(ct))) if k else 0.0)
-                if res_t <= (1 - 1e-4 * alpha) * res0 or res_t < 1e-14:
-                    accepted = True
+            else:
+                rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
+                if rdt * h + rct <= (1 - 1e-4 * alpha) * res0 or rdt * h + rct < 1e-14:
                     break
-                alpha *= 0.5
-        if not accepted:
+            alpha *= 0.5
+        else:
             status = 5
             break
-        theta = theta + alpha * d
-        lam = lam + alpha * (lam_new - lam)
-        g, c, a, hd = evaluate(theta, lam)
+        theta, lam, cur = th_t, lm_t, trial
 
     success = status in (0, 1, 2)
     stable = None
     n_negative = None
     if status in (0, 2, 3):
         stable = status == 0
-        n_negative = 0 if stable else max(1, int(reduced_count(hdiag0 + hd, off, a, 0.0)))
+        n_negative = 0 if stable else max(1, int(reduced_count(hdiag0 + cur[4], off, cur[3], 0.0)))
     reactions = problem.reactions(lam)
     force = None
     for name in ("end", "closure"):
@@ -336,7 +338,7 @@ def solve_equilibrium(
         multipliers=lam,
         reactions=reactions,
         force=force,
-        energy=rodmod.energy(rod, theta, kappa0),
+        energy=float(cur[0]),
         nit=nit,
         success=success,
         status=status,

@@ -96,10 +96,21 @@ def solve_kkt(
     rhs_y = a @ x0 - c
     if dual_reg:
         s = s + dual_reg * np.eye(k)
-    try:
-        y = np.linalg.solve(s, rhs_y) if k > 1 else rhs_y / s[0]
-    except np.linalg.LinAlgError as exc:  # pragma: no cover - exact singularity
-        raise SingularKKT("Schur complement singular") from exc
+    if k == 2:  # closed form, the common case (one end-position or closure constraint)
+        det = s[0, 0] * s[1, 1] - s[0, 1] * s[1, 0]
+        if det == 0.0:
+            raise SingularKKT("Schur complement singular")
+        y = np.array(
+            [
+                (s[1, 1] * rhs_y[0] - s[0, 1] * rhs_y[1]) / det,
+                (s[0, 0] * rhs_y[1] - s[1, 0] * rhs_y[0]) / det,
+            ]
+        )
+    else:
+        try:
+            y = np.linalg.solve(s, rhs_y) if k > 1 else rhs_y / s[0]
+        except np.linalg.LinAlgError as exc:  # pragma: no cover - exact singularity
+            raise SingularKKT("Schur complement singular") from exc
     if not np.all(np.isfinite(y)):
         raise SingularKKT("Schur complement singular")
     return KKTSolution(x0 - xa @ y, y, s, xa)
@@ -137,6 +148,4 @@ def lowest_eigenvalue(diag: np.ndarray, off: np.ndarray) -> float:
     """Smallest eigenvalue of the symmetric tridiagonal ``W`` (LAPACK bisection, ``O(N)``)."""
     from scipy.linalg import eigh_tridiagonal
 
-    return float(
-        eigh_tridiagonal(diag, off, eigvals_only=True, select="i", select_range=(0, 0))[0]
-    )
+    return float(eigh_tridiagonal(diag, off, eigvals_only=True, select="i", select_range=(0, 0))[0])

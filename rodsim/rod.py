@@ -45,9 +45,11 @@ __all__ = [
     "End",
     "Rod",
     "energy",
+    "energy_and_gradient",
     "gradient",
     "hessian",
     "moments",
+    "node_tangents",
     "turning",
     "segment_angles",
     "positions",
@@ -142,7 +144,7 @@ class Rod:
         jj = self.stiffness / lj
         # Tridiagonal bending Hessian in the free angles (supplement, Hessian after eq. 34).
         diag = self._hessian_diag(jj, m)
-        off = -jj[1 : m] if self.left is not None else -jj[: m - 1]
+        off = -jj[1:m] if self.left is not None else -jj[: m - 1]
         set_ = object.__setattr__
         set_(self, "h", h)
         set_(self, "n_free", m)
@@ -242,7 +244,9 @@ class Rod:
         off = np.zeros(2)
         for end in (self.left, self.right):
             if end is not None and end.frozen_segments:
-                off += end.frozen_segments * self.h * np.array([np.cos(end.angle), np.sin(end.angle)])
+                off += (
+                    end.frozen_segments * self.h * np.array([np.cos(end.angle), np.sin(end.angle)])
+                )
         return off
 
     def discretize_curvature(self, kappa0_of_s) -> np.ndarray:
@@ -287,6 +291,21 @@ def energy(rod: Rod, theta: np.ndarray, kappa0: np.ndarray) -> float:
     return 0.5 * float(np.dot(rod.joint_stiffness * r, r))
 
 
+def energy_and_gradient(rod: Rod, theta: np.ndarray, natural_turning: np.ndarray):
+    """``(E, dE/dtheta)`` in one pass, given ``natural_turning = l_j kappa0_j`` (hot path)."""
+    r = np.diff(_extended(rod, theta))
+    r -= natural_turning
+    m = rod.joint_stiffness * r
+    e = 0.5 * float(m @ r)
+    if rod.left is not None and rod.right is not None:
+        return e, m[:-1] - m[1:]
+    if rod.left is None:
+        m = np.concatenate(((0.0,), m))
+    if rod.right is None:
+        m = np.concatenate((m, (0.0,)))
+    return e, m[:-1] - m[1:]
+
+
 def gradient(rod: Rod, theta: np.ndarray, kappa0: np.ndarray) -> np.ndarray:
     """``dE/dtheta^i = M_{left joint of i} - M_{right joint of i}`` (eq. 34)."""
     m = moments(rod, theta, kappa0)
@@ -315,6 +334,32 @@ def segment_angles(rod: Rod, theta: np.ndarray) -> np.ndarray:
     if fr:
         parts.append(np.full(fr, rod.right.angle))
     return np.concatenate(parts)
+
+
+def node_tangents(rod: Rod, theta: np.ndarray) -> np.ndarray:
+    """Tangent angle at each of the ``N`` nodes (rad).
+
+    Interior nodes: the average of the two adjacent segment angles (supplement, after
+    eq. 35, ``theta_i = ave(theta^i, theta^{i-1})``).  A prescribed end node carries its
+    prescribed angle; a free end node carries its segment's angle.  For a ring the closing
+    node ``N`` equals node 1 plus ``2 pi``.
+    """
+    th = segment_angles(rod, theta)
+    left = rod.left.angle if rod.left is not None else th[0]
+    if rod.closed:
+        right = th[0] + 2.0 * np.pi
+        first = 0.5 * (th[-1] - 2.0 * np.pi + th[0])
+        ext = np.concatenate(((th[-1] - 2.0 * np.pi,), th, (right,)))
+        out = 0.5 * (ext[:-1] + ext[1:])
+        out[0] = first
+        out[-1] = first + 2.0 * np.pi
+        return out
+    right = rod.right.angle if rod.right is not None else th[-1]
+    out = np.empty(th.size + 1)
+    out[1:-1] = 0.5 * (th[:-1] + th[1:])
+    out[0] = left
+    out[-1] = right
+    return out
 
 
 def positions(rod: Rod, theta: np.ndarray, origin=(0.0, 0.0)) -> np.ndarray:

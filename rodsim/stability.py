@@ -210,7 +210,9 @@ def lowest_modes(
             # inverse iteration at that shift, then RQI
             for _ in range(3):
                 try:
-                    w = solve_kkt(diag - (mu - 1e-7 * max(1, abs(mu))), off, aa, v, np.zeros(aa.shape[0])).x
+                    w = solve_kkt(
+                        diag - (mu - 1e-7 * max(1, abs(mu))), off, aa, v, np.zeros(aa.shape[0])
+                    ).x
                 except SingularKKT:
                     break
                 v = w / np.linalg.norm(w)

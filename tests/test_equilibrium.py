@@ -99,7 +99,8 @@ def test_free_rod_settles_at_integral_of_kappa0():
     assert err < 2e-4
     rod2 = Rod.cantilever(161, length=1.5)
     res2 = solve_equilibrium(
-        EquilibriumProblem(rod2), 2.0 * np.cos(3 * rod2.joint_s) + rod2.joint_s**2,
+        EquilibriumProblem(rod2),
+        2.0 * np.cos(3 * rod2.joint_s) + rod2.joint_s**2,
         np.zeros(rod2.n_free),
     )
     sm2 = rod2.segment_s

@@ -83,3 +83,17 @@ def test_invalid_rods_raise():
         Rod.clamped(10, scheme="third-order")
     with pytest.raises(ValueError, match="free segments"):
         Rod(3, left=End.seed_clamp(), right=End.seed_clamp())
+
+
+def test_node_tangents(rng):
+    rod = Rod.clamped(9)
+    theta = rng.normal(size=rod.n_free)
+    t = R.node_tangents(rod, theta)
+    assert t[0] == 0.0 and t[-1] == 0.0
+    np.testing.assert_allclose(t[1:-1], 0.5 * (theta[:-1] + theta[1:]))
+    ring = Rod.ring(11)
+    from rodsim.scenes.ring import circle_angles
+
+    tr = R.node_tangents(ring, circle_angles(ring))
+    # a circle: node n sits at arc length n h, its tangent is (n h - h/2)/R... averaged = n h / R
+    np.testing.assert_allclose(tr, np.arange(11) * ring.h * 2 * np.pi - 0.5 * ring.h * 2 * np.pi)

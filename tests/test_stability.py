@@ -24,8 +24,9 @@ def test_straight_beam_loses_stability_at_euler_load():
         lo, _ = straight_beam_lowest(n, 0.9 * euler)
         hi, _ = straight_beam_lowest(n, 1.1 * euler)
         assert lo > 0 > hi
-        p_crit = brentq(lambda p: straight_beam_lowest(n, p)[0], 0.9 * euler, 1.1 * euler,
-                        xtol=1e-10)
+        p_crit = brentq(
+            lambda p, n=n: straight_beam_lowest(n, p)[0], 0.9 * euler, 1.1 * euler, xtol=1e-10
+        )
         assert p_crit / euler == pytest.approx(1.0, abs=2e-3 * (101 / n) ** 2)
 
 
@@ -71,4 +72,5 @@ def test_first_buckled_mode_stable_second_unstable():
     esc = solve_equilibrium(prob, np.zeros(101), second.theta, second.multipliers)
     assert esc.success and esc.stable and esc.escapes >= 1
     assert abs(mid_height(prob.rod, esc.theta)) == pytest.approx(
-        abs(mid_height(prob.rod, first.theta)), rel=1e-6)
+        abs(mid_height(prob.rod, first.theta)), rel=1e-6
+    )

@@ -1,0 +1,1 @@
+"""The rodsim command-line layer (installed as ``rodsim.cli``)."""

@@ -1,0 +1,73 @@
+"""CLI: `rodsim run` on the default config, and bad input (exit 2, no output)."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rodsim.cli.main import main
+from rodsim.elastica import clamped_first_mode
+
+
+def test_run_default_config_writes_tables(tmp_path):
+    out = tmp_path / "run"
+    res = CliRunner().invoke(main, ["run", "configs/default.yaml", "rod.nodes=61", "-o", str(out)])
+    assert res.exit_code == 0, res.output
+    summary = pd.read_csv(out / "summary.csv")
+    assert summary.loc[0, "status"] == "ok" and bool(summary.loc[0, "stable"])
+    ex = clamped_first_mode(0.95)
+    assert summary.loc[0, "mid_height"] == pytest.approx(ex.mid_height, rel=2e-3)
+    shapes = pd.read_csv(out / "shapes.csv")
+    assert list(shapes.columns) == ["t", "node", "s", "x", "y", "theta", "kappa0"]
+    assert len(shapes) == 61 and shapes["theta"].iloc[0] == 0.0
+    assert {p.name for p in out.iterdir()} == {
+        "summary.csv",
+        "shapes.csv",
+        "config.yaml",
+        "meta.json",
+    }
+
+
+BAD = {
+    "unknown-key": ("rod:\n  nodse: 51\n", "rod.nodse", "did you mean 'rod.nodes'"),
+    "nan": ("rod:\n  nodes: .nan\n", "rod.nodes", "finite"),
+    "negative-nodes": ("rod:\n  nodes: -5\n", "rod.nodes", ">="),
+    "lf-too-long": ("clamped:\n  end_distance: 1.2\n", "clamped.end_distance", "< rod.length"),
+    "wrong-type": ("rod:\n  length: [1, 2]\n", "rod.length", "not a number"),
+    "bool-as-number": ("rod:\n  length: on\n", "rod.length", "boolean"),
+    "bad-choice": ("rod:\n  clamp: third\n", "rod.clamp", "one of"),
+    "not-mapping": ("- 1\n- 2\n", "top level", "mapping"),
+    "bad-yaml": ("rod: [unclosed\n", "not valid YAML", "YAML"),
+}
+
+
+@pytest.mark.parametrize("case", BAD)
+def test_bad_config_exit_2_names_key_no_output(case, tmp_path):
+    text, key, rule = BAD[case]
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(text)
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["run", str(cfg), "-o", str(out)])
+    assert res.exit_code == 2
+    assert key in res.output and rule in res.output
+    assert "Traceback" not in res.output
+    assert not out.exists()
+
+
+def test_string_numbers_are_coerced(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("rod:\n  nodes: 41\nclamped:\n  end_distance: 9.5e-1\n")  # PyYAML: a string
+    res = CliRunner().invoke(main, ["run", str(cfg), "-o", str(tmp_path / "o")])
+    assert res.exit_code == 0, res.output
+
+
+def test_missing_file_subprocess(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "rodsim.cli.main", "run", str(tmp_path / "nope.yaml")],
+        capture_output=True,
+        text=True,
+    )
+    assert proc.returncode == 2
+    assert "nope.yaml: file not found" in proc.stderr and "Traceback" not in proc.stderr
