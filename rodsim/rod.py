@@ -47,6 +47,7 @@ __all__ = [
     "energy",
     "energy_and_gradient",
     "gradient",
+    "joint_divergence",
     "hessian",
     "moments",
     "node_tangents",
@@ -297,23 +298,27 @@ def energy_and_gradient(rod: Rod, theta: np.ndarray, natural_turning: np.ndarray
     r -= natural_turning
     m = rod.joint_stiffness * r
     e = 0.5 * float(m @ r)
-    if rod.left is not None and rod.right is not None:
+    if rod.left is not None and rod.right is not None:  # fast path: no padding
         return e, m[:-1] - m[1:]
-    if rod.left is None:
-        m = np.concatenate(((0.0,), m))
-    if rod.right is None:
-        m = np.concatenate((m, (0.0,)))
-    return e, m[:-1] - m[1:]
+    return e, joint_divergence(rod, m)
 
 
-def gradient(rod: Rod, theta: np.ndarray, kappa0: np.ndarray) -> np.ndarray:
-    """``dE/dtheta^i = M_{left joint of i} - M_{right joint of i}`` (eq. 34)."""
-    m = moments(rod, theta, kappa0)
+def joint_divergence(rod: Rod, m: np.ndarray) -> np.ndarray:
+    """Map joint quantities to angles: ``out_i = m_{left joint of i} - m_{right joint of i}``.
+
+    ``dE/dtheta = joint_divergence(M)`` (eq. 34) and, since ``d(grad E)/d kappa0_j`` is
+    ``-B`` times the same pattern, ``-d(grad E)/d kappa0 . dk = joint_divergence(B dk)``.
+    """
     if rod.left is None:
         m = np.concatenate(((0.0,), m))
     if rod.right is None:
         m = np.concatenate((m, (0.0,)))
     return m[:-1] - m[1:]
+
+
+def gradient(rod: Rod, theta: np.ndarray, kappa0: np.ndarray) -> np.ndarray:
+    """``dE/dtheta^i = M_{left joint of i} - M_{right joint of i}`` (eq. 34)."""
+    return joint_divergence(rod, moments(rod, theta, kappa0))
 
 
 def hessian(rod: Rod) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,140 @@
+"""Quasi-static dynamics: the elastic shape is in equilibrium at every instant.
+
+The state is the natural curvature ``kappa0`` at the joints; its rate is
+
+``d kappa0 / dt = -kappa0 + T(t, theta*(kappa0))``     (supplement eq. 35)
+
+where ``theta*(kappa0)`` is the constrained equilibrium (:mod:`rodsim.equilibrium`) and ``T``
+the target set by the light (:mod:`rodsim.light`) in the scene's lab frame.  Each evaluation
+of the right-hand side is one equilibrium solve, warm started from the last accepted state
+and, by default, from the implicit-function (tangent) predictor
+
+``[W A^T; A 0] [d theta; d lam] = [joint_divergence(B d kappa0); 0]``
+
+(the derivative of the KKT conditions with respect to ``kappa0``), which is one extra ``O(N)``
+bordered solve and leaves Newton an ``O(|d kappa0|^2)`` error to correct.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rodsim import rod as rodmod
+from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
+from rodsim.linalg import SingularKKT, solve_kkt
+
+__all__ = ["QuasiStatic", "SolverStats"]
+
+
+@dataclass
+class SolverStats:
+    """Work counters (reported in meta.json and the benchmarks)."""
+
+    solves: int = 0
+    newton_iterations: int = 0
+    failed_solves: int = 0
+
+
+@dataclass
+class QuasiStatic:
+    """Right-hand side of the reduced ODE with equilibrium tracking.
+
+    Parameters
+    ----------
+    problem : EquilibriumProblem
+    target : callable ``target(t, kappa0, eq) -> ndarray``
+        Target natural curvature at the joints (1/L).
+    theta, lam : ndarray
+        Accepted equilibrium to warm start from.
+    kappa0 : ndarray
+        Natural curvature of that accepted equilibrium.
+    predictor : bool
+        Use the tangent predictor.
+    solver_options : dict
+        Passed to :func:`rodsim.equilibrium.solve_equilibrium`.
+    """
+
+    problem: EquilibriumProblem
+    target: Callable
+    theta: np.ndarray
+    lam: np.ndarray
+    kappa0: np.ndarray
+    predictor: bool = True
+    solver_options: dict = field(default_factory=dict)
+    stats: SolverStats = field(default_factory=SolverStats)
+
+    def equilibrium(self, kappa0: np.ndarray) -> EquilibriumResult:
+        """Equilibrium for ``kappa0``, warm started from the accepted state."""
+        theta0, lam0 = self.theta, self.lam
+        if self.predictor:
+            dk = kappa0 - self.kappa0
+            if np.any(dk):
+                rod = self.problem.rod
+                wd, off, a = self.problem.lagrangian_hessian(self.theta, self.lam)
+                rhs = rodmod.joint_divergence(rod, rod.stiffness * dk)
+                try:
+                    sol = solve_kkt(wd, off, a, rhs, np.zeros(a.shape[0]))
+                    if np.all(np.isfinite(sol.x)) and np.max(np.abs(sol.x)) < 0.5:
+                        theta0, lam0 = self.theta + sol.x, self.lam + sol.y
+                except SingularKKT:
+                    pass
+        opts = {"check_stability": False, **self.solver_options}
+        res = solve_equilibrium(self.problem, kappa0, theta0, lam0, **opts)
+        self.stats.solves += 1
+        self.stats.newton_iterations += res.nit
+        if not res.success:
+            self.stats.failed_solves += 1
+        return res
+
+    def rhs(self, t: float, kappa0: np.ndarray):
+        """``(d kappa0/dt, equilibrium)``; the rate is None when the solve failed."""
+        eq = self.equilibrium(kappa0)
+        if not eq.success:
+            return None, eq
+        return self.target(t, kappa0, eq) - kappa0, eq
+
+    def accept(self, kappa0: np.ndarray, eq: EquilibriumResult) -> None:
+        """Make ``(kappa0, eq)`` the warm start of the following solves."""
+        self.kappa0 = np.array(kappa0, dtype=float)
+        self.theta = eq.theta
+        self.lam = eq.multipliers
+
+
+def light_target(rod, light, frame: Callable | None = None, occluders=None) -> Callable:
+    """Target ``T(t, kappa0, eq)`` of the light at the joints, for a rod.
+
+    Parameters
+    ----------
+    rod : Rod
+    light : rodsim.light.Light
+    frame : callable ``frame(theta) -> (positions (N, 2), node_tangents (N,))``, optional
+        Lab-frame geometry of the rod (default: the rod's own frame, ``x_1 = 0``).  The ring
+        scene supplies its rolled pose here.
+    occluders : ndarray, shape (m, 2, 2), optional
+        Walls or clamps that cast shadows (``raycast`` only).
+    """
+    from rodsim import light as lightmod
+
+    nodes_idx = rod.joint_nodes
+
+    def geometry(theta):
+        if frame is not None:
+            return frame(theta)
+        return rodmod.positions(rod, theta), rodmod.node_tangents(rod, theta)
+
+    def target(t, kappa0, eq):
+        if not light.is_on(t) or light.intensity == 0.0:
+            return np.zeros(rod.n_joints)
+        x, phi = geometry(eq.theta)
+        pts, tang = x[nodes_idx], phi[nodes_idx]
+        visible = None
+        if light.shadowing == "raycast":
+            visible = lightmod.raycast_visible(
+                pts, nodes_idx, x, light.source_direction, occluders, closed=rod.closed
+            )
+        return lightmod.target(light, t, pts, tang, visible)
+
+    return target
