@@ -55,6 +55,9 @@ class QuasiStatic:
         Use the tangent predictor.
     solver_options : dict
         Passed to :func:`rodsim.equilibrium.solve_equilibrium`.
+    max_jump : float or None
+        Branch guard: a solve that lands farther than this (rad, max norm) from the accepted
+        state is reported as failed ("left the equilibrium branch").
     """
 
     problem: EquilibriumProblem
@@ -65,6 +68,7 @@ class QuasiStatic:
     predictor: bool = True
     solver_options: dict = field(default_factory=dict)
     stats: SolverStats = field(default_factory=SolverStats)
+    max_jump: float | None = None
 
     def equilibrium(self, kappa0: np.ndarray) -> EquilibriumResult:
         """Equilibrium for ``kappa0``, warm started from the accepted state."""
@@ -77,7 +81,10 @@ class QuasiStatic:
                 rhs = rodmod.joint_divergence(rod, rod.stiffness * dk)
                 try:
                     sol = solve_kkt(wd, off, a, rhs, np.zeros(a.shape[0]))
-                    if np.all(np.isfinite(sol.x)) and np.max(np.abs(sol.x)) < 0.5:
+                    cap = 0.5 if self.max_jump is None else 0.5 * self.max_jump
+                    # near a fold W is nearly singular along the branch and the linear
+                    # predictor overshoots: fall back to the plain warm start
+                    if np.all(np.isfinite(sol.x)) and np.max(np.abs(sol.x)) < cap:
                         theta0, lam0 = self.theta + sol.x, self.lam + sol.y
                 except SingularKKT:
                     pass
@@ -85,6 +92,13 @@ class QuasiStatic:
         res = solve_equilibrium(self.problem, kappa0, theta0, lam0, **opts)
         self.stats.solves += 1
         self.stats.newton_iterations += res.nit
+        if res.success and self.max_jump is not None:
+            jump = float(np.max(np.abs(res.theta - self.theta)))
+            if jump > self.max_jump:
+                # Newton left the branch it was following (a snap, or a step far too large)
+                res.success = False
+                res.status = 8
+                res.message = f"left the equilibrium branch (max |d theta| = {jump:.3g} rad)"
         if not res.success:
             self.stats.failed_solves += 1
         return res

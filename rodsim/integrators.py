@@ -112,6 +112,7 @@ def integrate(
     max_steps: int = 10_000_000,
     kappa_bound: float = 1e6,
     eq0=None,
+    warm_start=None,
 ) -> IntegrationResult:
     """Integrate ``kappa0`` from ``t0`` to ``t_end``.
 
@@ -138,6 +139,9 @@ def integrate(
         ``max |kappa0|`` beyond which the run is declared unstable.
     eq0 : EquilibriumResult, optional
         Equilibrium at ``(t0, kappa0)`` if already known.
+    warm_start : (kappa0, EquilibriumResult), optional
+        State to warm start the first solves from instead of ``(kappa0, eq0)`` (a nearer
+        state on the same branch, e.g. while bracketing a snap).
 
     Returns
     -------
@@ -175,7 +179,7 @@ def integrate(
         f = model.target(t, y, eq) - y
     if f is None:
         return finish("equilibrium-failed", f"t={t:.6g}: {eq.message}", t, y, eq, 0, 0, [])
-    model.accept(y, eq)
+    model.accept(*(warm_start if warm_start is not None else (y, eq)))
     if on_step is not None:
         on_step(t, y, eq)
     ev_values = [ev.fun(t, y, eq) for ev in events]

@@ -4,6 +4,10 @@ Used to study snap-through thresholds of arches with patterned preferred curvatu
 test the rolling kinematics.  Each program is a callable ``kappa0(s, t)`` returning the natural
 curvature (1/L) at arc lengths ``s`` (units of L) and time ``t`` (units of tau).
 
+Scenes discretise a program at the joints by its mean over each joint's cell when the program
+offers ``cell_average(a, b, t)`` (exact for a top-hat and mirror symmetric by construction),
+else by point values at the joints (:func:`discretize`).
+
 * :class:`Patch` -- ``kappa0 = a(t) chi(s)`` with ``a(t) = sign(A) min(|A|, rate t)``
   (``rate = None``: constant ``A``) and a patch ``chi`` of given centre and width: ``tophat``
   (1 on ``|s - c| < w/2``), ``cosine`` (``cos^2`` bump of total width ``w``) or ``gaussian``
@@ -21,7 +25,24 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Patch", "Table", "Travelling", "TableError"]
+__all__ = ["Patch", "Table", "Travelling", "TableError", "discretize"]
+
+
+def discretize(program, rod, t: float) -> np.ndarray:
+    """Natural curvature of ``program`` at the joints of ``rod`` at time ``t`` (1/L).
+
+    Joint ``j`` owns the cell ``[s_j - l_j/2, s_j + l_j/2]`` clipped to ``[0, L]`` (for the
+    half-length clamp joints that is ``[0, h/2]`` and ``[L - h/2, L]``).
+    """
+    s = rod.joint_s
+    if hasattr(program, "cell_average"):
+        half = 0.5 * rod.h
+        a = np.clip(s - half, 0.0, rod.length)
+        b = np.clip(s + half, 0.0, rod.length)
+        if rod.closed:
+            a, b = s - half, s + half
+        return np.asarray(program.cell_average(a, b, t), dtype=float)
+    return np.asarray(program(s, t), dtype=float) * np.ones(s.size)
 
 
 class TableError(ValueError):
@@ -59,6 +80,23 @@ class Patch:
 
     def __call__(self, s: np.ndarray, t: float) -> np.ndarray:
         return self.amplitude_at(t) * self.profile(s)
+
+    def cell_average(self, a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+        """Mean of ``kappa0`` over each cell ``[a_j, b_j]`` (exact for the top-hat)."""
+        amp = self.amplitude_at(t)
+        lo, hi = self.center - 0.5 * self.width, self.center + 0.5 * self.width
+        if self.shape == "tophat":
+            overlap = np.clip(np.minimum(b, hi) - np.maximum(a, lo), 0.0, None)
+            return amp * overlap / (b - a)
+        # smooth shapes: 3-point Gauss-Legendre per cell (exact to O(h^6))
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        xg = np.sqrt(3.0 / 5.0)
+        vals = (
+            5 * self.profile(mid - xg * half)
+            + 8 * self.profile(mid)
+            + 5 * self.profile(mid + xg * half)
+        ) / 18.0
+        return amp * vals
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,138 @@
+"""Clamped buckled beam: snap-through under a prescribed patch and under light (issue 5)."""
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from rodsim.elastica import clamped_first_mode
+from rodsim.light import Light
+from rodsim.prescribed import Patch
+from rodsim.scenes.clamped import clamped_problem, simulate_clamped
+
+K2 = 2 * 4.493409457909064  # antisymmetric clamped mode: root of tan(k/2) = k/2
+
+
+def shallow_arch_threshold(delta: float, width: float) -> float:
+    """Linear shallow-arch theory: amplitude of a central top-hat natural-curvature patch at
+    which the symmetric branch of a clamped arch (end shortening delta << L) loses stability.
+
+    Shallow, inextensible: B w'''' + P w'' = B kappa0'', clamped ends, int w'^2/2 = delta.
+    The antisymmetric mode is free to grow when P reaches B k^2 with tan(k/2) = k/2, so the
+    threshold is the patch amplitude a with a^2 int u'^2 / 2 = delta, where u is the symmetric
+    response to a unit patch at that P: u'' + k^2 u = chi + c0 (xi = x - 1/2), u = u' = 0 at
+    xi = +-1/2, giving u = A cos(k xi) + u_p + c0/k^2 with u_p = 1/k^2 inside the patch and
+    cos(k(|xi| - w/2))/k^2 outside, and A = -sin(k(1 - w)/2) / (k^2 sin(k/2)).
+    """
+    k, w = K2, width
+    amp = -np.sin(k * (1 - w) / 2) / (k**2 * np.sin(k / 2))
+
+    def du(x):
+        outside = 0.0 if x < w / 2 else -np.sin(k * (x - w / 2)) / k
+        return -amp * k * np.sin(k * x) + outside
+
+    integral = 2 * quad(lambda x: du(x) ** 2, 0, 0.5, points=[w / 2], limit=200)[0]
+    return float(np.sqrt(2 * delta / integral))
+
+
+def patch_run(lf, n=101, width=0.3, rate=0.5, t_end=None, dt=0.05, center=0.5):
+    theory = shallow_arch_threshold(1 - lf, width)
+    t_end = t_end or 1.3 * theory / rate
+    prog = Patch(center, width, 10 * theory, rate=rate)
+    return (
+        simulate_clamped(
+            clamped_problem(n, lf), drive="prescribed", program=prog, t_end=t_end, dt=dt
+        ),
+        theory,
+        rate,
+    )
+
+
+def test_initial_state_is_the_exact_elastica():
+    run = simulate_clamped(
+        clamped_problem(101, 0.95), drive="light", light=Light(intensity=0.0), t_end=0.1, dt=0.05
+    )
+    ex = clamped_first_mode(0.95)
+    first = run.timeseries[0]
+    assert first["mid_height"] == pytest.approx(ex.mid_height, rel=5e-4)
+    assert -first["force_x"] == pytest.approx(ex.force, rel=5e-4)
+    assert abs(first["force_y"]) < 1e-8 and first["lowest_eigenvalue"] > 0
+
+
+def test_patch_snap_threshold_converges_to_shallow_arch_theory():
+    ratios = []
+    for lf in (0.99, 0.996, 0.999):
+        run, theory, rate = patch_run(lf)
+        assert len(run.events) >= 1
+        ev = run.events[0]
+        assert ev["mode"] == "antisymmetric" and ev["direction"] == "up-to-down"
+        assert ev["lowest_eigenvalue_before"] < 1e-5 and ev["energy_released"] > 0
+        ratios.append(rate * ev["t"] / theory)
+    err = np.abs(np.array(ratios) - 1)
+    assert err[-1] < 2e-3 and np.all(np.diff(err) < 0), ratios  # -> 1 as compression -> 0
+
+
+def test_mirrored_patch_gives_mirrored_snap():
+    a, _, _ = patch_run(0.99, n=61, center=0.38, t_end=8.0)
+    b, _, _ = patch_run(0.99, n=61, center=0.62, t_end=8.0)
+    assert len(a.events) == len(b.events) >= 1
+    assert a.events[0]["t"] == pytest.approx(b.events[0]["t"], abs=1e-6)
+    assert a.events[0]["mid_height_after"] == pytest.approx(
+        b.events[0]["mid_height_after"], rel=1e-6
+    )
+    ta = {round(r["t"], 9): r for r in a.timeseries}
+    tb = {round(r["t"], 9): r for r in b.timeseries}
+    common = [t for t in ta if t in tb][5:40]
+    for t in common:
+        assert ta[t]["antisym_amplitude"] == pytest.approx(-tb[t]["antisym_amplitude"], abs=1e-9)
+        assert ta[t]["force_y"] == pytest.approx(-tb[t]["force_y"], abs=1e-7)
+
+
+def test_uniform_kappa0_never_snaps():
+    prog = Patch(0.5, 4.0, 60.0, rate=10.0)  # covers the whole beam, ramps to 60 / L
+    run = simulate_clamped(
+        clamped_problem(61, 0.95), drive="prescribed", program=prog, t_end=8.0, dt=0.1
+    )
+    assert run.events == [] and run.summary["regime"] == "static"
+    h = [r["mid_height"] for r in run.timeseries]
+    assert np.ptp(h) < 1e-9  # nothing moves at all
+
+
+def test_snap_time_located_and_never_missed_at_coarse_dt():
+    times = []
+    for dt in (0.05, 0.025, 1.0):  # dt = 1 steps far over the threshold
+        run, _, _ = patch_run(0.996, n=61, dt=dt)
+        assert len(run.events) == 1
+        times.append(run.events[0]["t"])
+    assert abs(times[0] - times[1]) < 1e-3
+    assert abs(times[2] - times[1]) < 1e-3
+
+
+LIGHT_CASES = {  # l_f/L = 0.95, theta_I = pi/4, N = 41, exponential, dt = 0.01 (configs/)
+    5.0: ("static", None),
+    10.0: ("periodic", 3.0278),
+    -6.0: ("single-snap", None),
+    -10.0: ("periodic", None),
+}
+
+
+@pytest.mark.parametrize("lam", LIGHT_CASES)
+def test_light_regimes_at_paper_compression(lam):
+    regime, period = LIGHT_CASES[lam]
+    run = simulate_clamped(
+        clamped_problem(41, 0.95),
+        drive="light",
+        light=Light(theta_I=np.pi / 4, intensity=lam, faces="top"),
+        t_end=12.0,
+        dt=0.01,
+    )
+    s = run.summary
+    assert s["regime"] == regime, s
+    if period is not None:
+        # dt-convergence (exponential, first order): 3.0352 / 3.0278 / 3.0242 at dt = 0.02 /
+        # 0.01 / 0.005, extrapolated 3.0205 (rk23: 3.0205); N = 61, 81 move it by +0.007,
+        # +0.010.  Tolerance 0.01 covers the regression at these settings.
+        assert s["period"] == pytest.approx(period, abs=0.01)
+        assert s["period_std"] < 0.01 * s["period"] and s["cycles"] >= 2
+    if regime == "periodic":
+        dirs = [e["direction"] for e in run.events]
+        assert all(a != b for a, b in zip(dirs, dirs[1:], strict=False))
