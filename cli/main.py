@@ -68,7 +68,11 @@ def run(config: Path, overrides: tuple[str, ...], outdir: Path | None) -> None:
         _fail_config(err)
     out = outdir or Path("outputs") / config.stem
     t0 = time.perf_counter()
-    result = run_config(cfg)
+    try:
+        result = run_config(cfg)
+    except Exception as exc:  # a failed run writes nothing and says why, without a traceback
+        click.echo(f"error: run failed: {type(exc).__name__}: {exc}", err=True)
+        sys.exit(1)
     wall = time.perf_counter() - t0
     summary = pd.DataFrame([{**_flat_params(cfg), **result["summary"]}])
     meta = {
@@ -78,11 +82,19 @@ def run(config: Path, overrides: tuple[str, ...], outdir: Path | None) -> None:
         "scipy": scipy.__version__,
         "wall_time_s": wall,
         "status": result["summary"]["status"],
+        "solver": {
+            k: result["summary"][k]
+            for k in ("solves", "newton_iterations")
+            if k in result["summary"]
+        },
+        "git_commit": _git_commit(),
     }
     _write_atomically(
         out,
         {
             "summary.csv": summary.to_csv(index=False),
+            "timeseries.csv": result["timeseries"].to_csv(index=False),
+            "events.csv": result["events"].to_csv(index=False),
             "shapes.csv": result["shapes"].to_csv(index=False),
             "config.yaml": yaml.safe_dump(cfg, sort_keys=True),
             "meta.json": json.dumps(meta, indent=2) + "\n",
@@ -90,6 +102,22 @@ def run(config: Path, overrides: tuple[str, ...], outdir: Path | None) -> None:
     )
     click.echo(str(out))
     sys.exit(0 if result["ok"] else 1)
+
+
+def _git_commit() -> str | None:
+    import subprocess
+
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            cwd=Path(__file__).resolve().parent,
+            timeout=5,
+        )
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
 
 
 def _flat_params(cfg: dict) -> dict:

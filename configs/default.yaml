@@ -1,10 +1,20 @@
-# Default run (`make run`): the buckled doubly clamped beam of the paper's experiments
-# (l_f / L = 0.95), static equilibrium, compared with the exact elastica in summary.csv.
+# Default run (`make run`): the paper's flapping beam.  A doubly clamped strip compressed to
+# l_f / L = 0.95, lit from theta_I = pi/4 with Lambda = 10 / L on its top face: it snaps back
+# and forth periodically (period ~3.05 tau at N = 101; see README).
 scene: clamped
 rod:
   nodes: 101
-  length: 1.0
-  stiffness: 1.0
   clamp: second-order
 clamped:
   end_distance: 0.95
+drive: light
+light:
+  theta_I: pi/4
+  intensity: 10
+  faces: top
+time:
+  t_end: 20
+  dt: 0.01
+  integrator: exponential
+output:
+  shape_every: 0.5

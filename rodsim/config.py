@@ -12,10 +12,12 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 __all__ = ["ConfigError", "DEFAULTS", "load_config", "validate", "apply_overrides"]
@@ -32,7 +34,35 @@ class ConfigError(ValueError):
 DEFAULTS: dict[str, Any] = {
     "scene": "clamped",
     "rod": {"nodes": 101, "length": 1.0, "stiffness": 1.0, "clamp": "second-order"},
-    "clamped": {"end_distance": 0.95, "continuation_steps": 8, "direction": "up"},
+    "clamped": {
+        "end_distance": 0.95,
+        "continuation_steps": 8,
+        "direction": "up",
+        "snap_xtol": 1e-7,
+    },
+    "drive": "light",
+    "light": {
+        "theta_I": 0.0,
+        "intensity": 0.0,
+        "faces": "top",
+        "shadowing": "local",
+        "profile": "uniform",
+        "center": 0.5,
+        "width": 0.2,
+        "t_on": 0.0,
+        "t_off": float("inf"),
+    },
+    "prescribed": {
+        "program": "patch",
+        "center": 0.5,
+        "width": 0.3,
+        "amplitude": 1.0,
+        "rate": 0.0,
+        "shape": "tophat",
+        "file": "",
+    },
+    "time": {"t_end": 0.0, "dt": 0.01, "integrator": "exponential", "rtol": 1e-5, "atol": 1e-7},
+    "output": {"shape_every": 0.0},
 }
 
 
@@ -44,10 +74,35 @@ class Rule:
     lo_open: bool = False
     hi_open: bool = False
     choices: tuple = ()
+    allow_inf: bool = False
 
 
 RULES: dict[str, Rule] = {
     "scene": Rule("choice", choices=("clamped",)),
+    "drive": Rule("choice", choices=("light", "prescribed")),
+    "light.theta_I": Rule("float", lo=-np.pi / 2, hi=np.pi / 2),
+    "light.intensity": Rule("float"),
+    "light.faces": Rule("choice", choices=("top", "bottom", "both", "outer")),
+    "light.shadowing": Rule("choice", choices=("local", "raycast")),
+    "light.profile": Rule("choice", choices=("uniform", "gaussian")),
+    "light.center": Rule("float"),
+    "light.width": Rule("float", lo=0.0, lo_open=True),
+    "light.t_on": Rule("float", lo=0.0),
+    "light.t_off": Rule("float", lo=0.0, lo_open=True, allow_inf=True),
+    "prescribed.program": Rule("choice", choices=("patch", "table")),
+    "prescribed.center": Rule("float"),
+    "prescribed.width": Rule("float", lo=0.0, lo_open=True),
+    "prescribed.amplitude": Rule("float"),
+    "prescribed.rate": Rule("float", lo=0.0),
+    "prescribed.shape": Rule("choice", choices=("tophat", "cosine", "gaussian")),
+    "prescribed.file": Rule("str"),
+    "time.t_end": Rule("float", lo=0.0),
+    "time.dt": Rule("float", lo=0.0, lo_open=True),
+    "time.integrator": Rule("choice", choices=("euler", "exponential", "rk23")),
+    "time.rtol": Rule("float", lo=0.0, lo_open=True),
+    "time.atol": Rule("float", lo=0.0, lo_open=True),
+    "output.shape_every": Rule("float", lo=0.0),
+    "clamped.snap_xtol": Rule("float", lo=0.0, lo_open=True),
     "rod.nodes": Rule("int", lo=11, hi=100001),
     "rod.length": Rule("float", lo=0.0, lo_open=True),
     "rod.stiffness": Rule("float", lo=0.0, lo_open=True),
@@ -56,6 +111,25 @@ RULES: dict[str, Rule] = {
     "clamped.continuation_steps": Rule("int", lo=1, hi=10000),
     "clamped.direction": Rule("choice", choices=("up", "down")),
 }
+
+
+_PI = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)?)\s*\*?\s*pi\s*(?:/\s*(\d+\.?\d*))?\s*$")
+
+
+def _parse_number(text: str) -> float | None:
+    """A number, as PyYAML may leave it in a string (``1e-3``), or a multiple of pi
+    (``pi/4``, ``-0.5*pi``, ``2pi``); ``inf`` is accepted where the rule allows it."""
+    t = text.strip()
+    try:
+        return float(t)
+    except ValueError:
+        pass
+    m = _PI.match(t.lower())
+    if not m:
+        return None
+    coef = m.group(1)
+    c = 1.0 if coef in ("", "+") else -1.0 if coef == "-" else float(coef)
+    return c * math.pi / (float(m.group(2)) if m.group(2) else 1.0)
 
 
 def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
@@ -85,9 +159,8 @@ def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
             bad("is a boolean, expected a number")
             return None
         if isinstance(value, str):
-            try:
-                value_num = float(value.strip())
-            except ValueError:
+            value_num = _parse_number(value)
+            if value_num is None:
                 bad("is not a number")
                 return None
         elif isinstance(value, (int, float)):
@@ -95,7 +168,7 @@ def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
         else:
             bad("is not a number")
             return None
-        if not math.isfinite(value_num):
+        if math.isnan(value_num) or (math.isinf(value_num) and not rule.allow_inf):
             bad("must be a finite number")
             return None
         if rule.kind == "int":
@@ -113,6 +186,11 @@ def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
     if rule.kind == "choice":
         if not isinstance(value, str) or value not in rule.choices:
             bad(f"must be one of {', '.join(rule.choices)}")
+            return None
+        return value
+    if rule.kind == "str":
+        if not isinstance(value, str):
+            bad("must be a string")
             return None
         return value
     if rule.kind == "bool":
@@ -156,6 +234,24 @@ def validate(raw: Any, source: str = "config") -> dict[str, Any]:
             problems.append(
                 f"clamped.end_distance: {lf!r} must be < rod.length ({length!r}) to buckle"
             )
+    if not bad_keys & {"light.t_on", "light.t_off"}:
+        lt = resolved["light"]
+        if not lt["t_off"] > lt["t_on"]:
+            problems.append(f"light.t_off: {lt['t_off']!r} must be > light.t_on ({lt['t_on']!r})")
+    pr = resolved["prescribed"]
+    if (
+        resolved["drive"] == "prescribed"
+        and pr["program"] == "table"
+        and "prescribed.file" not in bad_keys
+    ):
+        from rodsim.prescribed import Table, TableError
+
+        try:
+            Table(pr["file"]) if pr["file"] else None
+        except TableError as exc:
+            problems.append(f"prescribed.file: {exc}")
+        if not pr["file"]:
+            problems.append("prescribed.file: a table program needs a CSV file (t, s, kappa0)")
     if problems:
         raise ConfigError(problems)
     return resolved
@@ -200,4 +296,11 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> dict[st
         raw = {}
     if not isinstance(raw, dict):
         raise ConfigError([f"{p}: the top level must be a mapping of keys"])
-    return validate(apply_overrides(raw, overrides or []), source=str(p))
+    raw = apply_overrides(raw, overrides or [])
+    # a table file is relative to the config file's folder
+    pres = raw.get("prescribed")
+    if isinstance(pres, dict) and isinstance(pres.get("file"), str) and pres["file"]:
+        f = Path(pres["file"])
+        if not f.is_absolute():
+            pres["file"] = str((p.parent / f).resolve())
+    return validate(raw, source=str(p))

@@ -12,7 +12,9 @@ import pandas as pd
 
 from rodsim import rod as rodmod
 from rodsim.elastica import clamped_first_mode
-from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height
+from rodsim.light import Light
+from rodsim.prescribed import Patch, Table
+from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height, simulate_clamped
 
 __all__ = ["run"]
 
@@ -56,8 +58,103 @@ def _run_clamped_static(cfg: dict[str, Any]) -> dict[str, Any]:
     return {"summary": summary, "shapes": shapes, "ok": res.success}
 
 
+TIMESERIES_COLUMNS = {
+    "clamped": [
+        "t",
+        "mid_height",
+        "force_x",
+        "force_y",
+        "lowest_eigenvalue",
+        "energy",
+        "antisym_amplitude",
+        "mean_kappa0",
+    ],
+}
+EVENT_COLUMNS = [
+    "t",
+    "mid_height_before",
+    "mid_height_after",
+    "direction",
+    "energy_released",
+    "lowest_eigenvalue_before",
+    "mode",
+]
+SHAPE_COLUMNS = ["t", "node", "s", "x", "y", "theta", "kappa0"]
+
+
+def make_light(cfg: dict[str, Any]) -> Light:
+    lt = cfg["light"]
+    return Light(
+        theta_I=lt["theta_I"],
+        intensity=lt["intensity"],
+        faces=lt["faces"],
+        shadowing=lt["shadowing"],
+        profile=lt["profile"],
+        center=lt["center"],
+        width=lt["width"],
+        t_on=lt["t_on"],
+        t_off=lt["t_off"],
+    )
+
+
+def make_program(cfg: dict[str, Any]):
+    pr = cfg["prescribed"]
+    if pr["program"] == "table":
+        return Table(pr["file"])
+    return Patch(
+        center=pr["center"],
+        width=pr["width"],
+        amplitude=pr["amplitude"],
+        rate=pr["rate"] or None,
+        shape=pr["shape"],
+    )
+
+
+def _run_clamped_dynamic(cfg: dict[str, Any]) -> dict[str, Any]:
+    r, c, tm = cfg["rod"], cfg["clamped"], cfg["time"]
+    prob = clamped_problem(r["nodes"], c["end_distance"], r["length"], r["stiffness"], r["clamp"])
+    drive = cfg["drive"]
+    run_ = simulate_clamped(
+        prob,
+        drive=drive,
+        light=make_light(cfg) if drive == "light" else None,
+        program=make_program(cfg) if drive == "prescribed" else None,
+        t_end=tm["t_end"],
+        dt=tm["dt"],
+        integrator=tm["integrator"],
+        rtol=tm["rtol"],
+        atol=tm["atol"],
+        direction=+1 if c["direction"] == "up" else -1,
+        continuation_steps=c["continuation_steps"],
+        shape_every=cfg["output"]["shape_every"],
+        snap_xtol=c["snap_xtol"],
+    )
+    summary = dict(run_.summary)
+    ok = summary.get("status") == "ok"
+    summary["status"] = "ok" if ok else summary.get("status", "failed")
+    return {
+        "summary": summary,
+        "timeseries": pd.DataFrame(run_.timeseries, columns=TIMESERIES_COLUMNS["clamped"]),
+        "events": pd.DataFrame(run_.events, columns=EVENT_COLUMNS),
+        "shapes": pd.DataFrame(run_.shapes, columns=SHAPE_COLUMNS),
+        "ok": ok,
+    }
+
+
 def run(cfg: dict[str, Any]) -> dict[str, Any]:
-    """Run a validated config; returns ``{"summary": dict, "shapes": DataFrame, "ok": bool}``."""
+    """Run a validated config.
+
+    Returns
+    -------
+    dict
+        ``summary`` (dict), ``timeseries``, ``events``, ``shapes`` (DataFrames with stable
+        columns) and ``ok`` (bool).
+    """
     if cfg["scene"] == "clamped":
-        return _run_clamped_static(cfg)
+        if cfg["time"]["t_end"] > 0:
+            return _run_clamped_dynamic(cfg)
+        out = _run_clamped_static(cfg)
+        out["timeseries"] = pd.DataFrame(columns=TIMESERIES_COLUMNS["clamped"])
+        out["events"] = pd.DataFrame(columns=EVENT_COLUMNS)
+        return out
     raise ValueError(f"scene {cfg['scene']!r} is not implemented")

@@ -10,10 +10,20 @@ from click.testing import CliRunner
 from rodsim.cli.main import main
 from rodsim.elastica import clamped_first_mode
 
+EXPECTED_FILES = {
+    "summary.csv",
+    "timeseries.csv",
+    "events.csv",
+    "shapes.csv",
+    "config.yaml",
+    "meta.json",
+}
 
-def test_run_default_config_writes_tables(tmp_path):
+
+def test_run_static_config_matches_elastica(tmp_path):
     out = tmp_path / "run"
-    res = CliRunner().invoke(main, ["run", "configs/default.yaml", "rod.nodes=61", "-o", str(out)])
+    args = ["run", "configs/beam_static_elastica.yaml", "rod.nodes=61", "-o", str(out)]
+    res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
     summary = pd.read_csv(out / "summary.csv")
     assert summary.loc[0, "status"] == "ok" and bool(summary.loc[0, "stable"])
@@ -22,12 +32,21 @@ def test_run_default_config_writes_tables(tmp_path):
     shapes = pd.read_csv(out / "shapes.csv")
     assert list(shapes.columns) == ["t", "node", "s", "x", "y", "theta", "kappa0"]
     assert len(shapes) == 61 and shapes["theta"].iloc[0] == 0.0
-    assert {p.name for p in out.iterdir()} == {
-        "summary.csv",
-        "shapes.csv",
-        "config.yaml",
-        "meta.json",
-    }
+    assert {p.name for p in out.iterdir()} == EXPECTED_FILES
+    assert list(pd.read_csv(out / "events.csv").columns)[0] == "t"  # header even when empty
+
+
+def test_run_default_flapping_beam(tmp_path):
+    out = tmp_path / "run"
+    args = ["run", "configs/default.yaml", "rod.nodes=41", "time.t_end=6", "-o", str(out)]
+    res = CliRunner().invoke(main, args)
+    assert res.exit_code == 0, res.output
+    events = pd.read_csv(out / "events.csv")
+    assert len(events) >= 3 and set(events["direction"]) == {"up-to-down", "down-to-up"}
+    ts = pd.read_csv(out / "timeseries.csv")
+    assert ts["t"].iloc[-1] == pytest.approx(6.0) and ts["mid_height"].notna().all()
+    summary = pd.read_csv(out / "summary.csv")
+    assert summary.loc[0, "regime"] == "periodic"
 
 
 BAD = {
@@ -40,6 +59,16 @@ BAD = {
     "bad-choice": ("rod:\n  clamp: third\n", "rod.clamp", "one of"),
     "not-mapping": ("- 1\n- 2\n", "top level", "mapping"),
     "bad-yaml": ("rod: [unclosed\n", "not valid YAML", "YAML"),
+    "dt-zero": ("time:\n  dt: 0\n", "time.dt", "> 0"),
+    "bad-integrator": ("time:\n  integrator: rk4\n", "time.integrator", "one of"),
+    "theta-out-of-range": ("light:\n  theta_I: 2.0\n", "light.theta_I", "<="),
+    "t-off-before-on": ("light:\n  t_on: 3\n  t_off: 1\n", "light.t_off", "> light.t_on"),
+    "table-missing": (
+        "drive: prescribed\nprescribed:\n  program: table\n  file: no.csv\n",
+        "prescribed.file",
+        "not found",
+    ),
+    "unknown-section": ("lite:\n  intensity: 3\n", "lite.intensity", "did you mean"),
 }
 
 

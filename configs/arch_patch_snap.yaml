@@ -1,0 +1,18 @@
+# Shallow arch (l_f/L = 0.996) with a central natural-curvature patch ramped slowly: snaps
+# through the antisymmetric mode near the shallow-arch threshold (tests/test_clamped.py).
+scene: clamped
+rod:
+  nodes: 101
+clamped:
+  end_distance: 0.996
+drive: prescribed
+prescribed:
+  program: patch
+  center: 0.5
+  width: 0.3
+  amplitude: 1.6
+  rate: 0.5
+  shape: tophat
+time:
+  t_end: 10
+  dt: 0.05
