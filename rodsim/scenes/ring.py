@@ -28,3 +28,305 @@ def circle_angles(rod: Rod) -> np.ndarray:
     radius = rod.length / (2 * np.pi)
     i = np.arange(1, rod.n_free + 1)
     return i * rod.h / radius
+
+
+# ---------------------------------------------------------------------------- rolling
+"""Rolling on flat ground (supplement A.1, with a continuous contact point).
+
+Pose.  The shape comes from the equilibrium in the material frame (segment 1 at angle 0).  It
+rests on the ground at the point ``p(s_c)`` of the curve that lies directly below the centre of
+mass ``c`` (uniform line density) at a *local minimum* of the distance ``|p(s) - c|``: the
+stationarity ``p'(s_c) . (p(s_c) - c) = 0`` says the ground (tangent at ``s_c``) is normal to
+``c - p``, and the minimum makes that rest point stable (gravity only selects the orientation).
+The lab pose rotates ``c - p(s_c)`` to vertical and puts ``p(s_c)`` at ``(X, 0)``.
+
+``contact="continuous"`` (default) finds ``s_c`` between nodes, by Newton's method on the
+stationarity condition for a periodic cubic spline through the nodes, started from the previous
+contact.  ``contact="node-shift"`` is the supplement's scheme: the contact is the node nearest to
+the centre of mass, so it moves in steps of ``h``.
+
+Rolling without slip: the distance travelled is the arc length rolled over,
+``X(t) = s_c(t) - s_c(0)`` (unwrapped).  The ring is traversed counter-clockwise, so an
+increasing ``s_c`` rolls it toward ``+e1``.
+"""
+
+from dataclasses import dataclass, field  # noqa: E402
+
+from scipy.interpolate import CubicSpline  # noqa: E402
+
+from rodsim import rod as rodmod  # noqa: E402
+from rodsim.dynamics import QuasiStatic, light_target  # noqa: E402
+from rodsim.equilibrium import solve_equilibrium  # noqa: E402
+from rodsim.integrators import integrate  # noqa: E402
+
+
+def centre_of_mass(x: np.ndarray) -> np.ndarray:
+    """Centre of mass of a closed polygon of equal segments (nodes ``x``, last = first)."""
+    return 0.5 * (x[:-1] + x[1:]).mean(axis=0)
+
+
+def find_contact(rod: Rod, theta: np.ndarray, s_guess: float, method: str = "continuous"):
+    """Contact arc length ``s_c`` in ``[0, L)`` and the material-frame contact point and COM.
+
+    Returns ``(s_c, p, c, ok)``; ``ok`` is False when no local minimum of ``|p(s) - c|`` was
+    found near the guess (the ring would tumble).
+    """
+    L = rod.length
+    x = rodmod.positions(rod, theta)
+    x[-1] = x[0]
+    c = centre_of_mass(x)
+    s_nodes = np.arange(rod.n_nodes) * rod.h
+    r2_nodes = np.sum((x[:-1] - c) ** 2, axis=1)
+    if method == "node-shift":
+        n = rod.n_nodes - 1
+        i0 = int(round(s_guess / rod.h)) % n
+        # walk downhill from the previous contact node (local minimum of the node distance)
+        i = i0
+        for _ in range(n):
+            nxt = min(((i - 1) % n, (i + 1) % n), key=lambda j: r2_nodes[j])
+            if r2_nodes[nxt] < r2_nodes[i]:
+                i = nxt
+            else:
+                break
+        return s_nodes[i], x[i], c, True
+    spl = CubicSpline(s_nodes, x, bc_type="periodic")
+    d1, d2 = spl.derivative(1), spl.derivative(2)
+
+    def newton(s):
+        for _ in range(40):
+            p, dp, ddp = spl(s), d1(s), d2(s)
+            g = dp @ (p - c)
+            if abs(g) <= 1e-14 * L * L:
+                return s, True  # stationary (a circle is neutral everywhere: keep the guess)
+            gp = ddp @ (p - c) + dp @ dp
+            if gp <= 1e-12:
+                return s, False  # not a minimum of the distance here
+            step = float(np.clip(g / gp, -2 * rod.h, 2 * rod.h))
+            s = (s - step) % L
+            if abs(step) < 1e-13 * L:
+                return s, True
+        return s, False
+
+    s, ok = newton(s_guess % L)
+    if not ok:
+        # restart from the local minimum of the node distance nearest to the guess
+        n = rod.n_nodes - 1
+        minima = [
+            i
+            for i in range(n)
+            if r2_nodes[i] <= r2_nodes[i - 1] and r2_nodes[i] <= r2_nodes[(i + 1) % n]
+        ]
+        if minima:
+            dist = [abs(((s_nodes[i] - s_guess + L / 2) % L) - L / 2) for i in minima]
+            s, ok = newton(s_nodes[minima[int(np.argmin(dist))]])
+    return s, spl(s), c, ok
+
+
+def _roundness(rod: Rod, theta: np.ndarray) -> float:
+    """Relative spread of the node distances to the centre of mass (0 for a circle)."""
+    x = rodmod.positions(rod, theta)
+    r = np.linalg.norm(x[:-1] - centre_of_mass(x), axis=1)
+    return float((r.max() - r.min()) / r.mean())
+
+
+def lab_pose(rod: Rod, theta: np.ndarray, s_c: float, p: np.ndarray, c: np.ndarray, X: float):
+    """Lab-frame node positions and tangents, resting on ``(X, 0)`` below the COM."""
+    d = c - p
+    alpha = 0.5 * np.pi - np.arctan2(d[1], d[0])
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    rot = np.array([[ca, -sa], [sa, ca]])
+    x = rodmod.positions(rod, theta)
+    lab = (x - p) @ rot.T + np.array([X, 0.0])
+    return lab, rodmod.node_tangents(rod, theta) + alpha, alpha
+
+
+@dataclass
+class RingRun:
+    timeseries: list = field(default_factory=list)
+    shapes: list = field(default_factory=list)
+    summary: dict = field(default_factory=dict)
+
+
+def simulate_ring(
+    n_nodes: int,
+    light,
+    *,
+    t_end: float,
+    dt: float,
+    integrator: str = "exponential",
+    contact: str = "continuous",
+    program=None,
+    length: float = 1.0,
+    stiffness: float = 1.0,
+    window: float = 5.0,
+    steady_rtol: float = 1e-2,
+    shape_every: float = 0.0,
+    rtol: float = 1e-5,
+    atol: float = 1e-7,
+) -> RingRun:
+    """Simulate the ring rolling under ``light`` (or a prescribed ``program(s, t)``).
+
+    Steady state: the mean velocity over the last ``window`` tau and over the window before it
+    differ by at most ``steady_rtol`` times the velocity (absolute floor ``1e-9 L/tau``); the
+    steady velocity is the last window's mean and its error estimate the difference.
+    """
+    if contact not in ("continuous", "node-shift"):
+        raise ValueError(f"contact must be 'continuous' or 'node-shift', got {contact!r}")
+    prob = ring_problem(n_nodes, length, stiffness)
+    rod = prob.rod
+    k0 = np.zeros(rod.n_joints)
+    if program is not None:
+        from rodsim.prescribed import discretize
+
+        k0 = discretize(program, rod, 0.0)
+    eq = solve_equilibrium(prob, k0, circle_angles(rod))
+    out = RingRun()
+    if not eq.success:
+        out.summary = {"status": "failed", "reason": eq.message, "steady": False}
+        return out
+    state = {"s_c": 0.0, "s0": None, "X": 0.0, "tumbled": False}
+    s_c, p, c, _ = find_contact(rod, eq.theta, 0.0, contact)
+    state["s_c"], state["s0"] = s_c, s_c
+
+    def frame(theta):
+        s, pp, cc, ok = find_contact(rod, theta, state["s_c"], contact)
+        lab, tang, _ = lab_pose(rod, theta, s, pp, cc, state["X"])
+        return lab, tang
+
+    target = light_target(rod, light, frame=frame) if light is not None else None
+    model = QuasiStatic(
+        prob,
+        target or (lambda t, k, e: k),
+        eq.theta,
+        eq.multipliers,
+        k0,
+        solver_options={"mode": "newton"},
+    )
+    next_shape = [0.0]
+
+    def on_step(t, k, e):
+        s, pp, cc, ok = find_contact(rod, e.theta, state["s_c"], contact)
+        if not ok and _roundness(rod, e.theta) > 1e-3:
+            # a nearly circular ring is nearly neutral: the contact is then ill-defined at the
+            # level of the spline's O(h^2) artefacts, which is harmless; a lost minimum on a
+            # clearly deformed ring means it tumbles
+            state["tumbled"] = True
+        ds = ((s - state["s_c"] + 0.5 * rod.length) % rod.length) - 0.5 * rod.length
+        state["X"] += ds
+        state["s_c"] = s
+        lab, tang, alpha = lab_pose(rod, e.theta, s, pp, cc, state["X"])
+        com = centre_of_mass(lab)
+        out.timeseries.append(
+            {
+                "t": t,
+                "contact_s": s,
+                "distance": state["X"],
+                "com_x": com[0],
+                "com_y": com[1],
+                "energy": e.energy,
+                "mean_kappa0": float(np.mean(k)),
+            }
+        )
+        if t >= next_shape[0] - 1e-12:
+            kn = np.interp(np.arange(rod.n_nodes) * rod.h, np.r_[0.0, rod.joint_s], np.r_[k[-1], k])
+            for i in range(rod.n_nodes):
+                out.shapes.append(
+                    {
+                        "t": t,
+                        "node": i,
+                        "s": i * rod.h,
+                        "x": lab[i, 0],
+                        "y": lab[i, 1],
+                        "theta": tang[i],
+                        "kappa0": kn[i],
+                    }
+                )
+            next_shape[0] += shape_every if shape_every > 0 else np.inf
+
+    if program is not None:
+        from rodsim.prescribed import discretize
+
+        t = 0.0
+        on_step(t, k0, eq)
+        nsteps = int(np.ceil(t_end / dt))
+        res_status, msg = "completed", ""
+        for j in range(1, nsteps + 1):
+            t = min(t_end, j * dt)
+            k = discretize(program, rod, t)
+            e = model.equilibrium(k)
+            if not e.success:
+                res_status, msg = "equilibrium-failed", f"t={t:.6g}: {e.message}"
+                break
+            model.accept(k, e)
+            on_step(t, k, e)
+    else:
+        res = integrate(
+            model,
+            k0,
+            0.0,
+            t_end,
+            method=integrator,
+            dt=dt,
+            rtol=rtol,
+            atol=atol,
+            breakpoints=light.breakpoints(),
+            on_step=on_step,
+            eq0=eq,
+        )
+        res_status, msg = res.status, res.message
+    out.summary = _steady_summary(
+        out.timeseries, window, steady_rtol, res_status, msg, state["tumbled"]
+    )
+    out.summary.update(
+        {"solves": model.stats.solves, "newton_iterations": model.stats.newton_iterations}
+    )
+    return out
+
+
+def _steady_summary(ts, window, rtol, status, msg, tumbled) -> dict:
+    t = np.array([r["t"] for r in ts])
+    X = np.array([r["distance"] for r in ts])
+    base = {
+        "status": "ok" if status == "completed" else status,
+        "reason": msg,
+        "steady": False,
+        "steady_velocity": float("nan"),
+        "velocity_error": float("nan"),
+        "time_to_steady": float("nan"),
+        "direction": 0,
+    }
+    if status != "completed":
+        return base
+    if tumbled:
+        return {**base, "reason": "lost the resting contact (the ring tumbles)"}
+    if t[-1] < 2 * window:
+        return {**base, "reason": f"t_end < 2 windows ({2 * window:g} tau)"}
+
+    def mean_v(a, b):
+        return (np.interp(b, t, X) - np.interp(a, t, X)) / (b - a)
+
+    v1 = mean_v(t[-1] - window, t[-1])
+    v0 = mean_v(t[-1] - 2 * window, t[-1] - window)
+    err = abs(v1 - v0)
+    steady = err <= max(rtol * abs(v1), 1e-9)
+    out = {
+        **base,
+        "steady_velocity": float(v1) if steady else float("nan"),
+        "velocity_error": float(err),
+        "steady": bool(steady),
+        "direction": int(np.sign(v1)) if steady and abs(v1) > 1e-9 else 0,
+    }
+    if not steady:
+        out["reason"] = f"velocity still changing: |dv| = {err:.3g} over {window:g} tau"
+        return out
+    # time to steady: first time after which the 1-tau running velocity stays within 1%
+    w = min(1.0, window)
+    tt = t[t >= t[0] + w]
+    vr = np.array([mean_v(s - w, s) for s in tt])
+    bad = np.nonzero(np.abs(vr - v1) > max(0.01 * abs(v1), 1e-9))[0]
+    out["time_to_steady"] = (
+        float(tt[bad[-1] + 1])
+        if len(bad) and bad[-1] + 1 < len(tt)
+        else (float(tt[0]) if not len(bad) else float("nan"))
+    )
+    return out
