@@ -22,6 +22,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_resolve.py
+	$(BIN)/python benchmarks/bench_step.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check rodsim cli tests benchmarks

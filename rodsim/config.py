@@ -40,6 +40,7 @@ DEFAULTS: dict[str, Any] = {
         "direction": "up",
         "snap_xtol": 1e-7,
     },
+    "ring": {"contact": "continuous", "window": 5.0, "steady_rtol": 1e-2},
     "drive": "light",
     "light": {
         "theta_I": 0.0,
@@ -60,6 +61,9 @@ DEFAULTS: dict[str, Any] = {
         "rate": 0.0,
         "shape": "tophat",
         "file": "",
+        "speed": 0.1,
+        "mode": 2,
+        "base": 0.0,
     },
     "time": {"t_end": 0.0, "dt": 0.01, "integrator": "exponential", "rtol": 1e-5, "atol": 1e-7},
     "output": {"shape_every": 0.0},
@@ -78,7 +82,10 @@ class Rule:
 
 
 RULES: dict[str, Rule] = {
-    "scene": Rule("choice", choices=("clamped",)),
+    "scene": Rule("choice", choices=("clamped", "ring")),
+    "ring.contact": Rule("choice", choices=("continuous", "node-shift")),
+    "ring.window": Rule("float", lo=0.0, lo_open=True),
+    "ring.steady_rtol": Rule("float", lo=0.0, lo_open=True),
     "drive": Rule("choice", choices=("light", "prescribed")),
     "light.theta_I": Rule("float", lo=-np.pi / 2, hi=np.pi / 2),
     "light.intensity": Rule("float"),
@@ -89,7 +96,10 @@ RULES: dict[str, Rule] = {
     "light.width": Rule("float", lo=0.0, lo_open=True),
     "light.t_on": Rule("float", lo=0.0),
     "light.t_off": Rule("float", lo=0.0, lo_open=True, allow_inf=True),
-    "prescribed.program": Rule("choice", choices=("patch", "table")),
+    "prescribed.program": Rule("choice", choices=("patch", "table", "travelling")),
+    "prescribed.speed": Rule("float"),
+    "prescribed.mode": Rule("int", lo=0, hi=1000),
+    "prescribed.base": Rule("float"),
     "prescribed.center": Rule("float"),
     "prescribed.width": Rule("float", lo=0.0, lo_open=True),
     "prescribed.amplitude": Rule("float"),

@@ -13,7 +13,8 @@ import pandas as pd
 from rodsim import rod as rodmod
 from rodsim.elastica import clamped_first_mode
 from rodsim.light import Light
-from rodsim.prescribed import Patch, Table
+from rodsim.prescribed import Patch, Table, Travelling
+from rodsim.scenes.ring import simulate_ring
 from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height, simulate_clamped
 
 __all__ = ["run"]
@@ -59,6 +60,8 @@ def _run_clamped_static(cfg: dict[str, Any]) -> dict[str, Any]:
 
 
 TIMESERIES_COLUMNS = {
+    "ring": ["t", "contact_s", "distance", "velocity", "com_x", "com_y", "energy",
+             "mean_kappa0"],
     "clamped": [
         "t",
         "mid_height",
@@ -101,6 +104,9 @@ def make_program(cfg: dict[str, Any]):
     pr = cfg["prescribed"]
     if pr["program"] == "table":
         return Table(pr["file"])
+    if pr["program"] == "travelling":
+        return Travelling(speed=pr["speed"], amplitude=pr["amplitude"], mode=pr["mode"],
+                          base=pr["base"], length=cfg["rod"]["length"])
     return Patch(
         center=pr["center"],
         width=pr["width"],
@@ -141,6 +147,39 @@ def _run_clamped_dynamic(cfg: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _run_ring(cfg: dict[str, Any]) -> dict[str, Any]:
+    r, g, tm = cfg["rod"], cfg["ring"], cfg["time"]
+    drive = cfg["drive"]
+    run_ = simulate_ring(
+        r["nodes"],
+        make_light(cfg) if drive == "light" else None,
+        program=make_program(cfg) if drive == "prescribed" else None,
+        t_end=tm["t_end"],
+        dt=tm["dt"],
+        integrator=tm["integrator"],
+        contact=g["contact"],
+        length=r["length"],
+        stiffness=r["stiffness"],
+        window=g["window"],
+        steady_rtol=g["steady_rtol"],
+        shape_every=cfg["output"]["shape_every"],
+        rtol=tm["rtol"],
+        atol=tm["atol"],
+    )
+    ts = pd.DataFrame(run_.timeseries)
+    if len(ts) > 1:
+        ts["velocity"] = np.gradient(ts["distance"].to_numpy(), ts["t"].to_numpy())
+    summary = dict(run_.summary)
+    ok = summary.get("status") == "ok"
+    return {
+        "summary": summary,
+        "timeseries": ts.reindex(columns=TIMESERIES_COLUMNS["ring"]),
+        "events": pd.DataFrame(columns=EVENT_COLUMNS),
+        "shapes": pd.DataFrame(run_.shapes, columns=SHAPE_COLUMNS),
+        "ok": ok,
+    }
+
+
 def run(cfg: dict[str, Any]) -> dict[str, Any]:
     """Run a validated config.
 
@@ -157,4 +196,6 @@ def run(cfg: dict[str, Any]) -> dict[str, Any]:
         out["timeseries"] = pd.DataFrame(columns=TIMESERIES_COLUMNS["clamped"])
         out["events"] = pd.DataFrame(columns=EVENT_COLUMNS)
         return out
+    if cfg["scene"] == "ring":
+        return _run_ring(cfg)
     raise ValueError(f"scene {cfg['scene']!r} is not implemented")
