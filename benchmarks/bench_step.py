@@ -34,8 +34,14 @@ def main() -> None:
         k0 = np.zeros(prob.rod.n_joints)
         samples, its, eig_t = [], [], []
         for _ in range(3):
-            model = QuasiStatic(prob, light_target(prob.rod, light), base.theta,
-                                base.multipliers, k0, solver_options={"mode": "newton"})
+            model = QuasiStatic(
+                prob,
+                light_target(prob.rod, light),
+                base.theta,
+                base.multipliers,
+                k0,
+                solver_options={"mode": "newton"},
+            )
             t0 = time.perf_counter()
             res = integrate(model, k0, 0.0, 0.5, method="exponential", dt=0.01, eq0=base)
             samples.append((time.perf_counter() - t0) / res.steps)
@@ -49,8 +55,10 @@ def main() -> None:
         steps.append(np.median(samples))
         eigs.append(np.median(eig_t))
         print(f"{n:6d} {steps[-1] * 1e6:9.1f} {np.median(its):9.2f} {eigs[-1] * 1e6:8.1f}")
-    print(f"# fitted growth exponent: step {np.polyfit(np.log(SIZES), np.log(steps), 1)[0]:.2f}, "
-          f"eigenvalue {np.polyfit(np.log(SIZES), np.log(eigs), 1)[0]:.2f}")
+    print(
+        f"# fitted growth exponent: step {np.polyfit(np.log(SIZES), np.log(steps), 1)[0]:.2f}, "
+        f"eigenvalue {np.polyfit(np.log(SIZES), np.log(eigs), 1)[0]:.2f}"
+    )
 
 
 if __name__ == "__main__":

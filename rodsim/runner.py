@@ -14,8 +14,9 @@ from rodsim import rod as rodmod
 from rodsim.elastica import clamped_first_mode
 from rodsim.light import Light
 from rodsim.prescribed import Patch, Table, Travelling
-from rodsim.scenes.ring import simulate_ring
+from rodsim.records import SHAPE_COLUMNS
 from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height, simulate_clamped
+from rodsim.scenes.ring import simulate_ring
 
 __all__ = ["run"]
 
@@ -60,8 +61,7 @@ def _run_clamped_static(cfg: dict[str, Any]) -> dict[str, Any]:
 
 
 TIMESERIES_COLUMNS = {
-    "ring": ["t", "contact_s", "distance", "velocity", "com_x", "com_y", "energy",
-             "mean_kappa0"],
+    "ring": ["t", "contact_s", "distance", "velocity", "com_x", "com_y", "energy", "mean_kappa0"],
     "clamped": [
         "t",
         "mid_height",
@@ -82,7 +82,6 @@ EVENT_COLUMNS = [
     "lowest_eigenvalue_before",
     "mode",
 ]
-SHAPE_COLUMNS = ["t", "node", "s", "x", "y", "theta", "kappa0"]
 
 
 def make_light(cfg: dict[str, Any]) -> Light:
@@ -105,8 +104,13 @@ def make_program(cfg: dict[str, Any]):
     if pr["program"] == "table":
         return Table(pr["file"])
     if pr["program"] == "travelling":
-        return Travelling(speed=pr["speed"], amplitude=pr["amplitude"], mode=pr["mode"],
-                          base=pr["base"], length=cfg["rod"]["length"])
+        return Travelling(
+            speed=pr["speed"],
+            amplitude=pr["amplitude"],
+            mode=pr["mode"],
+            base=pr["base"],
+            length=cfg["rod"]["length"],
+        )
     return Patch(
         center=pr["center"],
         width=pr["width"],

@@ -104,14 +104,30 @@ def test_missing_file_subprocess(tmp_path):
 
 def test_run_ring_config(tmp_path):
     out = tmp_path / "ring"
-    args = ["run", "configs/ring_rolling.yaml", "rod.nodes=51", "time.t_end=12",
-            "time.integrator=exponential", "ring.window=3", "-o", str(out)]
+    args = [
+        "run",
+        "configs/ring_rolling.yaml",
+        "rod.nodes=51",
+        "time.t_end=12",
+        "time.integrator=exponential",
+        "ring.window=3",
+        "-o",
+        str(out),
+    ]
     res = CliRunner().invoke(main, args)
     assert res.exit_code == 0, res.output
     s = pd.read_csv(out / "summary.csv")
     assert bool(s.loc[0, "steady"]) and s.loc[0, "direction"] == 1
     assert 0.02 < s.loc[0, "steady_velocity"] < 0.04
     ts = pd.read_csv(out / "timeseries.csv")
-    assert list(ts.columns) == ["t", "contact_s", "distance", "velocity", "com_x", "com_y",
-                                "energy", "mean_kappa0"]
+    assert list(ts.columns) == [
+        "t",
+        "contact_s",
+        "distance",
+        "velocity",
+        "com_x",
+        "com_y",
+        "energy",
+        "mean_kappa0",
+    ]
     assert ts["distance"].is_monotonic_increasing

@@ -122,7 +122,9 @@ from dataclasses import dataclass, field  # noqa: E402
 from rodsim.dynamics import QuasiStatic, light_target  # noqa: E402
 from rodsim.integrators import INTEGRATORS, integrate  # noqa: E402
 from rodsim.prescribed import discretize  # noqa: E402
+from rodsim.records import shape_records  # noqa: E402
 from rodsim.rod import energy as rodmod_energy  # noqa: E402
+from rodsim.rod import node_tangents  # noqa: E402
 from rodsim.stability import lowest_modes  # noqa: E402
 
 
@@ -281,23 +283,12 @@ def simulate_clamped(
         )
 
     def shape(t, y, eq_):
-        x = positions(rod, eq_.theta)
-        tang = node_tangents_fn(rod, eq_.theta)
         k_nodes = np.interp(np.arange(rod.n_nodes) * rod.h, s_j, y)
-        for i in range(rod.n_nodes):
-            out.shapes.append(
-                {
-                    "t": t,
-                    "node": i,
-                    "s": i * rod.h,
-                    "x": x[i, 0],
-                    "y": x[i, 1],
-                    "theta": tang[i],
-                    "kappa0": k_nodes[i],
-                }
+        out.shapes.extend(
+            shape_records(
+                t, rod.h, positions(rod, eq_.theta), node_tangents(rod, eq_.theta), k_nodes
             )
-
-    from rodsim.rod import node_tangents as node_tangents_fn
+        )
 
     t, y = 0.0, np.array(k_init, dtype=float)
     md = modes(eq)

@@ -58,6 +58,7 @@ from rodsim import rod as rodmod  # noqa: E402
 from rodsim.dynamics import QuasiStatic, light_target  # noqa: E402
 from rodsim.equilibrium import solve_equilibrium  # noqa: E402
 from rodsim.integrators import integrate  # noqa: E402
+from rodsim.records import shape_records  # noqa: E402
 
 
 def centre_of_mass(x: np.ndarray) -> np.ndarray:
@@ -229,18 +230,7 @@ def simulate_ring(
         )
         if t >= next_shape[0] - 1e-12:
             kn = np.interp(np.arange(rod.n_nodes) * rod.h, np.r_[0.0, rod.joint_s], np.r_[k[-1], k])
-            for i in range(rod.n_nodes):
-                out.shapes.append(
-                    {
-                        "t": t,
-                        "node": i,
-                        "s": i * rod.h,
-                        "x": lab[i, 0],
-                        "y": lab[i, 1],
-                        "theta": tang[i],
-                        "kappa0": kn[i],
-                    }
-                )
+            out.shapes.extend(shape_records(t, rod.h, lab, tang, kn))
             next_shape[0] += shape_every if shape_every > 0 else np.inf
 
     if program is not None:
