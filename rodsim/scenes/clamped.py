@@ -455,7 +455,7 @@ def _snap(problem, kappa0, eq_lo, v):
     decreases (compared after projecting ``theta_lo +/- delta v`` back onto the constraints;
     at a fold the cubic term decides, at a symmetric bifurcation both sides are equivalent),
     then the energy is minimised with the constraints and the result must be stable with a
-    lower energy.  The other direction is tried if the first fails.
+    lower energy.  A larger kick, then the other direction, are tried if that fails.
     """
     rod = problem.rod
     delta = 1e-3 * np.sqrt(v.size)
@@ -464,19 +464,22 @@ def _snap(problem, kappa0, eq_lo, v):
         th = _project(problem, eq_lo.theta + sign * delta * v)
         energies.append(rodmod_energy(rod, th, kappa0))
     order = (+1.0, -1.0) if energies[0] <= energies[1] else (-1.0, +1.0)
-    eps = SNAP_KICK * np.sqrt(v.size)
+    # small kick first (stays in the basin the dynamics reaches); a 10x kick if the descent
+    # from the small one crawls out of the fold's ghost without converging
     for sign in order:
-        res = solve_equilibrium(
-            problem,
-            kappa0,
-            eq_lo.theta + sign * eps * v,
-            eq_lo.multipliers,
-            check_stability=True,
-            max_escapes=5,
-            maxiter=500,
-        )
-        if res.success and res.stable and res.energy < eq_lo.energy:
-            return res
+        for kick in (SNAP_KICK, 10 * SNAP_KICK):
+            th0 = eq_lo.theta + sign * kick * np.sqrt(v.size) * v
+            res = solve_equilibrium(
+                problem,
+                kappa0,
+                th0,
+                eq_lo.multipliers,
+                check_stability=True,
+                max_escapes=5,
+                maxiter=500,
+            )
+            if res.success and res.stable and res.energy < eq_lo.energy:
+                return res
     return None
 
 
