@@ -108,7 +108,10 @@ def test_snap_time_located_and_never_missed_at_coarse_dt():
 
 
 LIGHT_CASES = {  # l_f/L = 0.95, theta_I = pi/4, N = 41, exponential, dt = 0.01 (configs/)
+    # Lambda > 0 goes from static (<= 6.2) to periodic (>= 6.6); no single snap was found
+    # (scanned 5, 6, 6.2, 6.4, 6.6, 6.8, 7, 10, 20, 40).  Lambda < 0 has all three.
     5.0: ("static", None),
+    -5.0: ("static", None),
     10.0: ("periodic", 3.0278),
     -6.0: ("single-snap", None),
     -10.0: ("periodic", None),
