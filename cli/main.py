@@ -1,46 +1,26 @@
-"""``rodsim`` command line: thin click layer over :mod:`rodsim.config` and :mod:`rodsim.runner`."""
+"""``rodsim`` command line: a thin click layer over the library (config, outputs, sweep)."""
 
 from __future__ import annotations
 
 import json
 import os
-import platform
-import shutil
 import sys
-import tempfile
-import time
 from pathlib import Path
 
 import click
-import numpy as np
 import pandas as pd
-import scipy
 import yaml
 
 import rodsim
-from rodsim.config import ConfigError, load_config
-from rodsim.runner import run as run_config
+from rodsim.config import DEFAULTS, RULES, ConfigError, load_config, validate
+from rodsim.outputs import flat_params, write_atomically, write_run
+from rodsim.sweep import SweepError, Task, cached_status, execute, expand, run_key
 
 
-def _fail_config(err: ConfigError) -> None:
-    for line in err.problems:
+def _fail(lines: list[str]) -> None:
+    for line in lines:
         click.echo(f"error: {line}", err=True)
     sys.exit(2)
-
-
-def _write_atomically(out: Path, files: dict[str, str]) -> None:
-    """Write all files into a temp dir next to ``out``, then rename it into place."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        for name, text in files.items():
-            (tmp / name).write_text(text)
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
 
 
 @click.group()
@@ -65,71 +45,212 @@ def run(config: Path, overrides: tuple[str, ...], outdir: Path | None) -> None:
     try:
         cfg = load_config(config, list(overrides))
     except ConfigError as err:
-        _fail_config(err)
+        _fail(err.problems)
     out = outdir or Path("outputs") / config.stem
-    t0 = time.perf_counter()
     try:
-        result = run_config(cfg)
+        result = write_run(out, cfg)
     except Exception as exc:  # a failed run writes nothing and says why, without a traceback
         click.echo(f"error: run failed: {type(exc).__name__}: {exc}", err=True)
         sys.exit(1)
-    wall = time.perf_counter() - t0
-    summary = pd.DataFrame([{**_flat_params(cfg), **result["summary"]}])
-    meta = {
-        "rodsim_version": rodsim.__version__,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "wall_time_s": wall,
-        "status": result["summary"]["status"],
-        "solver": {
-            k: result["summary"][k]
-            for k in ("solves", "newton_iterations")
-            if k in result["summary"]
-        },
-        "git_commit": _git_commit(),
-    }
-    _write_atomically(
-        out,
-        {
-            "summary.csv": summary.to_csv(index=False),
-            "timeseries.csv": result["timeseries"].to_csv(index=False),
-            "events.csv": result["events"].to_csv(index=False),
-            "shapes.csv": result["shapes"].to_csv(index=False),
-            "config.yaml": yaml.safe_dump(cfg, sort_keys=True),
-            "meta.json": json.dumps(meta, indent=2) + "\n",
-        },
-    )
     click.echo(str(out))
     sys.exit(0 if result["ok"] else 1)
 
 
-def _git_commit() -> str | None:
-    import subprocess
+@main.command()
+def schema() -> None:
+    """Print the JSON schema of a config."""
+    props: dict = {}
+    for key, rule in RULES.items():
+        node = props
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(
+                p, {"type": "object", "properties": {}, "additionalProperties": False}
+            )["properties"]
+        entry: dict = {
+            "integer": {"type": "integer"},
+            "float": {"type": "number"},
+            "str": {"type": "string"},
+            "bool": {"type": "boolean"},
+        }.get(rule.kind, {"enum": list(rule.choices)})
+        if rule.kind in ("int", "float"):
+            entry = {"type": "integer" if rule.kind == "int" else "number"}
+            if rule.lo is not None:
+                entry["exclusiveMinimum" if rule.lo_open else "minimum"] = rule.lo
+            if rule.hi is not None:
+                entry["exclusiveMaximum" if rule.hi_open else "maximum"] = rule.hi
+        default = DEFAULTS
+        for p in parts:
+            default = default.get(p) if isinstance(default, dict) else None
+        if default is not None and not (isinstance(default, float) and default == float("inf")):
+            entry["default"] = default
+        node[parts[-1]] = entry
+    doc = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "rodsim config",
+        "type": "object",
+        "properties": props,
+        "additionalProperties": False,
+    }
+    click.echo(json.dumps(doc, indent=2))
 
+
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("overrides", nargs=-1)
+def show(config: Path, overrides: tuple[str, ...]) -> None:
+    """Print the resolved config (defaults filled in, overrides applied) as YAML."""
     try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            cwd=Path(__file__).resolve().parent,
-            timeout=5,
-        )
-        return out.stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        return None
+        cfg = load_config(config, list(overrides))
+    except ConfigError as err:
+        _fail(err.problems)
+    click.echo(yaml.safe_dump(cfg, sort_keys=False), nl=False)
 
 
-def _flat_params(cfg: dict) -> dict:
-    out = {}
-    for k, v in cfg.items():
-        if isinstance(v, dict):
-            for k2, v2 in v.items():
-                out[f"{k}.{k2}"] = v2
+@main.command()
+@click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("axes", nargs=-1)
+@click.option("--zip", "zip_keys", default="", help="Comma-separated swept keys to zip.")
+@click.option("--workers", type=int, default=None, help="Processes (default min(2, cores)).")
+@click.option("--executor", type=click.Choice(["local"]), default="local")
+@click.option("--dry-run", is_flag=True, help="Print the expanded runs and which are cached.")
+@click.option("--force", is_flag=True, help="Recompute every run.")
+@click.option("--retry-failed", is_flag=True, help="Rerun runs that failed before.")
+@click.option(
+    "-o",
+    "--output",
+    "outdir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Sweep directory (default: outputs/<config stem>-sweep).",
+)
+def sweep(config, axes, zip_keys, workers, executor, dry_run, force, retry_failed, outdir):
+    """Run CONFIG over KEY=a,b,c / KEY=range(a,b,s) / KEY=linspace(a,b,n) axes.
+
+    Writes results.csv (one row per run: run_id, key, status, error, swept parameters,
+    summary columns), events.csv (all snap events with run_id) and runs/<key>/ folders.
+    Exit code 0: all runs ok; 1: some failed (tables still written); 2: bad input; 130:
+    interrupted.
+    """
+    if not axes:
+        _fail(["sweep: give at least one KEY=VALUES axis"])
+    try:
+        keys, points = expand(list(axes), [k for k in zip_keys.split(",") if k])
+    except SweepError as err:
+        _fail([str(err)])
+    tasks, problems = [], []
+    for i, point in enumerate(points):
+        try:
+            cfg = load_config(
+                config,
+                [
+                    f"{k}={yaml.safe_dump(v).strip().removesuffix('...')}".strip()
+                    for k, v in point.items()
+                ],
+            )
+        except ConfigError as err:
+            problems += [f"run {i} ({_fmt(point)}): {p}" for p in err.problems]
+            continue
+        tasks.append(Task(i, run_key(cfg), cfg, point))
+    if problems:
+        _fail(problems)
+    out = outdir or Path("outputs") / f"{config.stem}-sweep"
+    todo, status = [], {}
+    for t in tasks:
+        prev = None if force else cached_status(out / "runs" / t.key)
+        if prev is None or (retry_failed and prev[0] != "ok"):
+            todo.append(t)
         else:
-            out[k] = v
-    return out
+            status[t.run_id] = prev
+    if dry_run:
+        rows = [
+            {
+                "run_id": t.run_id,
+                "key": t.key,
+                **t.params,
+                "cached": "yes" if t.run_id in status else "no",
+            }
+            for t in tasks
+        ]
+        click.echo(pd.DataFrame(rows).to_string(index=False))
+        sys.exit(0)
+    nworkers = workers or min(2, os.cpu_count() or 1)
+    bar = None
+    if sys.stderr.isatty() and todo:
+        from tqdm import tqdm
 
+        bar = tqdm(total=len(todo), file=sys.stderr, unit="run")
+
+    def on_done(task, st, err):
+        if bar is not None:
+            bar.update(1)
+        click.echo(f"run {task.run_id} {task.key} {st}{': ' + err if err else ''}", err=True)
+
+    interrupted = False
+    try:
+        status.update(execute(todo, out, nworkers, on_done))
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+    _write_tables(out, tasks, keys, status)
+    click.echo(str(out))
+    if interrupted:
+        sys.exit(130)
+    sys.exit(0 if all(status.get(t.run_id, ("", ""))[0] == "ok" for t in tasks) else 1)
+
+
+def _fmt(point: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in point.items())
+
+
+def _write_tables(out: Path, tasks: list[Task], keys: list[str], status: dict) -> None:
+    rows, events = [], []
+    for t in tasks:
+        st, err = status.get(t.run_id, ("not-run", "interrupted before it finished"))
+        row = {
+            "run_id": t.run_id,
+            "key": t.key,
+            "status": st,
+            "error": err,
+            **{k: t.params[k] for k in keys},
+        }
+        rundir = out / "runs" / t.key
+        if st == "ok" or st == "failed":
+            summ = pd.read_csv(rundir / "summary.csv").iloc[0].to_dict()
+            params = set(flat_params(t.cfg))
+            row.update({k: v for k, v in summ.items() if k not in params and k != "status"})
+            ev = pd.read_csv(rundir / "events.csv")
+            if len(ev):
+                ev.insert(0, "run_id", t.run_id)
+                events.append(ev)
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    ev_table = (
+        pd.concat(events, ignore_index=True)
+        if events
+        else pd.DataFrame(
+            columns=[
+                "run_id",
+                "t",
+                "mid_height_before",
+                "mid_height_after",
+                "direction",
+                "energy_released",
+                "lowest_eigenvalue_before",
+                "mode",
+            ]
+        )
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    for name, df in (("results.csv", table), ("events.csv", ev_table)):
+        tmp = out / f".{name}.tmp"
+        tmp.write_text(df.to_csv(index=False))
+        os.replace(tmp, out / name)
+
+
+_ = (validate, write_atomically)  # re-exported for library users of the CLI module
 
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -1,0 +1,180 @@
+"""Sweeps: expressions, expansion, resume, dry-run, retry-failed, SIGKILL isolation."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rodsim.cli.main import main
+from rodsim.sweep import SweepError, expand, parse_axis
+
+BASE = "configs/beam_static.yaml"
+FAST = ["rod.nodes=31", "time.t_end=0.2", "time.dt=0.05"]
+
+
+def test_parse_axis_forms():
+    assert parse_axis("a.b=1,2.5,x") == ("a.b", [1, 2.5, "x"])
+    assert parse_axis("k=range(0,1,0.25)") == ("k", [0.0, 0.25, 0.5, 0.75])
+    assert parse_axis("n=range(31,52,10)") == ("n", [31, 41, 51])
+    assert parse_axis("k=linspace(0,1,3)") == ("k", [0.0, 0.5, 1.0])
+    for bad, msg in [
+        ("k", "KEY="),
+        ("k=range(1)", "range takes"),
+        ("k=linspace(0,1,0)", "n"),
+        ("k=range(0,1,0)", "step"),
+        ("k=1,,2", "empty"),
+        ("k=foo(1,2)", "parse"),
+        ("k=range(0,x,1)", "not a number"),
+        ("k=range(2,1,1)", "no values"),
+    ]:
+        with pytest.raises(SweepError, match=msg):
+            parse_axis(bad)
+
+
+def test_expand_product_and_zip():
+    keys, pts = expand(["a=1,2", "b=x,y,z"])
+    assert keys == ["a", "b"] and len(pts) == 6 and pts[0] == {"a": 1, "b": "x"}
+    assert pts[1] == {"a": 1, "b": "y"}  # first axis slowest
+    keys, pts = expand(["a=1,2", "b=x,y", "c=0,1"], zip_keys=["a", "b"])
+    assert pts == [
+        {"a": 1, "b": "x", "c": 0},
+        {"a": 1, "b": "x", "c": 1},
+        {"a": 2, "b": "y", "c": 0},
+        {"a": 2, "b": "y", "c": 1},
+    ]
+    with pytest.raises(SweepError, match="equal lengths"):
+        expand(["a=1,2", "b=x"], zip_keys=["a", "b"])
+
+
+def invoke(*args):
+    return CliRunner().invoke(main, ["sweep", *args])
+
+
+def test_sweep_resume_dry_run_and_identical_tables(tmp_path):
+    out = tmp_path / "sw"
+    args = [BASE, "light.intensity=2,-3", *FAST, "-o", str(out)]
+    r1 = invoke(*args)
+    assert r1.exit_code == 0, r1.output
+    res = pd.read_csv(out / "results.csv")
+    assert list(res.columns[:4]) == ["run_id", "key", "status", "error"]
+    assert list(res["status"]) == ["ok", "ok"] and list(res["light.intensity"]) == [2, -3]
+    first = (out / "results.csv").read_bytes()
+    mtimes = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*/summary.csv")}
+    r2 = invoke(*args)  # resume: nothing recomputed
+    assert r2.exit_code == 0 and "ok" not in r2.stderr_bytes.decode() if r2.stderr_bytes else True
+    assert {p: p.stat().st_mtime_ns for p in mtimes} == mtimes
+    assert (out / "results.csv").read_bytes() == first
+    dry = invoke(*args, "--dry-run")
+    assert dry.exit_code == 0 and dry.output.count("yes") == 2
+    forced = invoke(*args, "--force")
+    assert forced.exit_code == 0
+    assert (out / "results.csv").read_bytes() == first  # byte-identical recomputation
+    assert {p: p.stat().st_mtime_ns for p in mtimes} != mtimes
+
+
+def test_failed_run_recorded_then_retried(tmp_path):
+    out = tmp_path / "sw"
+    # forward Euler at dt = 2.5 diverges on the ring: that run fails, the other finishes
+    args = [
+        "configs/ring_rolling.yaml",
+        "time.dt=0.5,2.5",
+        "time.integrator=euler",
+        "rod.nodes=31",
+        "time.t_end=100",
+        "ring.window=10",
+        "-o",
+        str(out),
+    ]
+    r = invoke(*args)
+    assert r.exit_code == 1
+    res = pd.read_csv(out / "results.csv")
+    assert list(res["status"]) == ["ok", "failed"]
+    again = invoke(*args)  # without --retry-failed the failure is kept, nothing reruns
+    assert again.exit_code == 1 and (out / "results.csv").exists()
+    retry = invoke(*args, "--retry-failed")
+    assert retry.exit_code == 1  # still diverges, but it was rerun
+    assert "run 1" in (retry.stderr if hasattr(retry, "stderr") else retry.output)
+
+
+def test_bad_sweep_input_exit_2(tmp_path):
+    out = tmp_path / "sw"
+    for args, msg in [
+        ([BASE, "rod.nodes=range(1,2,0)"], "step"),
+        ([BASE, "rod.nodes=5,61"], "rod.nodes"),
+        ([BASE], "at least one"),
+        ([BASE, "light.intensity=1,2", "--zip", "rod.nodes"], "not a swept key"),
+    ]:
+        r = invoke(*args, "-o", str(out))
+        assert r.exit_code == 2 and msg in r.output and "Traceback" not in r.output
+        assert not out.exists()
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text().split()
+            except OSError:
+                continue
+            if int(stat[3]) == pid:
+                kids.append(int(d.name))
+    return kids
+
+
+@pytest.mark.skipif(not Path("/proc").exists(), reason="needs /proc")
+def test_sigkill_costs_only_that_run(tmp_path):
+    out = tmp_path / "sw"
+    # run 0 is slow (long flapping run); runs 1-3 are quick
+    cmd = [
+        sys.executable,
+        "-m",
+        "rodsim.cli.main",
+        "sweep",
+        BASE,
+        "--zip",
+        "time.t_end,light.intensity",
+        "time.t_end=400,0.2,0.2,0.2",
+        "light.intensity=10,1,2,3",
+        "rod.nodes=31",
+        "time.dt=0.05",
+        "--workers",
+        "2",
+        "-o",
+        str(out),
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    killed = False
+    while time.time() < deadline and proc.poll() is None:
+        done = len(list((out / "runs").glob("*/meta.json"))) if (out / "runs").exists() else 0
+        if done >= 3:
+            for pid in _children(proc.pid):
+                try:
+                    cmdline = Path(f"/proc/{pid}/cmdline").read_text()
+                except OSError:
+                    continue
+                if "multiprocessing" in cmdline and "resource_tracker" not in cmdline:
+                    os.kill(pid, signal.SIGKILL)
+                    killed = True
+            if killed:
+                break
+        time.sleep(0.2)
+    assert killed
+    proc.wait(timeout=60)
+    assert proc.returncode == 1
+    res = pd.read_csv(out / "results.csv")
+    assert list(res["status"]) == ["killed", "ok", "ok", "ok"]
+    assert "signal 9" in res.loc[0, "error"]
+    mtimes = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*/summary.csv")}
+    # rerun with the slow run made quick: only the killed run is computed
+    cmd2 = [c if c != "time.t_end=400,0.2,0.2,0.2" else "time.t_end=0.3,0.2,0.2,0.2" for c in cmd]
+    rerun = subprocess.run(cmd2, capture_output=True, text=True, timeout=120)
+    assert rerun.returncode == 0, rerun.stderr
+    assert {p: p.stat().st_mtime_ns for p in mtimes} == mtimes
