@@ -14,7 +14,15 @@ import yaml
 import rodsim
 from rodsim.config import DEFAULTS, RULES, ConfigError, load_config, validate
 from rodsim.outputs import flat_params, write_atomically, write_run
-from rodsim.sweep import SweepError, Task, cached_status, execute, expand, run_key
+from rodsim.sweep import (
+    SweepError,
+    Task,
+    cached_status,
+    execute,
+    execute_dask,
+    expand,
+    run_key,
+)
 
 
 def _fail(lines: list[str]) -> None:
@@ -112,7 +120,17 @@ def show(config: Path, overrides: tuple[str, ...]) -> None:
 @click.argument("axes", nargs=-1)
 @click.option("--zip", "zip_keys", default="", help="Comma-separated swept keys to zip.")
 @click.option("--workers", type=int, default=None, help="Processes (default min(2, cores)).")
-@click.option("--executor", type=click.Choice(["local"]), default="local")
+@click.option(
+    "--executor",
+    type=click.Choice(["local", "dask"]),
+    default="local",
+    help="local process pool, or a Dask distributed cluster.",
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    help="Dask scheduler address (default with --executor dask: a local cluster).",
+)
 @click.option("--dry-run", is_flag=True, help="Print the expanded runs and which are cached.")
 @click.option("--force", is_flag=True, help="Recompute every run.")
 @click.option("--retry-failed", is_flag=True, help="Rerun runs that failed before.")
@@ -124,7 +142,9 @@ def show(config: Path, overrides: tuple[str, ...]) -> None:
     default=None,
     help="Sweep directory (default: outputs/<config stem>-sweep).",
 )
-def sweep(config, axes, zip_keys, workers, executor, dry_run, force, retry_failed, outdir):
+def sweep(
+    config, axes, zip_keys, workers, executor, scheduler, dry_run, force, retry_failed, outdir
+):
     """Run CONFIG over KEY=a,b,c / KEY=range(a,b,s) / KEY=linspace(a,b,n) axes.
 
     Writes results.csv (one row per run: run_id, key, status, error, swept parameters,
@@ -187,10 +207,23 @@ def sweep(config, axes, zip_keys, workers, executor, dry_run, force, retry_faile
         click.echo(f"run {task.run_id} {task.key} {st}{': ' + err if err else ''}", err=True)
 
     interrupted = False
+    if scheduler and executor != "dask":
+        _fail(["--scheduler: only with --executor dask"])
     try:
-        status.update(execute(todo, out, nworkers, on_done))
+        if executor == "dask" and todo:
+            status.update(execute_dask(todo, out, scheduler, nworkers, on_done))
+        else:
+            status.update(execute(todo, out, nworkers, on_done))
     except KeyboardInterrupt:
         interrupted = True
+        # runs that finished before the interrupt are on disk: read their status back
+        for t in todo:
+            if t.run_id not in status:
+                prev = cached_status(out / "runs" / t.key)
+                if prev is not None:
+                    status[t.run_id] = prev
+    except SweepError as err:
+        _fail([str(err)])
     finally:
         if bar is not None:
             bar.close()
@@ -199,6 +232,45 @@ def sweep(config, axes, zip_keys, workers, executor, dry_run, force, retry_faile
     if interrupted:
         sys.exit(130)
     sys.exit(0 if all(status.get(t.run_id, ("", ""))[0] == "ok" for t in tasks) else 1)
+
+
+@main.command()
+@click.argument("path", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option(
+    "--map",
+    "map_keys",
+    nargs=2,
+    default=None,
+    metavar="X Y",
+    help="A sweep's map over two swept keys (regime or steady velocity).",
+)
+@click.option("--gif", is_flag=True, help="Animated GIF of a run's shapes.")
+@click.option(
+    "-o",
+    "--output",
+    "out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Output file (default: inside PATH).",
+)
+def plot(path: Path, map_keys, gif: bool, out: Path | None) -> None:
+    """Figures from a run directory (time series, --gif) or a sweep directory (--map X Y)."""
+    from rodsim import plots
+
+    try:
+        if map_keys:
+            if not (path / "results.csv").exists():
+                _fail([f"{path}: no results.csv (not a sweep directory)"])
+            target = out or path / "map.png"
+            plots.plot_map(path, map_keys[0], map_keys[1], target)
+        else:
+            if not (path / "timeseries.csv").exists():
+                _fail([f"{path}: no timeseries.csv (not a run directory)"])
+            target = out or path / ("shapes.gif" if gif else "timeseries.png")
+            (plots.animate_shapes if gif else plots.plot_timeseries)(path, target)
+    except (ValueError, RuntimeError) as err:
+        _fail([str(err)])
+    click.echo(str(target))
 
 
 def _fmt(point: dict) -> str:

@@ -252,3 +252,78 @@ def cached_status(rundir: Path) -> tuple[str, str] | None:
     if (rundir / "meta.json").exists() or (rundir / "failed.json").exists():
         return _status_of(rundir, 0)
     return None  # never attempted, or killed / interrupted mid-run: run it
+
+
+def _dask_task(cfg: dict, outdir: str) -> str:  # pragma: no cover - runs on a Dask worker
+    try:
+        from rodsim.outputs import write_run
+
+        write_run(Path(outdir), cfg)
+    except Exception as exc:
+        Path(outdir).mkdir(parents=True, exist_ok=True)
+        (Path(outdir) / "failed.json").write_text(
+            json.dumps({"status": "error", "error": f"{type(exc).__name__}: {exc}"})
+        )
+    return outdir
+
+
+def execute_dask(
+    tasks: list[Task],
+    out: Path,
+    scheduler: str | None = None,
+    workers: int = 2,
+    on_done: Callable[[Task, str, str], None] | None = None,
+) -> dict[int, tuple[str, str]]:
+    """Run tasks on a Dask distributed cluster (``dask[distributed]``, optional extra).
+
+    ``scheduler`` is the address of a running scheduler; None starts a ``LocalCluster`` of
+    ``workers`` single-threaded worker processes.  Workers write into ``out/runs/<key>`` (the
+    sweep directory must be on a file system they share).  A worker lost mid-run is reported
+    as ``killed``.
+    """
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError as exc:  # pragma: no cover - optional extra
+        raise SweepError(
+            "--executor dask needs dask.distributed: pip install 'rodsim[dask]'"
+        ) from exc
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(
+            n_workers=max(1, workers),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            host="127.0.0.1",
+        )
+        client = Client(cluster)
+    else:
+        client = Client(scheduler, timeout=30)
+    results: dict[int, tuple[str, str]] = {}
+    try:
+        futs = {
+            client.submit(
+                _dask_task,
+                t.cfg,
+                str(out / "runs" / t.key),
+                key=f"rodsim-{t.key}",
+                pure=False,
+                retries=0,
+            ): t
+            for t in tasks
+        }
+        for fut in as_completed(futs):
+            t = futs[fut]
+            try:
+                fut.result()
+                status = _status_of(out / "runs" / t.key, 0)
+            except Exception as exc:  # KilledWorker and friends
+                status = ("killed", f"{type(exc).__name__}: {exc}")
+            results[t.run_id] = status
+            if on_done is not None:
+                on_done(t, *status)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return results

@@ -178,3 +178,77 @@ def test_sigkill_costs_only_that_run(tmp_path):
     rerun = subprocess.run(cmd2, capture_output=True, text=True, timeout=120)
     assert rerun.returncode == 0, rerun.stderr
     assert {p: p.stat().st_mtime_ns for p in mtimes} == mtimes
+
+
+def test_dask_executor_gives_the_same_results(tmp_path):
+    pytest.importorskip("dask.distributed")
+    args = [BASE, "light.intensity=2,-3", *FAST]
+    local = invoke(*args, "-o", str(tmp_path / "local"))
+    dask = invoke(*args, "--executor", "dask", "--workers", "2", "-o", str(tmp_path / "dask"))
+    assert local.exit_code == 0 and dask.exit_code == 0, dask.output
+    assert (tmp_path / "local" / "results.csv").read_bytes() == (
+        tmp_path / "dask" / "results.csv"
+    ).read_bytes()
+
+
+def test_ctrl_c_leaves_a_consistent_resumable_state(tmp_path):
+    out = tmp_path / "sw"
+    cmd = [
+        sys.executable,
+        "-m",
+        "rodsim.cli.main",
+        "sweep",
+        BASE,
+        "--zip",
+        "time.t_end,light.intensity",
+        "time.t_end=0.2,400",
+        "light.intensity=1,10",
+        "rod.nodes=31",
+        "time.dt=0.05",
+        "--workers",
+        "1",
+        "-o",
+        str(out),
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline:
+        if (out / "runs").exists() and len(list((out / "runs").glob("*/meta.json"))) >= 1:
+            break
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)
+    assert proc.returncode == 130
+    res = pd.read_csv(out / "results.csv")
+    assert list(res["status"]) == ["ok", "not-run"]
+    assert not list((out / "runs").glob(".*"))  # no half-written run directory
+
+
+def test_plots(tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "sw"
+    assert (
+        invoke(
+            BASE,
+            "light.intensity=8,10",
+            "light.theta_I=0.5,0.8",
+            "rod.nodes=31",
+            "time.t_end=3",
+            "time.dt=0.05",
+            "output.shape_every=1",
+            "-o",
+            str(out),
+        ).exit_code
+        == 0
+    )
+    runner = CliRunner()
+    m = runner.invoke(main, ["plot", str(out), "--map", "light.theta_I", "light.intensity"])
+    assert m.exit_code == 0 and (out / "map.png").stat().st_size > 1000
+    run_dir = next((out / "runs").iterdir())
+    ts = runner.invoke(main, ["plot", str(run_dir)])
+    gif = runner.invoke(main, ["plot", str(run_dir), "--gif"])
+    assert ts.exit_code == 0 and (run_dir / "timeseries.png").read_bytes()[:4] == b"\x89PNG"
+    assert gif.exit_code == 0 and (run_dir / "shapes.gif").read_bytes()[:3] == b"GIF"
+    bad = runner.invoke(main, ["plot", str(out), "--map", "nope", "light.intensity"])
+    assert bad.exit_code == 2 and "nope" in bad.output
