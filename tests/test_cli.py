@@ -131,3 +131,22 @@ def test_run_ring_config(tmp_path):
         "mean_kappa0",
     ]
     assert ts["distance"].is_monotonic_increasing
+
+
+def test_schema_and_show(tmp_path):
+    import json
+
+    r = CliRunner().invoke(main, ["schema"])
+    assert r.exit_code == 0
+    doc = json.loads(r.output)
+    assert doc["additionalProperties"] is False
+    assert doc["properties"]["rod"]["properties"]["nodes"]["minimum"] == 11
+    assert set(doc["properties"]["time"]["properties"]["integrator"]["enum"]) == {
+        "euler",
+        "exponential",
+        "rk23",
+    }
+    s = CliRunner().invoke(main, ["show", "configs/default.yaml", "light.intensity=-6"])
+    assert s.exit_code == 0 and "intensity: -6.0" in s.output and "theta_I: 0.785" in s.output
+    bad = CliRunner().invoke(main, ["show", "configs/default.yaml", "rod.nodes=x"])
+    assert bad.exit_code == 2 and "rod.nodes" in bad.output

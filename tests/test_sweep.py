@@ -252,3 +252,23 @@ def test_plots(tmp_path):
     assert gif.exit_code == 0 and (run_dir / "shapes.gif").read_bytes()[:3] == b"GIF"
     bad = runner.invoke(main, ["plot", str(out), "--map", "nope", "light.intensity"])
     assert bad.exit_code == 2 and "nope" in bad.output
+
+
+def test_dask_executor_with_a_scheduler_address(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
+    ) as cluster:
+        r = invoke(
+            BASE,
+            "light.intensity=2",
+            *FAST,
+            "--executor",
+            "dask",
+            "--scheduler",
+            cluster.scheduler_address,
+            "-o",
+            str(tmp_path / "d"),
+        )
+    assert r.exit_code == 0, r.output
+    assert list(pd.read_csv(tmp_path / "d" / "results.csv")["status"]) == ["ok"]
