@@ -140,8 +140,8 @@ def test_sigkill_costs_only_that_run(tmp_path):
         BASE,
         "--zip",
         "time.t_end,light.intensity",
-        "time.t_end=400,0.2,0.2,0.2",
-        "light.intensity=10,1,2,3",
+        "time.t_end=1000,0.2,0.2,0.2",
+        "light.intensity=5,1,2,3",
         "rod.nodes=31",
         "time.dt=0.05",
         "--workers",
@@ -173,10 +173,10 @@ def test_sigkill_costs_only_that_run(tmp_path):
     assert list(res["status"]) == ["killed", "ok", "ok", "ok"]
     assert "signal 9" in res.loc[0, "error"]
     mtimes = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*/summary.csv")}
-    # rerun with the slow run made quick: only the killed run is computed
-    cmd2 = [c if c != "time.t_end=400,0.2,0.2,0.2" else "time.t_end=0.3,0.2,0.2,0.2" for c in cmd]
-    rerun = subprocess.run(cmd2, capture_output=True, text=True, timeout=120)
+    # rerun the same sweep: only the killed run is computed
+    rerun = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert rerun.returncode == 0, rerun.stderr
+    assert list(pd.read_csv(out / "results.csv")["status"]) == ["ok"] * 4
     assert {p: p.stat().st_mtime_ns for p in mtimes} == mtimes
 
 
