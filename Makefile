@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run test bench lint clean beam-map ring-map
+.PHONY: install run test bench lint clean beam-map ring-map figures docs-figures
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -49,3 +49,54 @@ outputs/ring-map/map.png: outputs/ring-map/results.csv
 	$(BIN)/rodsim plot outputs/ring-map --map light.theta_I light.intensity -o $@
 
 ring-map: outputs/ring-map/map.png
+
+# The paper's figures (issue 8): configs -> sweeps -> figures, incremental.
+FIG  := outputs/figures
+DATA := $(FIG)/data
+SWEEP = $(BIN)/rodsim sweep
+OKFAIL = || test $$? -eq 1
+
+$(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP)
+	$(SWEEP) configs/fig_ring.yaml light.theta_I=0.2,0.3 light.intensity=0.5,1,2 \
+	    output.shape_every=0.5 -o $(DATA)/ring-transient $(OKFAIL)
+
+$(DATA)/ring-map/results.csv: configs/fig_ring.yaml $(STAMP)
+	$(SWEEP) configs/fig_ring.yaml 'light.theta_I=linspace(0.05,0.6,12)' \
+	    light.intensity=0.1,0.3,1,2,3,5 time.t_end=20 ring.window=4 \
+	    -o $(DATA)/ring-map $(OKFAIL)
+
+$(DATA)/ring-profile/results.csv: configs/fig_ring.yaml $(STAMP)
+	$(SWEEP) configs/fig_ring.yaml light.theta_I=0.3 light.intensity=0.1,0.5,1,2 \
+	    rod.nodes=101 output.shape_every=30 -o $(DATA)/ring-profile $(OKFAIL)
+
+$(DATA)/beam-transient/results.csv: configs/fig_beam.yaml $(STAMP)
+	$(SWEEP) configs/fig_beam.yaml light.theta_I=pi/4 light.intensity=-20,-10,-6,6,10,20 \
+	    time.t_end=15 output.shape_every=0.1 -o $(DATA)/beam-transient $(OKFAIL)
+
+$(DATA)/beam-map/results.csv: configs/fig_beam.yaml $(STAMP)
+	$(SWEEP) configs/fig_beam.yaml 'light.theta_I=linspace(0.1,1.5,12)' \
+	    light.intensity=-20,-10,-6,-3,3,6,10,20 -o $(DATA)/beam-map $(OKFAIL)
+
+$(FIG)/ring-distance.png: $(DATA)/ring-transient/results.csv
+	$(BIN)/rodsim figure ring-distance $(DATA)/ring-transient -o $@
+$(FIG)/ring-velocity.png: $(DATA)/ring-map/results.csv
+	$(BIN)/rodsim figure ring-velocity $(DATA)/ring-map -o $@
+$(FIG)/ring-profile.png: $(DATA)/ring-profile/results.csv
+	$(BIN)/rodsim figure ring-profile $(DATA)/ring-profile -o $@
+$(FIG)/beam-midheight.png: $(DATA)/beam-transient/results.csv
+	$(BIN)/rodsim figure beam-midheight $(DATA)/beam-transient -o $@
+$(FIG)/beam-regime.png: $(DATA)/beam-map/results.csv
+	$(BIN)/rodsim figure beam-regime $(DATA)/beam-map -o $@
+$(FIG)/ring.gif: $(DATA)/ring-transient/results.csv
+	$(BIN)/rodsim plot $(DATA)/ring-transient --run 5 --gif -o $@
+$(FIG)/beam.gif: $(DATA)/beam-transient/results.csv
+	$(BIN)/rodsim plot $(DATA)/beam-transient --run 4 --gif -o $@
+
+FIGURES := $(addprefix $(FIG)/,ring-distance.png ring-velocity.png ring-profile.png \
+	beam-midheight.png beam-regime.png ring.gif beam.gif)
+
+figures: $(FIGURES)
+
+docs-figures: figures
+	mkdir -p docs/figures
+	cp $(filter %.png,$(FIGURES)) docs/figures/

@@ -246,6 +246,13 @@ def sweep(
 )
 @click.option("--gif", is_flag=True, help="Animated GIF of a run's shapes.")
 @click.option(
+    "--run",
+    "run_id",
+    type=int,
+    default=None,
+    help="With a sweep directory: plot run RUN_ID of the sweep.",
+)
+@click.option(
     "-o",
     "--output",
     "out",
@@ -253,10 +260,15 @@ def sweep(
     default=None,
     help="Output file (default: inside PATH).",
 )
-def plot(path: Path, map_keys, gif: bool, out: Path | None) -> None:
+def plot(path: Path, map_keys, gif: bool, run_id: int | None, out: Path | None) -> None:
     """Figures from a run directory (time series, --gif) or a sweep directory (--map X Y)."""
     from rodsim import plots
 
+    if run_id is not None:
+        res = pd.read_csv(path / "results.csv") if (path / "results.csv").exists() else None
+        if res is None or run_id not in set(res["run_id"]):
+            _fail([f"--run {run_id}: no such run in {path / 'results.csv'}"])
+        path = path / "runs" / res.loc[res["run_id"] == run_id, "key"].iloc[0]
     try:
         if map_keys:
             if not (path / "results.csv").exists():
@@ -273,6 +285,29 @@ def plot(path: Path, map_keys, gif: bool, out: Path | None) -> None:
     click.echo(str(target))
 
 
+@main.command()
+@click.argument("name")
+@click.argument("sweep_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    "out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="PNG to write (the tidy CSV goes next to it).",
+)
+def figure(name: str, sweep_dir: Path, out: Path) -> None:
+    """Draw the paper figure NAME (ring-distance, ring-velocity, ring-profile,
+    beam-midheight, beam-regime) from SWEEP_DIR."""
+    from rodsim.figures import make_figure
+
+    try:
+        make_figure(name, sweep_dir, out)
+    except (ValueError, RuntimeError) as err:
+        _fail([str(err)])
+    click.echo(str(out))
+
+
 def _fmt(point: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in point.items())
 
@@ -286,7 +321,8 @@ def _write_tables(out: Path, tasks: list[Task], keys: list[str], status: dict) -
             "key": t.key,
             "status": st,
             "error": err,
-            **{k: t.params[k] for k in keys},
+            # swept columns hold the resolved values (pi/4 -> 0.785...)
+            **{k: flat_params(t.cfg).get(k, t.params[k]) for k in keys},
         }
         rundir = out / "runs" / t.key
         if st == "ok" or st == "failed":

@@ -320,3 +320,57 @@ def _steady_summary(ts, window, rtol, status, msg, tumbled) -> dict:
         else (float(tt[0]) if not len(bad) else float("nan"))
     )
     return out
+
+
+# ---------------------------------------------------------------------------- linear theory
+def _light_modes(n: int = 8192):
+    psi = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.fft.fft(np.minimum(0.0, np.cos(psi))) / n
+
+
+def linear_theory_velocity(theta_I: float, length: float = 1.0, modes: int = 400) -> float:
+    """Small-Lambda steady rolling velocity (L/tau) of the ring, outer face, local shadowing.
+
+    Lab angle ``psi`` counter-clockwise from the contact; rolling toward ``+e1`` at angular
+    speed ``omega`` moves material as ``d psi/dt = -omega``, so the lab-steady natural
+    curvature obeys ``-omega kappa0' + kappa0 = Lambda F(psi)``, ``F = min(0, cos(psi -
+    theta_I))``.  An inextensible ring takes the curvature change ``kappa0_m`` for Fourier modes
+    ``m >= 2`` (``m = 0, 1`` leave it circular), i.e. ``w_m = R^2 kappa0_m / (m^2 - 1)``, and
+    rests where ``w'(0) = 0``:
+    ``sum_{m>=2} m/(m^2-1) Im[F0_m e^{-i m theta_I} / (1 - i m omega)] = 0`` (Lambda drops
+    out).  Returns ``omega R`` (0 at ``theta_I = 0``).
+    """
+    from scipy.optimize import brentq
+
+    if theta_I == 0.0:
+        return 0.0
+    f0 = _light_modes()
+    m = np.arange(2, modes)
+
+    def g(om):
+        cm = f0[m] * np.exp(-1j * m * theta_I) / (1 - 1j * m * om)
+        return float(np.sum(m / (m**2 - 1) * cm.imag))
+
+    grid = np.linspace(-5, 5, 1001)
+    vals = np.array([g(o) for o in grid])
+    idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
+    if len(idx) == 0:
+        return float("nan")
+    roots = [brentq(g, grid[i], grid[i + 1]) for i in idx]
+    root = min(roots, key=abs)
+    return root * length / (2 * np.pi)
+
+
+def steady_profile(
+    psi: np.ndarray, theta_I: float, velocity: float, length: float = 1.0, modes: int = 400
+) -> np.ndarray:
+    """Analytic lab-steady ``kappa0 / Lambda`` around a near-circular ring rolling at ``velocity``.
+
+    The periodic solution of ``-omega k' + k = F(psi)``: ``k = sum_m F_m e^{i m psi} / (1 - i m
+    omega)`` with ``omega = 2 pi velocity / L``.
+    """
+    f0 = _light_modes()
+    om = 2 * np.pi * velocity / length
+    m = np.arange(-modes, modes + 1)
+    cm = f0[m % f0.size] * np.exp(-1j * m * theta_I) / (1 - 1j * m * om)
+    return np.real(np.exp(1j * np.outer(np.asarray(psi), m)) @ cm)

@@ -1,0 +1,186 @@
+"""The paper's figures, from sweep directories (issue 8).  Each recipe writes a PNG and the
+tidy CSV of exactly what it plots (same name, ``.csv``).
+
+* ``ring-distance`` -- distance rolled vs time for every run of a ring sweep.
+* ``ring-velocity`` -- steady velocity vs theta_I, one curve per Lambda, with the small-Lambda
+  linear theory (:func:`rodsim.scenes.ring.linear_theory_velocity`) overlaid.
+* ``ring-profile`` -- the final natural curvature ``kappa0 / Lambda`` vs lab angle around the
+  ring (from the contact, counter-clockwise), one curve per Lambda, with the analytic steady
+  profile (:func:`rodsim.scenes.ring.steady_profile`) at the measured velocity.
+* ``beam-midheight`` -- mid-height vs time with snap marks for every run of a beam sweep.
+* ``beam-regime`` -- regime map (and periods) over theta_I x Lambda.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from rodsim.plots import _plt, plot_map
+from rodsim.scenes.ring import linear_theory_velocity, steady_profile
+
+__all__ = ["RECIPES", "make_figure"]
+
+
+def _runs(sweep: Path) -> pd.DataFrame:
+    res = pd.read_csv(sweep / "results.csv")
+    return res[res["status"] == "ok"]
+
+
+def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
+    plt = _plt()
+    rows = []
+    fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
+    for _, r in _runs(sweep).iterrows():
+        ts = pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")
+        lab = f"θI={r['light.theta_I']:.2f}, Λ={r['light.intensity']:g}"
+        ax.plot(ts["t"], ts["distance"], lw=1.1, label=lab)
+        rows.append(
+            pd.DataFrame(
+                {
+                    "theta_I": r["light.theta_I"],
+                    "Lambda": r["light.intensity"],
+                    "t": ts["t"],
+                    "distance": ts["distance"],
+                }
+            )
+        )
+    ax.set_xlabel("t / τ")
+    ax.set_ylabel("distance rolled / L")
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("rolling ring: distance vs time")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return pd.concat(rows, ignore_index=True)
+
+
+def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
+    plt = _plt()
+    res = pd.read_csv(sweep / "results.csv")
+    fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=110)
+    for lam, g in res.groupby("light.intensity"):
+        g = g.sort_values("light.theta_I")
+        ax.plot(g["light.theta_I"], g["steady_velocity"], "o-", ms=3, lw=1, label=f"Λ={lam:g}")
+    th = np.linspace(res["light.theta_I"].min(), res["light.theta_I"].max(), 60)
+    theory = [linear_theory_velocity(t) for t in th]
+    ax.plot(th, theory, "k--", lw=1.5, label="small-Λ theory")
+    ax.set_xlabel("θI (rad)")
+    ax.set_ylabel("steady velocity / (L/τ)")
+    ax.legend(fontsize=7)
+    ax.set_title("rolling ring: steady velocity")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    table = res[
+        ["light.theta_I", "light.intensity", "steady", "steady_velocity", "velocity_error"]
+    ].rename(columns={"light.theta_I": "theta_I", "light.intensity": "Lambda"})
+    table["theory_velocity"] = [linear_theory_velocity(t) for t in table["theta_I"]]
+    return table
+
+
+def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:
+    plt = _plt()
+    rows = []
+    fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
+    runs = _runs(sweep)
+    for _, r in runs.iterrows():
+        sh = pd.read_csv(sweep / "runs" / r["key"] / "shapes.csv")
+        last = sh[sh["t"] == sh["t"].max()]
+        xy = last[["x", "y"]].to_numpy()
+        c = 0.5 * (xy[:-1] + xy[1:]).mean(axis=0)
+        contact_x = float(
+            pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")["distance"].iloc[-1]
+        )
+        psi = np.mod(
+            np.arctan2(xy[:, 0] - c[0], -(xy[:, 1] - c[1]))
+            - np.arctan2(contact_x - c[0], -(0.0 - c[1])),
+            2 * np.pi,
+        )
+        k = last["kappa0"].to_numpy() / r["light.intensity"]
+        order = np.argsort(psi)
+        ax.plot(psi[order], k[order], lw=1.1, label=f"Λ={r['light.intensity']:g}")
+        rows.append(
+            pd.DataFrame(
+                {
+                    "Lambda": r["light.intensity"],
+                    "psi": psi[order],
+                    "kappa0_over_Lambda": k[order],
+                    "kind": "simulation",
+                }
+            )
+        )
+    th = float(runs["light.theta_I"].iloc[0])
+    v = float(runs.sort_values("light.intensity")["steady_velocity"].iloc[0])
+    grid = np.linspace(0, 2 * np.pi, 400)
+    prof = steady_profile(grid, th, v)
+    ax.plot(grid, prof, "k--", lw=1.5, label="analytic steady profile")
+    rows.append(
+        pd.DataFrame({"Lambda": 0.0, "psi": grid, "kappa0_over_Lambda": prof, "kind": "analytic"})
+    )
+    ax.set_xlabel("ψ: lab angle from the contact, counter-clockwise (rad)")
+    ax.set_ylabel("κ0 / Λ")
+    ax.set_title(f"rolling ring: steady natural curvature, θI = {th:.2f}")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return pd.concat(rows, ignore_index=True)
+
+
+def beam_midheight(sweep: Path, out: Path) -> pd.DataFrame:
+    plt = _plt()
+    runs = _runs(sweep).sort_values("light.intensity")
+    fig, axes = plt.subplots(
+        len(runs), 1, figsize=(6.5, 1.3 * len(runs) + 0.6), dpi=110, sharex=True, squeeze=False
+    )
+    rows = []
+    for ax, (_, r) in zip(axes[:, 0], runs.iterrows(), strict=False):
+        ts = pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")
+        ev = pd.read_csv(sweep / "runs" / r["key"] / "events.csv")
+        ax.plot(ts["t"], ts["mid_height"], lw=1)
+        for _, e in ev.iterrows():
+            ax.axvline(e["t"], color="C3" if e["direction"] == "up-to-down" else "C2", lw=0.7)
+        ax.set_ylabel(f"Λ={r['light.intensity']:g}", fontsize=8)
+        rows.append(
+            pd.DataFrame(
+                {"Lambda": r["light.intensity"], "t": ts["t"], "mid_height": ts["mid_height"]}
+            )
+        )
+    axes[-1, 0].set_xlabel("t / τ")
+    axes[0, 0].set_title("flapping beam: mid-height / L (red ↓, green ↑ snaps)")
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return pd.concat(rows, ignore_index=True)
+
+
+def beam_regime(sweep: Path, out: Path) -> pd.DataFrame:
+    plot_map(sweep, "light.theta_I", "light.intensity", out)
+    res = pd.read_csv(sweep / "results.csv")
+    return res[
+        ["light.theta_I", "light.intensity", "regime", "n_snaps", "period", "period_std"]
+    ].rename(columns={"light.theta_I": "theta_I", "light.intensity": "Lambda"})
+
+
+RECIPES = {
+    "ring-distance": ring_distance,
+    "ring-velocity": ring_velocity,
+    "ring-profile": ring_profile,
+    "beam-midheight": beam_midheight,
+    "beam-regime": beam_regime,
+}
+
+
+def make_figure(name: str, sweep: Path, out: Path) -> Path:
+    """Draw recipe ``name`` from ``sweep`` into ``out`` (PNG) and ``out.with_suffix('.csv')``."""
+    if name not in RECIPES:
+        raise ValueError(f"unknown figure {name!r}: expected one of {sorted(RECIPES)}")
+    if not (sweep / "results.csv").exists():
+        raise ValueError(f"{sweep}: no results.csv (run the sweep first)")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    table = RECIPES[name](sweep, out)
+    table.to_csv(out.with_suffix(".csv"), index=False)
+    return out
