@@ -23,6 +23,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_resolve.py
 	$(BIN)/python benchmarks/bench_step.py
+	$(BIN)/python benchmarks/bench_precision.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check rodsim cli tests benchmarks
