@@ -14,6 +14,7 @@ import yaml
 import rodsim
 from rodsim.config import DEFAULTS, RULES, ConfigError, load_config, validate
 from rodsim.outputs import flat_params, write_atomically, write_run
+from rodsim.runner import EVENT_COLUMNS
 from rodsim.sweep import (
     SweepError,
     Task,
@@ -338,18 +339,7 @@ def _write_tables(out: Path, tasks: list[Task], keys: list[str], status: dict) -
     ev_table = (
         pd.concat(events, ignore_index=True)
         if events
-        else pd.DataFrame(
-            columns=[
-                "run_id",
-                "t",
-                "mid_height_before",
-                "mid_height_after",
-                "direction",
-                "energy_released",
-                "lowest_eigenvalue_before",
-                "mode",
-            ]
-        )
+        else pd.DataFrame(columns=["run_id", *EVENT_COLUMNS])
     )
     out.mkdir(parents=True, exist_ok=True)
     for name, df in (("results.csv", table), ("events.csv", ev_table)):
