@@ -12,8 +12,8 @@ import pandas as pd
 import yaml
 
 import rodsim
-from rodsim.config import DEFAULTS, RULES, ConfigError, load_config, validate
-from rodsim.outputs import flat_params, write_atomically, write_run
+from rodsim.config import DEFAULTS, RULES, ConfigError, load_config
+from rodsim.outputs import flat_params, write_run
 from rodsim.runner import EVENT_COLUMNS
 from rodsim.sweep import (
     SweepError,
@@ -347,8 +347,6 @@ def _write_tables(out: Path, tasks: list[Task], keys: list[str], status: dict) -
         tmp.write_text(df.to_csv(index=False))
         os.replace(tmp, out / name)
 
-
-_ = (validate, write_atomically)  # re-exported for library users of the CLI module
 
 if __name__ == "__main__":  # pragma: no cover
     main()
