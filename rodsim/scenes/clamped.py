@@ -14,11 +14,19 @@ broken by the first guess, ``theta = A sin(2 pi s / L)`` with ``A > 0`` (the cla
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 
 from rodsim.constraints import EndPosition
+from rodsim.dynamics import QuasiStatic, light_target
 from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
-from rodsim.rod import Rod, positions
+from rodsim.integrators import INTEGRATORS, integrate
+from rodsim.prescribed import discretize
+from rodsim.records import shape_records
+from rodsim.rod import Rod, node_tangents, positions
+from rodsim.rod import energy as rodmod_energy
+from rodsim.stability import lowest_modes
 
 __all__ = ["clamped_problem", "buckled_state", "mid_height"]
 
@@ -116,16 +124,6 @@ The new state is found by minimising the energy from ``theta +/- eps v`` (``v`` 
 mode) at the natural curvature just past the snap, and must be stable and off the old branch.
 A snap is instantaneous in this quasi-static model: ``kappa0`` is continuous across it.
 """
-
-from dataclasses import dataclass, field  # noqa: E402
-
-from rodsim.dynamics import QuasiStatic, light_target  # noqa: E402
-from rodsim.integrators import INTEGRATORS, integrate  # noqa: E402
-from rodsim.prescribed import discretize  # noqa: E402
-from rodsim.records import shape_records  # noqa: E402
-from rodsim.rod import energy as rodmod_energy  # noqa: E402
-from rodsim.rod import node_tangents  # noqa: E402
-from rodsim.stability import lowest_modes  # noqa: E402
 
 
 @dataclass

@@ -8,10 +8,17 @@ exactly.
 
 from __future__ import annotations
 
-import numpy as np
+from dataclasses import dataclass, field
 
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from rodsim import rod as rodmod
 from rodsim.constraints import closure
-from rodsim.equilibrium import EquilibriumProblem
+from rodsim.dynamics import QuasiStatic, light_target
+from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.integrators import integrate
+from rodsim.records import shape_records
 from rodsim.rod import Rod
 
 __all__ = ["ring_problem", "circle_angles"]
@@ -49,16 +56,6 @@ Rolling without slip: the distance travelled is the arc length rolled over,
 ``X(t) = s_c(t) - s_c(0)`` (unwrapped).  The ring is traversed counter-clockwise, so an
 increasing ``s_c`` rolls it toward ``+e1``.
 """
-
-from dataclasses import dataclass, field  # noqa: E402
-
-from scipy.interpolate import CubicSpline  # noqa: E402
-
-from rodsim import rod as rodmod  # noqa: E402
-from rodsim.dynamics import QuasiStatic, light_target  # noqa: E402
-from rodsim.equilibrium import solve_equilibrium  # noqa: E402
-from rodsim.integrators import integrate  # noqa: E402
-from rodsim.records import shape_records  # noqa: E402
 
 
 def centre_of_mass(x: np.ndarray) -> np.ndarray:
