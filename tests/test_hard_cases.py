@@ -57,3 +57,24 @@ def test_very_slow_ramp_through_a_fold():
     assert ev["lowest_eigenvalue_before"] < 1e-3 * run.timeseries[0]["lowest_eigenvalue"]
     after = [r for r in run.timeseries if r["t"] > ev["t"]][0]
     assert after["lowest_eigenvalue"] > 0  # the post-snap state is stable
+
+
+def test_forward_euler_beyond_its_stability_limit_is_reported():
+    run = simulate_clamped(
+        clamped_problem(31, 0.95),
+        drive="light",
+        light=Light(theta_I=0.7, intensity=10.0),
+        t_end=20.0,
+        dt=2.5,
+        integrator="euler",
+    )
+    assert run.summary["status"] == "unstable" and "dt >= 2" in run.summary["reason"]
+    ok = simulate_clamped(
+        clamped_problem(31, 0.95),
+        drive="light",
+        light=Light(theta_I=0.7, intensity=10.0),
+        t_end=4.0,
+        dt=1.0,
+        integrator="exponential",
+    )
+    assert ok.summary["status"] == "ok"  # exponential Euler is stable at dt = 1

@@ -207,6 +207,16 @@ def simulate_clamped(
     rod = problem.rod
     s_j = rod.joint_s
     out = ClampedRun()
+    if drive == "light" and integrator == "euler" and dt >= 2.0:
+        # the decay term alone has amplification |1 - dt| >= 1: say so instead of letting the
+        # snap bracketing shrink the step behind the user's back
+        out.summary = {
+            "regime": "other",
+            "status": "unstable",
+            "n_snaps": 0,
+            "reason": f"forward Euler is unstable for dt >= 2 tau (dt={dt:g})",
+        }
+        return out
     k_init = discretize(program, rod, 0.0) if drive == "prescribed" else np.zeros(rod.n_joints)
     eq = buckled_state(problem, k_init, steps=continuation_steps, direction=direction)
     if not eq.success:
