@@ -80,12 +80,6 @@ class EquilibriumProblem:
         _, a, hd = stack(self.constraints, theta, lam)
         return self.rod.hess_diag + hd, self.rod.hess_off, a
 
-    def kkt_residual(self, theta, kappa0, lam):
-        """Return ``(grad_theta L, c)``."""
-        g = rodmod.gradient(self.rod, theta, kappa0)
-        c, a, _ = stack(self.constraints, theta, None)
-        return g + a.T @ lam, c
-
     def reactions(self, lam: np.ndarray) -> dict[str, np.ndarray]:
         """Reaction of each constraint on the rod, ``-lam`` (see :mod:`rodsim.conventions`)."""
         out, i = {}, 0

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rodsim.plots import _plt, plot_map
+from rodsim.plots import _plt, _save, plot_map
 from rodsim.scenes.ring import linear_theory_velocity, steady_profile
 
 __all__ = ["RECIPES", "make_figure"]
@@ -51,9 +51,7 @@ def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
     ax.set_ylabel("distance rolled / L")
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("rolling ring: distance vs time")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _save(fig, out)
     return pd.concat(rows, ignore_index=True)
 
 
@@ -71,9 +69,7 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     ax.set_ylabel("steady velocity / (L/τ)")
     ax.legend(fontsize=7)
     ax.set_title("rolling ring: steady velocity")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _save(fig, out)
     table = res[
         ["light.theta_I", "light.intensity", "steady", "steady_velocity", "velocity_error"]
     ].rename(columns={"light.theta_I": "theta_I", "light.intensity": "Lambda"})
@@ -124,9 +120,7 @@ def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:
     ax.set_ylabel("κ0 / Λ")
     ax.set_title(f"rolling ring: steady natural curvature, θI = {th:.2f}")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _save(fig, out)
     return pd.concat(rows, ignore_index=True)
 
 
@@ -151,9 +145,7 @@ def beam_midheight(sweep: Path, out: Path) -> pd.DataFrame:
         )
     axes[-1, 0].set_xlabel("t / τ")
     axes[0, 0].set_title("flapping beam: mid-height / L (red ↓, green ↑ snaps)")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
+    _save(fig, out)
     return pd.concat(rows, ignore_index=True)
 
 

@@ -46,7 +46,6 @@ class KKTSolution:
     x: np.ndarray
     y: np.ndarray
     schur: np.ndarray  # S = A W^{-1} A^T, k x k
-    winv_at: np.ndarray  # X = W^{-1} A^T, M x k
 
 
 def solve_kkt(
@@ -90,7 +89,7 @@ def solve_kkt(
         raise SingularKKT(f"tridiagonal block singular (dgtsv info={info})")
     x0 = sol[:, 0]
     if k == 0:
-        return KKTSolution(x0, np.zeros(0), np.zeros((0, 0)), sol[:, 1:])
+        return KKTSolution(x0, np.zeros(0), np.zeros((0, 0)))
     xa = sol[:, 1:]
     s = a @ xa
     rhs_y = a @ x0 - c
@@ -113,7 +112,7 @@ def solve_kkt(
             raise SingularKKT("Schur complement singular") from exc
     if not np.all(np.isfinite(y)):
         raise SingularKKT("Schur complement singular")
-    return KKTSolution(x0 - xa @ y, y, s, xa)
+    return KKTSolution(x0 - xa @ y, y, s)
 
 
 def tridiag_matvec(diag: np.ndarray, off: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -30,6 +30,14 @@ def _plt():
     return plt
 
 
+def _save(fig, out: Path) -> Path:
+    """Lay out, write and close a figure."""
+    fig.tight_layout()
+    fig.savefig(out)
+    _plt().close(fig)
+    return out
+
+
 def plot_timeseries(run_dir: Path, out: Path) -> Path:
     """Time-series figure of one run directory; returns the PNG path."""
     plt = _plt()
@@ -49,10 +57,7 @@ def plot_timeseries(run_dir: Path, out: Path) -> Path:
         ax.set_ylabel("distance rolled / L")
         ax.set_title("rolling ring")
     ax.set_xlabel(r"t / $\tau$")
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return _save(fig, out)
 
 
 def animate_shapes(run_dir: Path, out: Path, fps: int = 10) -> Path:
@@ -124,10 +129,7 @@ def plot_map(sweep_dir: Path, x: str, y: str, out: Path) -> Path:
         ax.set_title("steady velocity (blank: no steady state)")
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    fig.tight_layout()
-    fig.savefig(out)
-    plt.close(fig)
-    return out
+    return _save(fig, out)
 
 
 def _edges(v: np.ndarray) -> np.ndarray:

@@ -120,7 +120,6 @@ class Modes:
 
 def _rqi(diag, off, a, v, mu, tol, maxiter=30):
     """Constrained Rayleigh-quotient iteration from (v, mu)."""
-    m = diag.size
     k = a.shape[0]
     zeros = np.zeros(k)
     scale = max(1.0, float(np.max(np.abs(diag))))
@@ -143,7 +142,6 @@ def _rqi(diag, off, a, v, mu, tol, maxiter=30):
         mu = mu_new
         if np.linalg.norm(r) <= tol * scale:
             return v, mu, True
-    del m
     return v, mu, False
 
 
