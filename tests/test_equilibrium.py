@@ -176,3 +176,13 @@ def test_input_shapes_checked():
         solve_equilibrium(prob, np.zeros(21), np.zeros(3))
     with pytest.raises(ValueError, match="end_distance"):
         clamped_problem(21, 1.2)
+
+
+@pytest.mark.parametrize("n", [1601, 3201])
+def test_fine_meshes_converge_to_the_elastica(n):
+    # cond(W) grows like N^3 here (the axial load sits near an eigenvalue of the free bending
+    # operator); without refinement of the KKT solve N = 1601 stalled at continuation step 1
+    obs, res = observables(n, 0.95)
+    rel = np.abs(obs / exact(0.95) - 1)
+    assert np.all(rel <= 2e-6 * (1601 / n) ** 2), rel  # second order: 1.3e-6 at N = 1601
+    assert res.residuals[-1][0] <= 1e-9 * abs(res.multipliers[0])

@@ -78,3 +78,29 @@ def test_forward_euler_beyond_its_stability_limit_is_reported():
         integrator="exponential",
     )
     assert ok.summary["status"] == "ok"  # exponential Euler is stable at dt = 1
+
+
+def test_fine_mesh_needs_the_same_newton_iterations_per_step():
+    from rodsim.dynamics import QuasiStatic, light_target
+    from rodsim.integrators import integrate
+    from rodsim.scenes.clamped import buckled_state
+
+    per_step = {}
+    for n in (101, 1601):
+        prob = clamped_problem(n, 0.95)
+        base = buckled_state(prob)
+        assert base.success, base.message
+        light = Light(theta_I=np.pi / 4, intensity=10.0, faces="top")
+        k0 = np.zeros(prob.rod.n_joints)
+        model = QuasiStatic(
+            prob,
+            light_target(prob.rod, light),
+            base.theta,
+            base.multipliers,
+            k0,
+            solver_options={"mode": "newton"},
+        )
+        res = integrate(model, k0, 0.0, 0.2, method="exponential", dt=0.01, eq0=base)
+        assert res.status == "completed"
+        per_step[n] = res.newton_iterations / res.steps
+    assert per_step[1601] <= per_step[101] + 0.1, per_step
