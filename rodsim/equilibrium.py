@@ -8,9 +8,10 @@ Problem (supplement, sections A and B)
 Newton step: with ``W = Hess E + sum lam_i Hess c_i`` (tridiagonal, see
 :mod:`rodsim.constraints`), solve
 
-``[W A^T; A 0] [d; lam+] = [-grad E; -c]``
+``[W A^T; A 0] [d; dlam] = [-(grad E + A^T lam); -c]``,  ``lam+ = lam + dlam``
 
-by the ``O(N)`` Schur-complement solver of :mod:`rodsim.linalg`.
+by the ``O(N)`` Schur-complement solver of :mod:`rodsim.linalg` (in increment form, so that
+the elimination does not cancel when ``W`` is ill-conditioned).
 
 Globalisation (``mode="minimize"``, the default)
 -------------------------------------------------
@@ -132,8 +133,13 @@ def _tangential(a: np.ndarray, d: np.ndarray) -> np.ndarray:
     return d - y @ a
 
 
-def _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho, slack):
+def _newton_step(wd, off, a, g, lam, c, k, minimize, eta, scale_diag, rho, slack):
     """Newton step with inertia-free regularisation.
+
+    The system is solved for the *increments* ``(d, dlam)`` with the Lagrangian gradient
+    ``g + A^T lam`` on the right: near the solution both sides are small, so the block
+    elimination of :func:`rodsim.linalg.solve_kkt` does not cancel (solving for ``lam+``
+    directly loses ``log10 cond(W)`` digits, which stalled Newton at ``N = 1601``).
 
     Returns ``(d, lam_new, rho, regularised)`` or None.  In ``minimize`` mode the step is kept
     when the tangential curvature ``t.W t >= eta |t|^2`` and it descends the l1 merit;
@@ -144,14 +150,15 @@ def _newton_step(wd, off, a, g, c, k, minimize, eta, scale_diag, rho, slack):
     """
     delta = 0.0
     dual_reg = 0.0
+    dual_grad = g + lam @ a if k else g
     for _ in range(30):
         w = wd + delta if delta else wd
         try:
-            sol = solve_kkt(w, off, a, -g, -c, dual_reg)
+            sol = solve_kkt(w, off, a, -dual_grad, -c, dual_reg)
         except SingularKKT:
             sol = None
-        if sol is not None and np.all(np.isfinite(sol.x)):
-            d, lam_new = sol.x, sol.y
+        if sol is not None:
+            d, lam_new = sol.x, lam + sol.y
             if not minimize:
                 return d, lam_new, rho, False
             t = _tangential(a, d) if k and not dual_reg else d
@@ -280,7 +287,9 @@ def solve_equilibrium(
             break
         nit += 1
         slack = 1e-13 * (1.0 + abs(e))  # round-off level of the merit function
-        step = _newton_step(hdiag0 + hd, off, a, g, c, k, minimize, eta, scale_diag, rho, slack)
+        step = _newton_step(
+            hdiag0 + hd, off, a, g, lam, c, k, minimize, eta, scale_diag, rho, slack
+        )
         if step is None:
             status = 6
             break

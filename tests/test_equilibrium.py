@@ -181,7 +181,7 @@ def test_input_shapes_checked():
 @pytest.mark.parametrize("n", [1601, 3201])
 def test_fine_meshes_converge_to_the_elastica(n):
     # cond(W) grows like N^3 here (the axial load sits near an eigenvalue of the free bending
-    # operator); without refinement of the KKT solve N = 1601 stalled at continuation step 1
+    # operator); solving for lam+ instead of its increment stalled N = 1601 at continuation step 1
     obs, res = observables(n, 0.95)
     rel = np.abs(obs / exact(0.95) - 1)
     assert np.all(rel <= 2e-6 * (1601 / n) ** 2), rel  # second order: 1.3e-6 at N = 1601
