@@ -69,6 +69,7 @@ class QuasiStatic:
     solver_options: dict = field(default_factory=dict)
     stats: SolverStats = field(default_factory=SolverStats)
     max_jump: float | None = None
+    eq: EquilibriumResult | None = None  # the accepted equilibrium (its KKT blocks are reused)
 
     def equilibrium(self, kappa0: np.ndarray) -> EquilibriumResult:
         """Equilibrium for ``kappa0``, warm started from the accepted state."""
@@ -77,7 +78,7 @@ class QuasiStatic:
             dk = kappa0 - self.kappa0
             if np.any(dk):
                 rod = self.problem.rod
-                wd, off, a = self.problem.lagrangian_hessian(self.theta, self.lam)
+                wd, off, a = self.problem.lagrangian_hessian(self.theta, self.lam, self.eq)
                 rhs = rodmod.joint_divergence(rod, rod.stiffness * dk)
                 try:
                     sol = solve_kkt(wd, off, a, rhs, np.zeros(a.shape[0]))
@@ -115,6 +116,7 @@ class QuasiStatic:
         self.kappa0 = np.array(kappa0, dtype=float)
         self.theta = eq.theta
         self.lam = eq.multipliers
+        self.eq = eq
 
 
 def light_target(rod, light, frame: Callable | None = None, occluders=None) -> Callable:

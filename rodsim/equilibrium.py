@@ -76,8 +76,14 @@ class EquilibriumProblem:
     def n_multipliers(self) -> int:
         return int(sum(c.size for c in self.constraints))
 
-    def lagrangian_hessian(self, theta: np.ndarray, lam: np.ndarray):
-        """``W = Hess E + sum lam_i Hess c_i`` as ``(diag, off)``; also returns ``A``."""
+    def lagrangian_hessian(self, theta: np.ndarray, lam: np.ndarray, eq=None):
+        """``W = Hess E + sum lam_i Hess c_i`` as ``(diag, off)``; also returns ``A``.
+
+        ``eq``: an :class:`EquilibriumResult` at ``(theta, lam)``, whose stored blocks are
+        reused instead of re-evaluating the constraints.
+        """
+        if eq is not None and eq.get("kkt_blocks") is not None:
+            return eq.kkt_blocks
         _, a, hd = stack(self.constraints, theta, lam)
         return self.rod.hess_diag + hd, self.rod.hess_off, a
 
@@ -118,6 +124,9 @@ class EquilibriumResult(OptimizeResult):
         Number of negative reduced eigenvalues.
     residuals : list of (float, float)
         ``(|grad L|_inf / h, |c|_inf)`` at every iterate (for convergence-order checks).
+    kkt_blocks : tuple
+        ``(diag W, off W, A)`` at the solution (reused by the tangent predictor and the
+        stability monitor).
     """
 
 
@@ -258,9 +267,11 @@ def solve_equilibrium(
         return float(np.abs(dual).max()) / h, (float(np.abs(c).max()) if k else 0.0)
 
     cur = evaluate(theta, lam)
+    cur_norms = None
     while True:
         e, g, c, a, hd = cur
-        rd, rc = norms(g, c, a, lam)
+        rd, rc = norms(g, c, a, lam) if cur_norms is None else cur_norms
+        cur_norms = None
         residuals.append((rd, rc))
         if not (np.isfinite(rd) and np.isfinite(rc) and np.isfinite(e)):
             status = 7
@@ -305,6 +316,7 @@ def solve_equilibrium(
             th_t = theta + alpha * d
             lm_t = lam_new if alpha == 1.0 else lam + alpha * (lam_new - lam)
             trial = evaluate(th_t, lm_t)
+            trial_norms = None
             if minimize:
                 phi_t = trial[0] + rho * (float(np.abs(trial[2]).sum()) if k else 0.0)
                 # Armijo, with a round-off slack so that a negligible step is accepted
@@ -312,18 +324,18 @@ def solve_equilibrium(
                     break
                 if ls == 0 and not regularised:
                     # full step that halves the KKT residual: accept (Maratos safeguard)
-                    rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
+                    trial_norms = rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
                     if rdt * h + rct <= 0.5 * res0:
                         break
             else:
-                rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
+                trial_norms = rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
                 if rdt * h + rct <= (1 - 1e-4 * alpha) * res0 or rdt * h + rct < 1e-14:
                     break
             alpha *= 0.5
         else:
             status = 5
             break
-        theta, lam, cur = th_t, lm_t, trial
+        theta, lam, cur, cur_norms = th_t, lm_t, trial, trial_norms
 
     success = status in (0, 1, 2)
     stable = None
@@ -350,4 +362,5 @@ def solve_equilibrium(
         n_negative=n_negative,
         escapes=escapes,
         residuals=residuals,
+        kkt_blocks=(hdiag0 + cur[4], off, cur[3]),
     )

@@ -243,7 +243,7 @@ def simulate_clamped(
     kappa_bound = 1e3 * (1.0 + (abs(light.intensity) if light is not None else 0.0))
 
     def modes(eq_, v0=None):
-        wd, off, a = problem.lagrangian_hessian(eq_.theta, eq_.multipliers)
+        wd, off, a = problem.lagrangian_hessian(eq_.theta, eq_.multipliers, eq_)
         return lowest_modes(wd, off, a, n=1, v0=v0)
 
     def step(t, y, eq_, h, warm=None):
