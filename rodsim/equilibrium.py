@@ -55,7 +55,9 @@ STATUS_MESSAGES = {
     5: "line search failed: no decrease of the merit function",
     6: "KKT system singular even after regularisation",
     7: "non-finite values encountered",
+    9: "newton mode stagnated: no equilibrium near the starting point",
 }
+STAGNATION_WINDOW = 5  # newton mode: fail when 5 iterations have not halved the KKT residual
 
 
 @dataclass(frozen=True)
@@ -268,6 +270,7 @@ def solve_equilibrium(
 
     cur = evaluate(theta, lam)
     cur_norms = None
+    history: list[float] = []
     while True:
         e, g, c, a, hd = cur
         rd, rc = norms(g, c, a, lam) if cur_norms is None else cur_norms
@@ -312,7 +315,7 @@ def solve_equilibrium(
         res0 = rd * h + rc
         alpha = 1.0
         trial = None
-        for ls in range(40):
+        for ls in range(40 if minimize else 20):
             th_t = theta + alpha * d
             lm_t = lam_new if alpha == 1.0 else lam + alpha * (lam_new - lam)
             trial = evaluate(th_t, lm_t)
@@ -336,6 +339,16 @@ def solve_equilibrium(
             status = 5
             break
         theta, lam, cur, cur_norms = th_t, lm_t, trial, trial_norms
+        if not minimize:
+            # no KKT point nearby (e.g. past a fold): Newton crawls; say so early instead of
+            # spending maxiter iterations of backtracking
+            history.append(res0)
+            if (
+                len(history) > STAGNATION_WINDOW
+                and history[-1] > 0.5 * history[-1 - STAGNATION_WINDOW]
+            ):
+                status = 9
+                break
 
     success = status in (0, 1, 2)
     stable = None

@@ -58,15 +58,29 @@ def _n_positive(s: np.ndarray) -> int:
 def row_basis(a: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
     """Orthonormal basis of the row space of ``A`` (``k x M``, ``k`` small), ``O(M k^2)``.
 
-    Dependent or vanishing constraint gradients (e.g. ``dc_x/dtheta = 0`` on a straight
-    beam) are dropped, as the supplement's Gram-Schmidt process does.
+    Modified Gram-Schmidt with one re-orthogonalisation pass ("twice is enough", Giraud et
+    al., Numer. Math. 101, 2005), the supplement's own construction (section B).  Dependent
+    or vanishing constraint gradients (e.g. ``dc_x/dtheta = 0`` on a straight beam) are
+    dropped: a row whose remainder is below ``rtol`` times the largest row norm.
     """
-    a = np.atleast_2d(a)
+    a = np.atleast_2d(np.asarray(a, dtype=float))
     if a.shape[0] == 0:
         return a
-    u, sv, vt = np.linalg.svd(a, full_matrices=False)
-    keep = sv > rtol * max(float(sv[0]), 1e-300)
-    return vt[keep]
+    norms = np.sqrt(np.einsum("ij,ij->i", a, a))
+    floor = rtol * max(float(norms.max()), 1e-300)
+    basis: list[np.ndarray] = []
+    for row, nrm in zip(a, norms, strict=True):
+        if nrm <= floor:
+            continue
+        v = row / nrm
+        for _ in range(2):
+            for b in basis:
+                v = v - (v @ b) * b
+        nv = float(np.sqrt(v @ v))
+        if nv * nrm <= floor:
+            continue
+        basis.append(v / nv)
+    return np.array(basis) if basis else np.zeros((0, a.shape[1]))
 
 
 def reduced_count(diag: np.ndarray, off: np.ndarray, a: np.ndarray, mu: float = 0.0) -> int:
@@ -77,7 +91,7 @@ def reduced_count(diag: np.ndarray, off: np.ndarray, a: np.ndarray, mu: float = 
     diag, off : ndarray
         Tridiagonal Lagrangian Hessian ``W``.
     a : ndarray, shape (k, M)
-        Constraint Jacobian (full row rank).
+        Constraint Jacobian (dependent rows are dropped).
     mu : float
         Shift.
 
@@ -86,13 +100,17 @@ def reduced_count(diag: np.ndarray, off: np.ndarray, a: np.ndarray, mu: float = 
     int
         ``neg(W - mu I) + pos(A (W - mu I)^{-1} A^T) - k``.
     """
-    a = row_basis(a)
-    k = a.shape[0]
+    return _count(diag, off, row_basis(a), mu)
+
+
+def _count(diag, off, basis, mu):
+    """:func:`reduced_count` for an orthonormal ``basis`` of the constraint rows."""
+    k = basis.shape[0]
     shift = mu
     for attempt in range(4):
         try:
             d = diag - shift
-            sol = solve_kkt(d, off, a, np.zeros(diag.size), np.zeros(k))
+            sol = solve_kkt(d, off, basis, np.zeros(diag.size), np.zeros(k))
             return sturm_count(diag, off, shift) + _n_positive(sol.schur) - k
         except SingularKKT:
             shift = mu - (1e-13 * (1 + abs(mu))) * 10.0**attempt
@@ -138,7 +156,7 @@ def _rqi(diag, off, a, v, mu, tol, maxiter=30):
         mu_new = float(v @ wv)
         # residual projected on the tangent space
         r = wv - mu_new * v
-        r = r - a.T @ np.linalg.lstsq(a @ a.T, a @ r, rcond=None)[0] if k else r
+        r = r - (a @ r) @ a if k else r  # rows of a orthonormal (row_basis)
         mu = mu_new
         if np.linalg.norm(r) <= tol * scale:
             return v, mu, True
@@ -185,20 +203,21 @@ def lowest_modes(
             s = (np.arange(m) + 0.5) / m
             v = np.sin(np.pi * (j + 1) * s) + 0.1 * np.cos(np.pi * (j + 2) * s)
         if aa.shape[0]:
-            v = v - aa.T @ np.linalg.solve(aa @ aa.T, aa @ v)
+            v = v - (aa @ v) @ aa
         v /= np.linalg.norm(v)
         mu = float(v @ tridiag_matvec(diag, off, v))
         v, mu, ok = _rqi(diag, off, aa, v, mu, tol)
         eps = 1e-9 * max(1.0, abs(mu), hi_bound - lo_bound) * 1e-3
         # certify it is the lowest: nothing below mu - eps
         lo, hi = lo_bound, mu - eps
-        if not ok or reduced_count(diag, off, aa, hi) > 0:
+        certified = ok and _count(diag, off, aa, hi) == 0
+        if not certified:
             if not ok:
                 hi = hi_bound
             # bisection on the count to isolate the lowest eigenvalue, then RQI from there
             for _ in range(200):
                 mid = 0.5 * (lo + hi)
-                if reduced_count(diag, off, aa, mid) >= 1:
+                if _count(diag, off, aa, mid) >= 1:
                     hi = mid
                 else:
                     lo = mid
@@ -217,8 +236,10 @@ def lowest_modes(
             v, mu, ok = _rqi(diag, off, aa, v, float(v @ tridiag_matvec(diag, off, v)), tol)
         values.append(mu)
         vectors.append(v)
-        aa = np.vstack((aa, v[None, :]))
-    count0 = reduced_count(diag, off, a, 0.0)
+        if j == 0:
+            # nothing below mu - eps (certified): then nothing below 0 either if that is lower
+            count0 = 0 if certified and hi >= 0.0 else _count(diag, off, a, 0.0)
+        aa = row_basis(np.vstack((aa, v[None, :])))
     return Modes(np.array(values), np.column_stack(vectors), count0)
 
 
