@@ -65,7 +65,14 @@ DEFAULTS: dict[str, Any] = {
         "mode": 2,
         "base": 0.0,
     },
-    "time": {"t_end": 0.0, "dt": 0.01, "integrator": "exponential", "rtol": 1e-5, "atol": 1e-7},
+    "time": {
+        "t_end": 0.0,
+        "dt": 0.01,
+        "integrator": "exponential",
+        "rtol": 1e-5,
+        "atol": 1e-7,
+        "tolerance": 0.05,
+    },
     "output": {"shape_every": 0.0},
 }
 
@@ -111,6 +118,7 @@ RULES: dict[str, Rule] = {
     "time.integrator": Rule("choice", choices=("euler", "exponential", "rk23")),
     "time.rtol": Rule("float", lo=0.0, lo_open=True),
     "time.atol": Rule("float", lo=0.0, lo_open=True),
+    "time.tolerance": Rule("float", lo=0.0, lo_open=True),
     "output.shape_every": Rule("float", lo=0.0),
     "clamped.snap_xtol": Rule("float", lo=0.0, lo_open=True),
     "rod.nodes": Rule("int", lo=11, hi=100001),

@@ -36,6 +36,7 @@ class SolverStats:
     solves: int = 0
     newton_iterations: int = 0
     failed_solves: int = 0
+    time_error: float = 0.0  # current global kappa0 error estimate (set by the integrator)
 
 
 @dataclass

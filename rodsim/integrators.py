@@ -32,7 +32,7 @@ from scipy.optimize import brentq
 
 from rodsim.dynamics import QuasiStatic
 
-__all__ = ["INTEGRATORS", "Event", "IntegrationResult", "integrate"]
+__all__ = ["INTEGRATORS", "Event", "IntegrationResult", "accuracy_verdict", "integrate"]
 
 
 @dataclass(frozen=True)
@@ -82,10 +82,12 @@ class IntegrationResult:
     solves: int = 0
     newton_iterations: int = 0
     events: list = field(default_factory=list)
+    error_estimate: float = 0.0  # max over the run of the global kappa0 error estimate (1/L)
+    error_state: float = 0.0  # the estimate at the end (to continue it in a later call)
 
     @property
     def success(self) -> bool:
-        return self.status in ("completed", "event")
+        return self.status in ("completed", "event", "stopped")
 
 
 def _rms(x: np.ndarray) -> float:
@@ -113,6 +115,7 @@ def integrate(
     kappa_bound: float = 1e6,
     eq0=None,
     warm_start=None,
+    error0: float = 0.0,
 ) -> IntegrationResult:
     """Integrate ``kappa0`` from ``t0`` to ``t_end``.
 
@@ -133,8 +136,10 @@ def integrate(
     breakpoints : sequence of float
         Times to step onto exactly (discontinuities of the target).
     events : sequence of Event
-    on_step : callable ``on_step(t, kappa0, eq)``
-        Called at every accepted state, the initial one included.
+    on_step : callable ``on_step(t, kappa0, eq) -> str | None``
+        Called at every accepted state, the initial one included.  A returned string ends
+        the run there with status ``stopped`` and that string as the message (the caller
+        has seen enough, e.g. a ring that tumbles).
     kappa_bound : float
         ``max |kappa0|`` beyond which the run is declared unstable.
     eq0 : EquilibriumResult, optional
@@ -142,10 +147,21 @@ def integrate(
     warm_start : (kappa0, EquilibriumResult), optional
         State to warm start the first solves from instead of ``(kappa0, eq0)`` (a nearer
         state on the same branch, e.g. while bracketing a snap).
+    error0 : float
+        Global error estimate carried in from an earlier call (see below).
 
     Returns
     -------
     IntegrationResult
+        With ``error_estimate``: an a posteriori estimate of the global error in ``kappa0``
+        (max norm, 1/L), for every method.  Each accepted step's local error ``l_n`` is
+        estimated from quantities the step computed anyway -- ``h/2 |f_{n+1} - f_n|`` for
+        forward Euler (the Heun correction), ``phi(h) |T_{n+1} - T_n|`` with
+        ``phi(h) = (h - 1 + e^{-h}) / h`` for exponential Euler (the first neglected term
+        for a target varying linearly over the step; Hochbruck & Ostermann, Acta Numerica
+        19, 2010), the embedded difference for ``rk23`` -- and propagated by the relaxation,
+        ``E_{n+1} = e^{-h} E_n + l_n``.  It measures the truncation error of ``kappa0``
+        along the computed branch; a snap located by the scenes' bisection adds none.
     """
     if method not in INTEGRATORS:
         raise ValueError(f"unknown integrator {method!r}: expected one of {sorted(INTEGRATORS)}")
@@ -158,8 +174,12 @@ def integrate(
     y = np.array(kappa0, dtype=float)
     bps = sorted(b for b in breakpoints if t0 < b < t_end)
 
+    err_acc = [float(error0), float(error0)]  # [current E, max E]
+
     def finish(status, message, t_, y_, eq_, steps, rejected, evs):
         return IntegrationResult(
+            error_estimate=err_acc[1],
+            error_state=err_acc[0],
             status=status,
             message=message,
             t=t_,
@@ -188,7 +208,7 @@ def integrate(
     h = min(dt, dt_max)
 
     def one_step(t_, y_, f_, h_, left_limit):
-        """One step of the scheme; returns (y_new, f_new, eq_new, err_norm) or None."""
+        """One step; returns ((y_new, f_new, eq_new, err_norm, local_error), None) or a failure."""
         t_new = t_ + h_
         t_eval = np.nextafter(t_new, -np.inf) if left_limit else t_new
         if method == "euler":
@@ -215,9 +235,15 @@ def integrate(
             e = h_ * (-5.0 / 72.0 * k1 + 1.0 / 12.0 * k2 + 1.0 / 9.0 * k3 - 1.0 / 8.0 * f_new)
             scale = atol + rtol * np.maximum(np.abs(y_), np.abs(y_new))
             err = _rms(e / scale)
+            local = float(np.max(np.abs(e)))
+        elif method == "euler":
+            local = 0.5 * h_ * float(np.max(np.abs(f_new - f_)))
+        else:  # exponential: T = f + y
+            phi = (h_ - 1.0 + np.exp(-h_)) / h_
+            local = phi * float(np.max(np.abs((f_new + y_new) - (f_ + y_))))
         if left_limit:
             f_new = model.target(t_new, y_new, eq_new) - y_new
-        return (y_new, f_new, eq_new, err), None
+        return (y_new, f_new, eq_new, err, local), None
 
     while t < t_end:
         if steps >= max_steps:
@@ -257,7 +283,7 @@ def integrate(
                 rejected,
                 records,
             )
-        y_new, f_new, eq_new, err = out
+        y_new, f_new, eq_new, err, local = out
         if adaptive:
             if err > 1.0:
                 rejected += 1
@@ -303,13 +329,19 @@ def integrate(
                 hit = (tau, i)
         if hit is not None:
             tau, i = hit
-            o, _ = one_step(t, y, f, tau, left_limit=False) if tau > 0 else ((y, f, eq, 0.0), None)
+            o, _ = (
+                one_step(t, y, f, tau, left_limit=False)
+                if tau > 0
+                else ((y, f, eq, 0.0, 0.0), None)
+            )
             if o is not None and not isinstance(o, str):
-                ye, fe, eqe, _ = o
+                ye, fe, eqe, _, le = o
                 rec = EventRecord(t + tau, events[i].name, ye, eqe, ev_values[i])
                 records.append(rec)
                 if events[i].terminal:
                     steps += 1
+                    err_acc[0] = np.exp(-tau) * err_acc[0] + le
+                    err_acc[1] = max(err_acc[1], err_acc[0])
                     model.accept(ye, eqe)
                     if on_step is not None:
                         on_step(t + tau, ye, eqe)
@@ -324,11 +356,42 @@ def integrate(
                         records,
                     )
         steps += 1
+        err_acc[0] = np.exp(-(t_new - t)) * err_acc[0] + local
+        err_acc[1] = max(err_acc[1], err_acc[0])
+        model.stats.time_error = err_acc[0]
         t, y, f, eq = t_new, y_new, f_new, eq_new
         model.accept(y, eq)
         ev_values = new_values
         if bps and on_break and t >= bps[0]:
             bps.pop(0)
         if on_step is not None:
-            on_step(t, y, eq)
+            why = on_step(t, y, eq)
+            if why:
+                return finish("stopped", why, t, y, eq, steps, rejected, records)
     return finish("completed", f"reached t_end={t_end:g}", t, y, eq, steps, rejected, records)
+
+
+def accuracy_verdict(
+    rel_error: float, tolerance: float, method: str, dt: float
+) -> tuple[str, str] | None:
+    """``("inaccurate", reason)`` when the estimated relative error exceeds ``tolerance``.
+
+    ``rel_error`` is a run's ``error_estimate`` divided by ``max |kappa0|`` (see
+    :func:`integrate`); measured against independent fine references it is within a factor
+    1.5 of the relative error of the beam's snap times and period and within a factor 3 of
+    the ring's steady velocity (``benchmarks/bench_precision.py``).  None when it passes.
+    """
+    if not np.isfinite(rel_error):
+        return "inaccurate", "the time-step error estimate is not finite"
+    if rel_error <= tolerance:
+        return None
+    if INTEGRATORS[method].adaptive:
+        hint = "tighten time.rtol / time.atol"
+    else:
+        # first order: the error scales like dt; aim at half the tolerance
+        hint = f"reduce time.dt to about {dt * 0.5 * tolerance / rel_error:.2g} or use rk23"
+    return (
+        "inaccurate",
+        f"estimated relative time-step error of kappa0 {rel_error:.2g} exceeds "
+        f"time.tolerance {tolerance:g} ({method}, dt={dt:g}): {hint}",
+    )

@@ -134,6 +134,7 @@ def _run_clamped_dynamic(cfg: dict[str, Any]) -> dict[str, Any]:
         integrator=tm["integrator"],
         rtol=tm["rtol"],
         atol=tm["atol"],
+        tolerance=tm["tolerance"],
         direction=+1 if c["direction"] == "up" else -1,
         continuation_steps=c["continuation_steps"],
         shape_every=cfg["output"]["shape_every"],
@@ -169,6 +170,7 @@ def _run_ring(cfg: dict[str, Any]) -> dict[str, Any]:
         shape_every=cfg["output"]["shape_every"],
         rtol=tm["rtol"],
         atol=tm["atol"],
+        tolerance=tm["tolerance"],
     )
     ts = pd.DataFrame(run_.timeseries)
     if len(ts) > 1:

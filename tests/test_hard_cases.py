@@ -69,15 +69,74 @@ def test_forward_euler_beyond_its_stability_limit_is_reported():
         integrator="euler",
     )
     assert run.summary["status"] == "unstable" and "dt >= 2" in run.summary["reason"]
-    ok = simulate_clamped(
-        clamped_problem(31, 0.95),
+
+
+def _beam(dt, integrator, n=31, t_end=8.0):
+    return simulate_clamped(
+        clamped_problem(n, 0.95),
         drive="light",
-        light=Light(theta_I=0.7, intensity=10.0),
-        t_end=4.0,
-        dt=1.0,
-        integrator="exponential",
+        light=Light(theta_I=np.pi / 4, intensity=10.0, faces="top"),
+        t_end=t_end,
+        dt=dt,
+        integrator=integrator,
     )
-    assert ok.summary["status"] == "ok"  # exponential Euler is stable at dt = 1
+
+
+@pytest.fixture(scope="module")
+def beam_reference():
+    ref = _beam(0.002, "exponential")  # first order: ~3e-4 relative error
+    assert ref.summary["status"] == "ok" and ref.summary["kappa_rel_error"] < 1e-3
+    return ref.summary
+
+
+def _no_nan(rows):
+    for r in rows:
+        for v in r.values():
+            if isinstance(v, float):
+                assert np.isfinite(v), r
+
+
+@pytest.mark.parametrize("integrator", ["euler", "exponential", "rk23"])
+def test_coarse_step_is_accurate_or_says_why(integrator, beam_reference):
+    run = _beam(1.0, integrator)
+    s = run.summary
+    _no_nan(run.timeseries)
+    if s["status"] == "ok":
+        err = abs(s["first_snap_time"] / beam_reference["first_snap_time"] - 1)
+        assert err <= 0.05 and err <= 3 * max(s["kappa_rel_error"], 1e-4), (err, s)
+    else:
+        assert s["status"] in ("inaccurate", "unstable") and s["reason"], s
+        assert "time.dt" in s["reason"] or "dt >= 2" in s["reason"]
+    if integrator == "rk23":  # adaptive: dt is only the first step
+        assert s["status"] == "ok"
+
+
+@pytest.mark.parametrize("dt", [0.2, 0.05])
+def test_time_step_error_estimate_is_honest(dt, beam_reference):
+    # the estimate must track the true error of the observables, not just bound it loosely
+    s = _beam(dt, "exponential").summary
+    for key in ("first_snap_time", "period"):
+        err = abs(s[key] / beam_reference[key] - 1)
+        assert 0.2 * s["kappa_rel_error"] <= err <= 3 * s["kappa_rel_error"], (key, err, s)
+
+
+def test_coarse_ring_step_is_flagged_and_rk23_is_accurate():
+    from rodsim.scenes.ring import simulate_ring
+
+    def ring(dt, integrator):
+        light = Light(theta_I=0.3, intensity=1.0, faces="outer")
+        return simulate_ring(41, light, t_end=16.0, dt=dt, integrator=integrator, window=4).summary
+
+    fine = ring(0.05, "rk23")
+    assert fine["status"] == "ok" and fine["regime"] == "rolling"
+    for integrator in ("euler", "exponential"):
+        s = ring(1.0, integrator)
+        err = abs(s["steady_velocity"] / fine["steady_velocity"] - 1)
+        assert err > 0.1  # dt = 1 really is inaccurate here (42% for exponential) ...
+        assert s["status"] == "inaccurate" and "time.dt" in s["reason"], s  # ... and says so
+    s = ring(1.0, "rk23")
+    assert s["status"] == "ok"
+    assert abs(s["steady_velocity"] / fine["steady_velocity"] - 1) < 1e-3
 
 
 def test_fine_mesh_needs_the_same_newton_iterations_per_step():
@@ -104,3 +163,20 @@ def test_fine_mesh_needs_the_same_newton_iterations_per_step():
         assert res.status == "completed"
         per_step[n] = res.newton_iterations / res.steps
     assert per_step[1601] <= per_step[101] + 0.1, per_step
+
+
+@pytest.mark.parametrize("dt", [0.05, 0.0125])
+def test_ring_without_quasi_static_rolling_is_reported_as_tumbling(dt):
+    # expanding lit outer face: the resting minimum vanishes at every step, so the ring
+    # "rolls" a fixed arc per step (v ~ 0.17 L / dt before this check): no steady velocity
+    from rodsim.scenes.ring import simulate_ring
+
+    light = Light(theta_I=0.3, intensity=-0.5, faces="outer")
+    run = simulate_ring(41, light, t_end=16.0, dt=dt, window=4)
+    s = run.summary
+    assert s["contact_jumps"] > 10, s
+    # never a silent "ok, rolling": either tumbling, or flagged inaccurate (estimate ~1)
+    if s["status"] == "ok":
+        assert s["regime"] == "tumbling" and not s["steady"], s
+    else:
+        assert s["status"] == "inaccurate" and "jumped" in s["reason"], s

@@ -83,7 +83,7 @@ def test_failed_run_recorded_then_retried(tmp_path):
     # forward Euler at dt = 2.5 diverges on the ring: that run fails, the other finishes
     args = [
         "configs/ring_rolling.yaml",
-        "time.dt=0.5,2.5",
+        "time.dt=0.05,2.5",
         "time.integrator=euler",
         "rod.nodes=31",
         "time.t_end=100",

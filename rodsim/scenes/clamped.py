@@ -21,7 +21,7 @@ import numpy as np
 from rodsim.constraints import EndPosition
 from rodsim.dynamics import QuasiStatic, light_target
 from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
-from rodsim.integrators import INTEGRATORS, integrate
+from rodsim.integrators import INTEGRATORS, accuracy_verdict, integrate
 from rodsim.prescribed import discretize
 from rodsim.records import shape_records
 from rodsim.rod import Rod, node_tangents, positions
@@ -162,6 +162,7 @@ def simulate_clamped(
     integrator: str = "exponential",
     rtol: float = 1e-5,
     atol: float = 1e-7,
+    tolerance: float = 0.05,
     direction: int = +1,
     continuation_steps: int = 8,
     shape_every: float = 0.0,
@@ -195,10 +196,18 @@ def simulate_clamped(
         (for a prescribed drive: the change of kappa0 over the last tau, times max(1, |A|)).
     max_jump : float, optional
         Branch guard in rad (default ``0.25 * max |theta| + 0.02`` of the initial arch).
+    rtol, atol : float
+        Tolerances of ``rk23``.
+    tolerance : float
+        Largest accepted estimated relative time-step error of kappa0
+        (:func:`rodsim.integrators.accuracy_verdict`); above it the status is
+        ``inaccurate``.
 
     Returns
     -------
     ClampedRun
+        ``summary`` includes ``kappa_error`` (1/L) and ``kappa_rel_error``, the run's
+        a posteriori time-step error estimate.
     """
     if drive not in ("light", "prescribed"):
         raise ValueError(f"drive must be 'light' or 'prescribed', got {drive!r}")
@@ -247,7 +256,7 @@ def simulate_clamped(
         return lowest_modes(wd, off, a, n=1, v0=v0)
 
     def step(t, y, eq_, h, warm=None):
-        """One step of length h from an accepted state: (y, eq, ok, reason).
+        """One step of length h from an accepted state: (y, eq, ok, reason, error estimate).
 
         ``warm``: a nearer on-branch state to warm start the equilibrium from.
         """
@@ -255,7 +264,7 @@ def simulate_clamped(
             y_new = discretize(program, rod, t + h)
             model.accept(*(warm if warm is not None else (y, eq_)))
             e = model.equilibrium(y_new)
-            return y_new, e, e.success, e.message
+            return y_new, e, e.success, e.message, 0.0
         res = integrate(
             model,
             y,
@@ -270,10 +279,11 @@ def simulate_clamped(
             kappa_bound=kappa_bound,
             eq0=eq_,
             warm_start=warm,
+            error0=err[0],
         )
         if res.status != "completed":
-            return res.kappa0, res.eq, False, res.message
-        return res.kappa0, res.eq, True, ""
+            return res.kappa0, res.eq, False, res.message, res.error_state
+        return res.kappa0, res.eq, True, "", res.error_state
 
     def record(t, y, eq_, mu1):
         f = eq_.force
@@ -299,6 +309,8 @@ def simulate_clamped(
         )
 
     t, y = 0.0, np.array(k_init, dtype=float)
+    err = [0.0, 0.0]  # global kappa0 error estimate: current, max (see integrators.integrate)
+    kscale = float(np.max(np.abs(y)))
     md = modes(eq)
     mu1, v = float(md.values[0]), md.vectors[:, 0]
     record(t, y, eq, mu1)
@@ -308,7 +320,7 @@ def simulate_clamped(
     h = dt
     while t < t_end - 1e-12:
         h_try = min(h, t_end - t)
-        y_new, eq_new, ok, why = step(t, y, eq, h_try)
+        y_new, eq_new, ok, why, err_new = step(t, y, eq, h_try)
         mu_new, v_new = mu1, v
         if ok:
             md = modes(eq_new, v0=v)
@@ -316,6 +328,9 @@ def simulate_clamped(
             ok = md.count_below_zero == 0 and mu_new > 0
         if ok:
             t, y, eq, mu1, v = t + h_try, y_new, eq_new, mu_new, v_new
+            err[0] = err_new
+            err[1] = max(err[1], err[0])
+            kscale = max(kscale, float(np.max(np.abs(y))))
             record(t, y, eq, mu1)
             if t >= next_shape - 1e-12:
                 shape(t, y, eq)
@@ -328,18 +343,22 @@ def simulate_clamped(
         # bracket the end of the branch: lo is on-branch and stable, hi is not
         lo, hi = 0.0, h_try
         lo_state = (y, eq, mu1, v)
+        lo_err = err[0]
         while hi - lo > snap_xtol:
             mid = 0.5 * (lo + hi)
-            y_m, eq_m, ok_m, _ = step(t, y, eq, mid, warm=lo_state[:2])
+            y_m, eq_m, ok_m, _, err_m = step(t, y, eq, mid, warm=lo_state[:2])
             if ok_m:
                 md = modes(eq_m, v0=lo_state[3])
                 ok_m = md.count_below_zero == 0 and md.values[0] > 0
             if ok_m:
                 lo = mid
                 lo_state = (y_m, eq_m, float(md.values[0]), md.vectors[:, 0])
+                lo_err = err_m
             else:
                 hi = mid
         y_lo, eq_lo, mu_lo, v_lo = lo_state
+        err[0] = lo_err
+        err[1] = max(err[1], err[0])
         if mu_lo > 0.25 * mu1 and lo > 0:
             # mu1 did not go to zero: no snap, the step was too large for the branch guard.
             # (Near a fold mu1 ~ sqrt(t* - t), near a bifurcation ~ (t* - t): both -> 0.)
@@ -431,8 +450,14 @@ def simulate_clamped(
     if program is not None and hasattr(program, "amplitude"):
         drive_scale = max(1.0, abs(program.amplitude))
     out.summary = _classify(out.events, t, t_end, rate, steady_tol * drive_scale, status, reason)
+    rel = err[1] / kscale if kscale > 0 else 0.0
+    verdict = accuracy_verdict(rel, tolerance, integrator, dt) if drive == "light" else None
+    if verdict is not None and out.summary["status"] == "ok":
+        out.summary["status"], out.summary["reason"] = verdict
     out.summary.update(
         {
+            "kappa_error": err[1],
+            "kappa_rel_error": rel,
             "solves": model.stats.solves,
             "newton_iterations": model.stats.newton_iterations,
             "t_final": t,

@@ -9,6 +9,8 @@ exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -17,7 +19,7 @@ from rodsim import rod as rodmod
 from rodsim.constraints import closure
 from rodsim.dynamics import QuasiStatic, light_target
 from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
-from rodsim.integrators import integrate
+from rodsim.integrators import accuracy_verdict, integrate
 from rodsim.records import shape_records
 from rodsim.rod import Rod
 
@@ -63,11 +65,38 @@ def centre_of_mass(x: np.ndarray) -> np.ndarray:
     return 0.5 * (x[:-1] + x[1:]).mean(axis=0)
 
 
-def find_contact(rod: Rod, theta: np.ndarray, s_guess: float, method: str = "continuous"):
+class Contact(NamedTuple):
+    """Result of :func:`find_contact`."""
+
+    s: float  # contact arc length in [0, L)
+    point: np.ndarray  # material-frame contact point p(s_c)
+    com: np.ndarray  # material-frame centre of mass
+    ok: bool  # a local minimum of |p(s) - c| was found
+    jumped: bool  # the minimum tracked from the guess had vanished: the contact jumped
+
+
+ROUND_TOL = 1e-3
+"""Relative spread of the radius below which the ring counts as round (contact neutral)."""
+
+TUMBLE_JUMPS = 10
+"""A ring whose contact jumped this often within one steady-state window is tumbling: the run
+stops there (an adaptive step would otherwise crawl through the discontinuities)."""
+
+NODE_SHIFT_JUMP = 3
+"""node-shift: a walk of more than this many nodes in one call counts as a jump."""
+
+
+def find_contact(
+    rod: Rod, theta: np.ndarray, s_guess: float, method: str = "continuous"
+) -> Contact:
     """Contact arc length ``s_c`` in ``[0, L)`` and the material-frame contact point and COM.
 
-    Returns ``(s_c, p, c, ok)``; ``ok`` is False when no local minimum of ``|p(s) - c|`` was
-    found near the guess (the ring would tumble).
+    The contact follows the local minimum of ``|p(s) - c|`` tracked from ``s_guess`` (the
+    previous contact).  If that minimum has vanished -- Newton from the guess leaves the
+    convex basin -- the ring rolls downhill to the nearest other minimum and ``jumped`` is
+    True: a finite roll in no time, the ring's analogue of a snap, which the quasi-static
+    model cannot resolve (the ring tumbles, or the step is too coarse to follow a fast roll).
+    ``ok`` is False when no local minimum was found at all.
     """
     L = rod.length
     x = rodmod.positions(rod, theta)
@@ -80,23 +109,30 @@ def find_contact(rod: Rod, theta: np.ndarray, s_guess: float, method: str = "con
         i0 = int(round(s_guess / rod.h)) % n
         # walk downhill from the previous contact node (local minimum of the node distance)
         i = i0
+        walked = 0
         for _ in range(n):
             nxt = min(((i - 1) % n, (i + 1) % n), key=lambda j: r2_nodes[j])
             if r2_nodes[nxt] < r2_nodes[i]:
                 i = nxt
+                walked += 1
             else:
                 break
-        return s_nodes[i], x[i], c, True
+        return Contact(s_nodes[i], x[i], c, True, walked > NODE_SHIFT_JUMP)
     spl = CubicSpline(s_nodes, x, bc_type="periodic")
     d1, d2 = spl.derivative(1), spl.derivative(2)
+    ref = _circle_spline(rod.n_nodes, L)
 
     def newton(s):
         for _ in range(40):
             p, dp, ddp = spl(s), d1(s), d2(s)
-            g = dp @ (p - c)
+            # stationarity of |p - c|^2 / 2 minus the same quantity for the spline of the
+            # undeformed polygon: its O(h^4) wiggle between nodes is not a property of the
+            # shape, and on a nearly round ring it would pick the contact (node to node)
+            g0, gp0 = _wiggle(ref, s)
+            g = dp @ (p - c) - g0
             if abs(g) <= 1e-14 * L * L:
                 return s, True  # stationary (a circle is neutral everywhere: keep the guess)
-            gp = ddp @ (p - c) + dp @ dp
+            gp = ddp @ (p - c) + dp @ dp - gp0
             if gp <= 1e-12:
                 return s, False  # not a minimum of the distance here
             step = float(np.clip(g / gp, -2 * rod.h, 2 * rod.h))
@@ -106,18 +142,37 @@ def find_contact(rod: Rod, theta: np.ndarray, s_guess: float, method: str = "con
         return s, False
 
     s, ok = newton(s_guess % L)
+    jumped = False
     if not ok:
-        # restart from the local minimum of the node distance nearest to the guess
+        # the tracked minimum vanished: roll downhill (node distances) from the guess
         n = rod.n_nodes - 1
-        minima = [
-            i
-            for i in range(n)
-            if r2_nodes[i] <= r2_nodes[i - 1] and r2_nodes[i] <= r2_nodes[(i + 1) % n]
-        ]
-        if minima:
-            dist = [abs(((s_nodes[i] - s_guess + L / 2) % L) - L / 2) for i in minima]
-            s, ok = newton(s_nodes[minima[int(np.argmin(dist))]])
-    return s, spl(s), c, ok
+        i = int(round(s_guess / rod.h)) % n
+        for _ in range(n):
+            nxt = min(((i - 1) % n, (i + 1) % n), key=lambda j: r2_nodes[j])
+            if r2_nodes[nxt] < r2_nodes[i]:
+                i = nxt
+            else:
+                break
+        s, ok = newton(s_nodes[i])
+        jumped = True
+    return Contact(s, spl(s), c, ok, jumped)
+
+
+@lru_cache(maxsize=16)
+def _circle_spline(n_nodes: int, length: float):
+    """Periodic spline through the nodes of the undeformed ring (a regular polygon)."""
+    rod = Rod.ring(n_nodes, length)
+    x = rodmod.positions(rod, circle_angles(rod))
+    x[-1] = x[0]
+    spl = CubicSpline(np.arange(n_nodes) * rod.h, x, bc_type="periodic")
+    return spl, spl.derivative(1), spl.derivative(2), centre_of_mass(x)
+
+
+def _wiggle(ref, s: float) -> tuple[float, float]:
+    """``d/ds`` and ``d^2/ds^2`` of ``|p0(s) - c0|^2 / 2`` for the undeformed ring's spline."""
+    spl, d1, d2, c0 = ref
+    p, dp, ddp = spl(s), d1(s), d2(s)
+    return float(dp @ (p - c0)), float(ddp @ (p - c0) + dp @ dp)
 
 
 def _roundness(rod: Rod, theta: np.ndarray) -> float:
@@ -161,12 +216,17 @@ def simulate_ring(
     shape_every: float = 0.0,
     rtol: float = 1e-5,
     atol: float = 1e-7,
+    tolerance: float = 0.05,
 ) -> RingRun:
     """Simulate the ring rolling under ``light`` (or a prescribed ``program(s, t)``).
 
     Steady state: the mean velocity over the last ``window`` tau and over the window before it
     differ by at most ``steady_rtol`` times the velocity (absolute floor ``1e-9 L/tau``); the
     steady velocity is the last window's mean and its error estimate the difference.
+    ``summary`` also carries ``kappa_rel_error``, the a posteriori time-step error estimate
+    of kappa0 (:func:`rodsim.integrators.integrate`); above ``tolerance`` the status is
+    ``inaccurate`` (:func:`rodsim.integrators.accuracy_verdict`).  Contact jumps (the tracked
+    resting minimum vanished) are counted; late ones make the regime ``tumbling``.
     """
     if contact not in ("continuous", "node-shift"):
         raise ValueError(f"contact must be 'continuous' or 'node-shift', got {contact!r}")
@@ -183,11 +243,13 @@ def simulate_ring(
         out.summary = {"status": "failed", "reason": eq.message, "steady": False}
         return out
     state = {"s_c": 0.0, "s0": None, "X": 0.0, "tumbled": False}
-    s_c, p, c, _ = find_contact(rod, eq.theta, 0.0, contact)
+    s_c = find_contact(rod, eq.theta, 0.0, contact).s
     state["s_c"], state["s0"] = s_c, s_c
+    jumps: list[float] = []  # times of contact jumps (accepted steps) on a deformed ring
+    round_jumps: list[float] = []  # ... and on a nearly round one
 
     def frame(theta):
-        s, pp, cc, ok = find_contact(rod, theta, state["s_c"], contact)
+        s, pp, cc, ok, _ = find_contact(rod, theta, state["s_c"], contact)
         lab, tang, _ = lab_pose(rod, theta, s, pp, cc, state["X"])
         return lab, tang
 
@@ -203,8 +265,11 @@ def simulate_ring(
     next_shape = [0.0]
 
     def on_step(t, k, e):
-        s, pp, cc, ok = find_contact(rod, e.theta, state["s_c"], contact)
-        if not ok and _roundness(rod, e.theta) > 1e-3:
+        s, pp, cc, ok, jumped = find_contact(rod, e.theta, state["s_c"], contact)
+        if jumped and t > 0:
+            # on a nearly round ring the contact is ill-defined: its jumps are not tumbles
+            (jumps if _roundness(rod, e.theta) > ROUND_TOL else round_jumps).append(t)
+        if not ok and _roundness(rod, e.theta) > ROUND_TOL:
             # a nearly circular ring is nearly neutral: the contact is then ill-defined at the
             # level of the spline's O(h^2) artefacts, which is harmless; a lost minimum on a
             # clearly deformed ring means it tumbles
@@ -223,13 +288,20 @@ def simulate_ring(
                 "com_y": com[1],
                 "energy": e.energy,
                 "mean_kappa0": float(np.mean(k)),
+                "max_kappa0": float(np.max(np.abs(k))),
+                "kappa_error": model.stats.time_error,
             }
         )
         if t >= next_shape[0] - 1e-12:
             kn = np.interp(np.arange(rod.n_nodes) * rod.h, np.r_[0.0, rod.joint_s], np.r_[k[-1], k])
             out.shapes.extend(shape_records(t, rod.h, lab, tang, kn))
             next_shape[0] += shape_every if shape_every > 0 else np.inf
+        recent = [tj for tj in jumps if tj > t - window]
+        if len(recent) >= TUMBLE_JUMPS:
+            return f"stopped at t={t:.4g}: tumbling ({len(recent)} contact jumps in {window:g} tau)"
+        return None
 
+    err_est = {"kappa_error": 0.0, "kappa_rel_error": 0.0}  # prescribed: no time error
     if program is not None:
         from rodsim.prescribed import discretize
 
@@ -245,7 +317,10 @@ def simulate_ring(
                 res_status, msg = "equilibrium-failed", f"t={t:.6g}: {e.message}"
                 break
             model.accept(k, e)
-            on_step(t, k, e)
+            why = on_step(t, k, e)
+            if why:
+                res_status, msg = "stopped", why
+                break
     else:
         res = integrate(
             model,
@@ -261,31 +336,90 @@ def simulate_ring(
             eq0=eq,
         )
         res_status, msg = res.status, res.message
+        # the steady velocity depends on the last two windows: the estimate there (an early
+        # contact jump of the nearly round ring would otherwise dominate the max)
+        t_last = out.timeseries[-1]["t"]
+        late = [r for r in out.timeseries if r["t"] >= t_last - 2 * window] or out.timeseries
+        kerr = max(r["kappa_error"] for r in late)
+        kscale = max(r["max_kappa0"] for r in late)
+        err_est = {
+            "kappa_error": kerr,
+            "kappa_rel_error": kerr / kscale if kscale > 0 else 0.0,
+        }
     out.summary = _steady_summary(
-        out.timeseries, window, steady_rtol, res_status, msg, state["tumbled"]
+        out.timeseries, window, steady_rtol, res_status, msg, state["tumbled"], jumps
     )
+    out.summary.update(err_est)
+    verdict = (
+        accuracy_verdict(err_est["kappa_rel_error"], tolerance, integrator, dt)
+        if program is None
+        else None
+    )
+    if (
+        verdict is not None
+        and out.summary["status"] == "ok"
+        and out.summary["regime"] != "tumbling"
+    ):
+        status, reason = verdict
+        t_last = out.timeseries[-1]["t"]
+        late = [tj for tj in round_jumps if tj > t_last - 2 * window]
+        if late:
+            reason += (
+                f"; the contact of the nearly round ring jumped {len(late)} times in the last "
+                f"{2 * window:g} tau: quasi-static rolling may not exist here"
+            )
+        out.summary["status"], out.summary["reason"] = status, reason
     out.summary.update(
-        {"solves": model.stats.solves, "newton_iterations": model.stats.newton_iterations}
+        {
+            "contact_jumps": len(jumps) + len(round_jumps),
+            "solves": model.stats.solves,
+            "newton_iterations": model.stats.newton_iterations,
+        }
     )
     return out
 
 
-def _steady_summary(ts, window, rtol, status, msg, tumbled) -> dict:
+def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=()) -> dict:
+    """Steady-velocity criterion and the ring's regime.
+
+    ``regime``: ``rolling`` (steady, moving), ``resting`` (steady, ``|v| <= 1e-9``),
+    ``tumbling`` (the resting contact was lost, or it jumped during the last two windows:
+    no quasi-static rolling), ``not-steady`` (velocity still changing) or ``-`` (the run did
+    not complete).
+    """
     t = np.array([r["t"] for r in ts])
     X = np.array([r["distance"] for r in ts])
     base = {
-        "status": "ok" if status == "completed" else status,
+        "status": "ok" if status in ("completed", "stopped") else status,
         "reason": msg,
+        "regime": "-",
         "steady": False,
         "steady_velocity": float("nan"),
         "velocity_error": float("nan"),
         "time_to_steady": float("nan"),
         "direction": 0,
     }
+    if status == "stopped":
+        return {**base, "regime": "tumbling"}
     if status != "completed":
         return base
     if tumbled:
-        return {**base, "reason": "lost the resting contact (the ring tumbles)"}
+        return {
+            **base,
+            "regime": "tumbling",
+            "reason": "lost the resting contact (the ring tumbles)",
+        }
+    late = [tj for tj in jumps if tj > t[-1] - 2 * window]
+    if late:
+        return {
+            **base,
+            "regime": "tumbling",
+            "reason": (
+                f"the resting contact jumped {len(late)} times in the last {2 * window:g} tau "
+                f"(first at t={late[0]:.4g}): no quasi-static rolling (it tumbles, or dt is too "
+                "coarse to follow the roll)"
+            ),
+        }
     if t[-1] < 2 * window:
         return {**base, "reason": f"t_end < 2 windows ({2 * window:g} tau)"}
 
@@ -304,8 +438,10 @@ def _steady_summary(ts, window, rtol, status, msg, tumbled) -> dict:
         "direction": int(np.sign(v1)) if steady and abs(v1) > 1e-9 else 0,
     }
     if not steady:
+        out["regime"] = "not-steady"
         out["reason"] = f"velocity still changing: |dv| = {err:.3g} over {window:g} tau"
         return out
+    out["regime"] = "rolling" if abs(v1) > 1e-9 else "resting"
     # time to steady: first time after which the 1-tau running velocity stays within 1%
     w = min(1.0, window)
     tt = t[t >= t[0] + w]
