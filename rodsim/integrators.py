@@ -84,6 +84,7 @@ class IntegrationResult:
     events: list = field(default_factory=list)
     error_estimate: float = 0.0  # max over the run of the global kappa0 error estimate (1/L)
     error_state: float = 0.0  # the estimate at the end (to continue it in a later call)
+    next_step: float = np.inf  # adaptive methods: the step the controller would take next
 
     @property
     def success(self) -> bool:
@@ -116,6 +117,7 @@ def integrate(
     eq0=None,
     warm_start=None,
     error0: float = 0.0,
+    retry_failures: bool = True,
 ) -> IntegrationResult:
     """Integrate ``kappa0`` from ``t0`` to ``t_end``.
 
@@ -149,6 +151,10 @@ def integrate(
         state on the same branch, e.g. while bracketing a snap).
     error0 : float
         Global error estimate carried in from an earlier call (see below).
+    retry_failures : bool
+        Adaptive methods: retry a step whose equilibrium solve failed with a quarter of the
+        step (down to ``dt_min``).  False ends the run at the first failure (a probe that
+        only asks whether the branch reaches ``t_end``, e.g. the snap bisection).
 
     Returns
     -------
@@ -175,9 +181,15 @@ def integrate(
     bps = sorted(b for b in breakpoints if t0 < b < t_end)
 
     err_acc = [float(error0), float(error0)]  # [current E, max E]
+    h = min(dt, dt_max)
+    # largest step the equilibrium solves are known to survive: set by a failed solve and
+    # relaxed by 25% per accepted step, so that the error control does not grow the step
+    # straight back into the failure (each failure costs up to three solves)
+    h_limit = np.inf
 
     def finish(status, message, t_, y_, eq_, steps, rejected, evs):
         return IntegrationResult(
+            next_step=min(h, h_limit) if adaptive else dt,
             error_estimate=err_acc[1],
             error_state=err_acc[0],
             status=status,
@@ -205,7 +217,6 @@ def integrate(
     ev_values = [ev.fun(t, y, eq) for ev in events]
     records: list[EventRecord] = []
     steps = rejected = 0
-    h = min(dt, dt_max)
 
     def one_step(t_, y_, f_, h_, left_limit):
         """One step; returns ((y_new, f_new, eq_new, err_norm, local_error), None) or a failure."""
@@ -269,9 +280,10 @@ def integrate(
                 why += f"; forward Euler is unstable for dt >= 2 tau (dt={h_eff:g})"
             return finish("unstable", why, t, y, eq, steps, rejected, records)
         if out is None:
-            if adaptive and h_eff > dt_min:
+            if adaptive and retry_failures and h_eff > dt_min:
                 rejected += 1
                 h = 0.25 * h_eff
+                h_limit = 0.5 * h_eff
                 continue
             return finish(
                 "equilibrium-failed",
@@ -301,7 +313,8 @@ def integrate(
                     )
                 continue
             grow = 5.0 if err == 0 else min(5.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
-            h = min(dt_max, h_eff * grow) if not on_break else max(h, h_eff)
+            h = min(dt_max, h_eff * grow, h_limit) if not on_break else max(h, h_eff)
+            h_limit *= 1.25
         t_new = next_stop if on_break else t + h_eff
         # events: sign changes between t and t_new, located before accepting
         new_values = [ev.fun(t_new, y_new, eq_new) for ev in events]

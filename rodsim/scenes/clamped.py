@@ -255,6 +255,9 @@ def simulate_clamped(
         wd, off, a = problem.lagrangian_hessian(eq_.theta, eq_.multipliers, eq_)
         return lowest_modes(wd, off, a, n=1, v0=v0)
 
+    adaptive = INTEGRATORS[integrator].adaptive
+    inner_step = [np.inf]
+
     def step(t, y, eq_, h, warm=None):
         """One step of length h from an accepted state: (y, eq, ok, reason, error estimate).
 
@@ -271,16 +274,20 @@ def simulate_clamped(
             t,
             t + h,
             method=integrator,
-            dt=h,
+            # adaptive: start from the step the controller reached in the last call
+            dt=min(h, inner_step[0]) if adaptive else h,
             rtol=rtol,
             atol=atol,
-            adaptive=INTEGRATORS[integrator].adaptive,
+            adaptive=adaptive,
             breakpoints=breakpoints,
             kappa_bound=kappa_bound,
             eq0=eq_,
             warm_start=warm,
             error0=err[0],
+            retry_failures=warm is None,  # bisection probes only ask "on the branch?"
         )
+        if adaptive and np.isfinite(res.next_step):
+            inner_step[0] = res.next_step
         if res.status != "completed":
             return res.kappa0, res.eq, False, res.message, res.error_state
         return res.kappa0, res.eq, True, "", res.error_state
