@@ -10,8 +10,14 @@
   scheme (seed clamps, forward Euler).
 
 Wall times are medians of repeats (3 for the static case, 1 for the dynamic ones: each is
-seconds long).  Writes ``outputs/bench/precision.csv`` and ``precision.png`` and prints, per
-scene and target error, the cheapest method and the seed scheme's cheapest time.
+seconds long).  Dynamic rows also carry the run's own a posteriori estimate
+(``kappa_rel_error``, see ``rodsim.integrators.integrate``), so the estimate can be checked
+against the true error.  The beam's error is the larger of the first-snap-time and period
+errors.  Rows ``config:<name>`` are the shipped configs' own settings on the same case; each
+is checked against the efficient frontier (is any method both faster, by more than 20 %
+timing noise, and more accurate?).  Writes ``outputs/bench/precision.csv`` and
+``precision.png`` and prints, per scene and target error, the cheapest method and the seed
+scheme's cheapest time.
 Usage: python benchmarks/bench_precision.py [--quick]
 """
 
@@ -25,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from rodsim.config import load_config
 from rodsim.elastica import clamped_first_mode
 from rodsim.light import Light
 from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height, simulate_clamped
@@ -99,16 +106,64 @@ def ring_rows(quick):
                     "dt": dt,
                     "wall_s": wall,
                     "error": abs(v / ref - 1) if np.isfinite(v) else np.nan,
+                    "estimate": res.summary.get("kappa_rel_error", np.nan),
                     "seed_scheme": contact == "node-shift" and integ == "euler",
                 }
             )
+    for n, rtol in [] if quick else [(31, 1e-4), (51, 1e-3), (51, 1e-4), (51, 1e-6), (101, 1e-6)]:
+        wall, res = timed(
+            lambda n=n, r=rtol: simulate_ring(
+                n, light, dt=0.05, integrator="rk23", rtol=r, atol=r * 1e-2, **kw
+            )
+        )
+        v = res.summary["steady_velocity"]
+        rows.append(
+            {
+                "scene": "ring",
+                "method": f"continuous+rk23 rtol={rtol:g}",
+                "N": n,
+                "dt": 0.05,
+                "wall_s": wall,
+                "error": abs(v / ref - 1) if np.isfinite(v) else np.nan,
+                "estimate": res.summary.get("kappa_rel_error", np.nan),
+                "seed_scheme": False,
+            }
+        )
+    # the shipped configs' settings (rod.nodes, time.*) on this case
+    for name in [] if quick else ("ring_rolling", "fig_ring", "ring_map"):
+        c = load_config(f"configs/{name}.yaml")
+        wall, res = timed(
+            lambda c=c: simulate_ring(
+                c["rod"]["nodes"],
+                light,
+                dt=c["time"]["dt"],
+                integrator=c["time"]["integrator"],
+                rtol=c["time"]["rtol"],
+                atol=c["time"]["atol"],
+                contact=c["ring"]["contact"],
+                **kw,
+            )
+        )
+        v = res.summary["steady_velocity"]
+        rows.append(
+            {
+                "scene": "ring",
+                "method": f"config:{name}",
+                "N": c["rod"]["nodes"],
+                "dt": c["time"]["dt"],
+                "wall_s": wall,
+                "error": abs(v / ref - 1) if np.isfinite(v) else np.nan,
+                "estimate": res.summary.get("kappa_rel_error", np.nan),
+                "seed_scheme": False,
+            }
+        )
     return rows
 
 
 def beam_rows(quick):
     light = Light(theta_I=np.pi / 4, intensity=10.0, faces="top")
 
-    def period(n, dt, integ, scheme, rtol=1e-5):
+    def period(n, dt, integ, scheme, rtol=1e-5, atol=None):
         run = simulate_clamped(
             clamped_problem(n, 0.95, scheme=scheme),
             drive="light",
@@ -117,11 +172,28 @@ def beam_rows(quick):
             dt=dt,
             integrator=integ,
             rtol=rtol,
-            atol=rtol * 1e-2,
+            atol=rtol * 1e-2 if atol is None else atol,
         )
-        return run.summary["period"]
+        s = run.summary
+        return np.array([s["first_snap_time"], s["period"]]), s.get("kappa_rel_error", np.nan)
 
-    ref = period(161, 0.05, "rk23", "second-order", rtol=1e-7)
+    ref, _ = period(161, 0.05, "rk23", "second-order", rtol=1e-7)
+
+    def row(method, n, dt, wall, obs, est, seed=False):
+        err = np.abs(obs / ref - 1)
+        return {
+            "scene": "beam",
+            "method": method,
+            "N": n,
+            "dt": dt,
+            "wall_s": wall,
+            "error": float(np.max(err)) if np.all(np.isfinite(err)) else np.nan,
+            "error_first_snap": float(err[0]),
+            "error_period": float(err[1]),
+            "estimate": est,
+            "seed_scheme": seed,
+        }
+
     rows = []
     grid = [(41, 0.02)] if quick else [(41, 0.02), (41, 0.01), (81, 0.01), (81, 0.005)]
     methods = [("second-order", "exponential"), ("second-order", "rk23"), ("seed", "euler")]
@@ -129,22 +201,43 @@ def beam_rows(quick):
         for n, dt in grid:
             if integ == "rk23" and dt < 0.02:
                 continue
-            wall, p = timed(lambda n=n, dt=dt, i=integ, s=scheme: period(n, dt, i, s))
-            rows.append(
-                {
-                    "scene": "beam",
-                    "method": f"clamps={scheme}+{integ}",
-                    "N": n,
-                    "dt": dt,
-                    "wall_s": wall,
-                    "error": abs(p / ref - 1) if np.isfinite(p) else np.nan,
-                    "seed_scheme": scheme == "seed" and integ == "euler",
-                }
+            wall, (obs, est) = timed(lambda n=n, dt=dt, i=integ, s=scheme: period(n, dt, i, s))
+            seed = scheme == "seed" and integ == "euler"
+            rows.append(row(f"clamps={scheme}+{integ}", n, dt, wall, obs, est, seed))
+    for n, rtol in [] if quick else [(41, 1e-3), (41, 1e-4), (81, 1e-5), (101, 1e-4)]:
+        wall, (obs, est) = timed(
+            lambda n=n, r=rtol: period(n, 0.05, "rk23", "second-order", rtol=r)
+        )
+        rows.append(row(f"clamps=second-order+rk23 rtol={rtol:g}", n, 0.05, wall, obs, est))
+    for name in [] if quick else ("default", "fig_beam", "beam_periodic"):
+        c = load_config(f"configs/{name}.yaml")
+        tm = c["time"]
+        wall, (obs, est) = timed(
+            lambda c=c, tm=tm: period(
+                c["rod"]["nodes"],
+                tm["dt"],
+                tm["integrator"],
+                c["rod"]["clamp"],
+                rtol=tm["rtol"],
+                atol=tm["atol"],
             )
+        )
+        rows.append(row(f"config:{name}", c["rod"]["nodes"], tm["dt"], wall, obs, est))
     return rows
 
 
+def frontier_check(df):
+    """For each ``config:`` row: the faster-and-more-accurate rows that dominate it."""
+    out = []
+    for _, r in df[df["method"].str.startswith("config:")].iterrows():
+        g = df[(df["scene"] == r["scene"]) & ~df["method"].str.startswith("config:")]
+        dom = g[(g["wall_s"] < 0.8 * r["wall_s"]) & (g["error"] < r["error"])]
+        out.append((r, dom.sort_values("wall_s")))
+    return out
+
+
 def cheapest(df, target):
+    df = df[~df["method"].str.startswith("config:")]
     ok = df[df["error"] <= target]
     best = ok.sort_values("wall_s").head(1)
     seed = ok[ok["seed_scheme"]].sort_values("wall_s").head(1)
@@ -177,6 +270,18 @@ def main() -> None:
             )
             s = f"{seed['wall_s'].iloc[0]:.3g}s" if len(seed) else "not reached"
             print(f"{scene:9s} {target:7.0e}  best: {b:55s} seed scheme: {s}")
+    print("\n# shipped configs against the efficient frontier (same case, same run)")
+    for r, dom in frontier_check(df):
+        verdict = (
+            "on the frontier"
+            if dom.empty
+            else "dominated by "
+            + ", ".join(f"{m} N={n}" for m, n in zip(dom["method"], dom["N"], strict=True))
+        )
+        print(
+            f"{r['scene']:6s} {r['method']:22s} N={r['N']} dt={r['dt']} error {r['error']:.2g} "
+            f"(estimate {r['estimate']:.2g}) {r['wall_s']:.3g}s: {verdict}"
+        )
     try:
         import matplotlib
 

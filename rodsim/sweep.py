@@ -44,7 +44,7 @@ __all__ = [
     "execute",
 ]
 
-MODEL_VERSION = "rodsim-model-1"
+MODEL_VERSION = "rodsim-model-2"  # bumped: ring contact, error estimates, statuses
 """Bumped whenever a change alters results; part of every run key."""
 
 _RANGE = re.compile(r"^\s*(range|linspace)\s*\((.*)\)\s*$")
