@@ -25,6 +25,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_precision.py
 	$(BIN)/python benchmarks/bench_numba.py
+	$(BIN)/python benchmarks/bench_hard.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check rodsim cli tests benchmarks
