@@ -42,6 +42,7 @@ __all__ = [
 ]
 
 _dgtsv = lapack.dgtsv
+_dstebz = lapack.dstebz
 
 
 class SingularKKT(np.linalg.LinAlgError):
@@ -131,23 +132,24 @@ def tridiag_matvec(diag: np.ndarray, off: np.ndarray, v: np.ndarray) -> np.ndarr
 
 
 def sturm_count(diag: np.ndarray, off: np.ndarray, mu: float = 0.0) -> int:
-    """Number of eigenvalues of the tridiagonal ``W`` strictly below ``mu``.
+    """Number of eigenvalues of the tridiagonal ``W`` below ``mu``.
 
-    Sylvester's law of inertia applied to the ``LDL^T`` pivots of ``W - mu I``
-    (the Sturm sequence; Golub & Van Loan, Matrix Computations, section 8.4.1).
+    Sylvester's law of inertia applied to the ``LDL^T`` pivots of ``W - mu I`` (the Sturm
+    sequence; Golub & Van Loan, Matrix Computations, section 8.4.1), evaluated by LAPACK's
+    ``dstebz`` (range ``(vl, mu]`` from below the Gershgorin bound; an absolute tolerance wider
+    than the interval stops it right after the counts, so no eigenvalue is refined).  An
+    eigenvalue exactly at ``mu`` counts; callers use shifts that are not eigenvalues.
     """
-    d = (diag - mu).tolist()
-    e2 = (off * off).tolist()
-    tiny = 1e-300
-    q = d[0]
-    count = 1 if q < 0 else 0
-    for i in range(1, len(d)):
-        if q == 0.0:
-            q = tiny
-        q = d[i] - e2[i - 1] / q
-        if q < 0:
-            count += 1
-    return count
+    d = np.asarray(diag, dtype=float)
+    e = np.asarray(off, dtype=float)
+    if d.size == 1:
+        return int(d[0] < mu)
+    span = float(np.abs(d).max()) + (2.0 * float(np.abs(e).max()) if e.size else 0.0) + 1.0
+    lo = min(-2.0 * span, mu - 1.0)
+    m, _, _, _, info = _dstebz(d, e, 1, lo, float(mu), 0, 0, 4.0 * (span + abs(mu)), "B")
+    if info != 0:  # pragma: no cover - LAPACK failure
+        raise np.linalg.LinAlgError(f"dstebz failed (info={info})")
+    return int(m)
 
 
 def lowest_eigenvalue(diag: np.ndarray, off: np.ndarray) -> float:

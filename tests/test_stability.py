@@ -74,3 +74,18 @@ def test_first_buckled_mode_stable_second_unstable():
     assert abs(mid_height(prob.rod, esc.theta)) == pytest.approx(
         abs(mid_height(prob.rod, first.theta)), rel=1e-6
     )
+
+
+def test_sturm_count_equals_the_dense_eigenvalue_count(rng):
+    from rodsim.linalg import sturm_count
+
+    for _ in range(200):
+        n = int(rng.integers(1, 60))
+        d = rng.standard_normal(n) * rng.choice([1e-3, 1.0, 1e3])
+        e = rng.standard_normal(n - 1) * rng.choice([1e-3, 1.0, 1e3])
+        if n > 2:
+            e[rng.integers(0, n - 1)] = 0.0  # a split matrix
+        mu = float(rng.standard_normal())
+        ev = np.linalg.eigvalsh(np.diag(d) + np.diag(e, 1) + np.diag(e, -1))
+        if np.min(np.abs(ev - mu)) > 1e-9 * max(1.0, np.abs(ev).max()):
+            assert sturm_count(d, e, mu) == int(np.sum(ev < mu))
