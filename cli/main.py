@@ -62,6 +62,9 @@ def run(config: Path, overrides: tuple[str, ...], outdir: Path | None) -> None:
         click.echo(f"error: run failed: {type(exc).__name__}: {exc}", err=True)
         sys.exit(1)
     click.echo(str(out))
+    if not result["ok"]:
+        summ = result.get("summary", {})
+        click.echo(f"status {summ.get('status', '?')}: {summ.get('reason', '')}", err=True)
     sys.exit(0 if result["ok"] else 1)
 
 

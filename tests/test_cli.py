@@ -150,3 +150,13 @@ def test_schema_and_show(tmp_path):
     assert s.exit_code == 0 and "intensity: -6.0" in s.output and "theta_I: 0.785" in s.output
     bad = CliRunner().invoke(main, ["show", "configs/default.yaml", "rod.nodes=x"])
     assert bad.exit_code == 2 and "rod.nodes" in bad.output
+
+
+def test_inaccurate_run_keeps_its_output_and_says_why(tmp_path):
+    out = tmp_path / "coarse"
+    args = ["run", "configs/default.yaml", "rod.nodes=31", "time.dt=1", "time.t_end=6"]
+    res = CliRunner().invoke(main, [*args, "-o", str(out)])
+    assert res.exit_code == 1
+    assert "status inaccurate" in res.output and "time.dt" in res.output
+    summary = pd.read_csv(out / "summary.csv")
+    assert summary["status"][0] == "inaccurate" and summary["kappa_rel_error"][0] > 0.05
