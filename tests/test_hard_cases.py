@@ -180,3 +180,13 @@ def test_ring_without_quasi_static_rolling_is_reported_as_tumbling(dt):
         assert s["regime"] == "tumbling" and not s["steady"], s
     else:
         assert s["status"] == "inaccurate" and "jumped" in s["reason"], s
+
+
+@pytest.mark.parametrize(("theta_i", "lam"), [(0.0, 5.0), (0.3, 0.0)])
+def test_degenerate_ring_rests(theta_i, lam):
+    from rodsim.scenes.ring import simulate_ring
+
+    light = Light(theta_I=theta_i, intensity=lam, faces="outer")
+    s = simulate_ring(41, light, t_end=12.0, dt=0.05, integrator="rk23", window=4).summary
+    assert s["status"] == "ok" and s["regime"] == "resting", s
+    assert abs(s["steady_velocity"]) < 1e-10 and s["contact_jumps"] == 0
