@@ -106,17 +106,8 @@ def find_contact(
     r2_nodes = np.sum((x[:-1] - c) ** 2, axis=1)
     if method == "node-shift":
         n = rod.n_nodes - 1
-        i0 = int(round(s_guess / rod.h)) % n
         # walk downhill from the previous contact node (local minimum of the node distance)
-        i = i0
-        walked = 0
-        for _ in range(n):
-            nxt = min(((i - 1) % n, (i + 1) % n), key=lambda j: r2_nodes[j])
-            if r2_nodes[nxt] < r2_nodes[i]:
-                i = nxt
-                walked += 1
-            else:
-                break
+        i, walked = _downhill(r2_nodes, int(round(s_guess / rod.h)) % n)
         return Contact(s_nodes[i], x[i], c, True, walked > NODE_SHIFT_JUMP)
     spl = CubicSpline(s_nodes, x, bc_type="periodic")
     d1, d2 = spl.derivative(1), spl.derivative(2)
@@ -145,17 +136,26 @@ def find_contact(
     jumped = False
     if not ok:
         # the tracked minimum vanished: roll downhill (node distances) from the guess
-        n = rod.n_nodes - 1
-        i = int(round(s_guess / rod.h)) % n
-        for _ in range(n):
-            nxt = min(((i - 1) % n, (i + 1) % n), key=lambda j: r2_nodes[j])
-            if r2_nodes[nxt] < r2_nodes[i]:
-                i = nxt
-            else:
-                break
+        i, _ = _downhill(r2_nodes, int(round(s_guess / rod.h)) % (rod.n_nodes - 1))
         s, ok = newton(s_nodes[i])
         jumped = True
     return Contact(s, spl(s), c, ok, jumped)
+
+
+def _downhill(r2_nodes: np.ndarray, i: int) -> tuple[int, int]:
+    """Walk from node ``i`` to the local minimum of ``r2_nodes`` downhill of it (periodic).
+
+    Returns the node and the number of nodes walked.
+    """
+    n = r2_nodes.size
+    walked = 0
+    for _ in range(n):
+        nxt = min(((i - 1) % n, (i + 1) % n), key=lambda j: r2_nodes[j])
+        if r2_nodes[nxt] >= r2_nodes[i]:
+            break
+        i = nxt
+        walked += 1
+    return i, walked
 
 
 @lru_cache(maxsize=16)
