@@ -391,8 +391,10 @@ def accuracy_verdict(
 
     ``rel_error`` is a run's ``error_estimate`` divided by ``max |kappa0|`` (see
     :func:`integrate`); measured against independent fine references it is within a factor
-    1.5 of the relative error of the beam's snap times and period and within a factor 3 of
-    the ring's steady velocity (``benchmarks/bench_precision.py``).  None when it passes.
+    1.5 of the relative error of the beam's snap times and period; the ring's steady velocity
+    error is 1-1.3x the estimate with ``euler`` but 4-5x with ``exponential`` (an
+    under-estimate: the rolling pattern's phase is neutral) (``benchmarks/bench_precision.py``).
+    None when it passes.
     """
     if not np.isfinite(rel_error):
         return "inaccurate", "the time-step error estimate is not finite"
