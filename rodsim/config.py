@@ -4,7 +4,12 @@ A config is a nested mapping; every problem found is reported as one
 :class:`ConfigError` line naming the dotted key, the value and the rule.  Unknown keys are
 rejected with a "did you mean" suggestion.  PyYAML 1.1 quirks are handled: numbers written as
 ``1e-3`` (read as strings by PyYAML) are coerced to float, and ``on``/``off``/``yes``/``no``
-are only accepted where a boolean is expected.
+are only accepted where a boolean is expected.  Files are read by :mod:`rodsim.safeyaml`
+(duplicate keys, alias bombs and non-text input are refused).
+
+Defaults that depend on the scene (:data:`SCENE_DEFAULTS`) are filled in after validation:
+the ring lights its outer face, the beam its top face.  A run whose fixed step count
+``t_end / dt`` exceeds ``time.max_steps`` is refused before it starts.
 """
 
 from __future__ import annotations
@@ -20,7 +25,23 @@ from typing import Any
 import numpy as np
 import yaml
 
-__all__ = ["ConfigError", "DEFAULTS", "load_config", "validate", "apply_overrides"]
+from rodsim import safeyaml
+
+__all__ = [
+    "ConfigError",
+    "DEFAULTS",
+    "SCENE_DEFAULTS",
+    "apply_overrides",
+    "flatten",
+    "json_schema",
+    "load_config",
+    "parse_config_bytes",
+    "parse_overrides",
+    "read_raw",
+    "resolve",
+    "set_values",
+    "validate",
+]
 
 
 class ConfigError(ValueError):
@@ -45,7 +66,7 @@ DEFAULTS: dict[str, Any] = {
     "light": {
         "theta_I": 0.0,
         "intensity": 0.0,
-        "faces": "top",
+        "faces": None,  # per scene: SCENE_DEFAULTS
         "shadowing": "local",
         "profile": "uniform",
         "center": 0.5,
@@ -72,9 +93,21 @@ DEFAULTS: dict[str, Any] = {
         "rtol": 1e-5,
         "atol": 1e-7,
         "tolerance": 0.05,
+        "max_steps": 500_000,
     },
     "output": {"shape_every": 0.0},
 }
+
+SCENE_DEFAULTS: dict[str, dict[str, Any]] = {
+    # the beam's lit face is its top face; the counter-clockwise ring's lit face is its
+    # outer (bottom) face: its top face is the inner one, which light never reaches
+    "clamped": {"light.faces": "top"},
+    "ring": {"light.faces": "outer"},
+}
+"""Defaults that depend on the scene, applied where the config leaves the key unset."""
+
+MAX_SHAPE_ROWS = 20_000_000
+"""Largest shapes.csv a run may plan to write (rows): about 1 GB."""
 
 
 @dataclass(frozen=True)
@@ -95,7 +128,7 @@ RULES: dict[str, Rule] = {
     "ring.steady_rtol": Rule("float", lo=0.0, lo_open=True),
     "drive": Rule("choice", choices=("light", "prescribed")),
     "light.theta_I": Rule("float", lo=-np.pi / 2, hi=np.pi / 2),
-    "light.intensity": Rule("float"),
+    "light.intensity": Rule("float", lo=-1000.0, hi=1000.0),
     "light.faces": Rule("choice", choices=("top", "bottom", "both", "outer")),
     "light.shadowing": Rule("choice", choices=("local", "raycast")),
     "light.profile": Rule("choice", choices=("uniform", "gaussian")),
@@ -119,6 +152,7 @@ RULES: dict[str, Rule] = {
     "time.rtol": Rule("float", lo=0.0, lo_open=True),
     "time.atol": Rule("float", lo=0.0, lo_open=True),
     "time.tolerance": Rule("float", lo=0.0, lo_open=True),
+    "time.max_steps": Rule("int", lo=1, hi=10**9),
     "output.shape_every": Rule("float", lo=0.0),
     "clamped.snap_xtol": Rule("float", lo=0.0, lo_open=True),
     "rod.nodes": Rule("int", lo=11, hi=100001),
@@ -150,22 +184,31 @@ def _parse_number(text: str) -> float | None:
     return c * math.pi / (float(m.group(2)) if m.group(2) else 1.0)
 
 
-def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+def flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+    """Dotted-key view of a nested mapping (``{"a": {"b": 1}} -> {"a.b": 1}``)."""
     out = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict):
-            out.update(_flatten(v, key + "."))
+            out.update(flatten(v, key + "."))  # an empty section adds nothing
         else:
             out[key] = v
     return out
 
 
-def _set(d: dict, dotted: str, value: Any) -> None:
+def _set(d: dict, dotted: str, value: Any) -> str | None:
+    """Set ``d[a][b]... = value`` for ``dotted = "a.b..."``; a problem string if a parent is a
+    value rather than a section."""
     parts = dotted.split(".")
-    for p in parts[:-1]:
-        d = d.setdefault(p, {})
+    for i, p in enumerate(parts[:-1]):
+        if d.get(p) is None:
+            d[p] = {}
+        elif not isinstance(d[p], dict):
+            parent = ".".join(parts[: i + 1])
+            return f"{dotted}: {parent} is a value ({d[p]!r}), not a section with keys"
+        d = d[p]
     d[parts[-1]] = value
+    return None
 
 
 def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
@@ -219,6 +262,86 @@ def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
     raise AssertionError(rule.kind)
 
 
+def _section_problems(raw: dict) -> list[str]:
+    """A section (``rod``, ``light``, ...) given as something other than a mapping."""
+    out = []
+    for key, value in raw.items():
+        if isinstance(DEFAULTS.get(key), dict) and not isinstance(value, dict):
+            got = "null" if value is None else f"{value!r}"
+            out.append(f"{key}: must be a mapping of keys (got {got})")
+    return out
+
+
+def _cross_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
+    """Rules that involve several keys (after the defaults are in place)."""
+    problems = []
+    scene, lt = resolved["scene"], resolved["light"]
+    if not bad_keys & {"clamped.end_distance", "rod.length"}:
+        lf, length = resolved["clamped"]["end_distance"], resolved["rod"]["length"]
+        if scene == "clamped" and not lf < length:
+            problems.append(
+                f"clamped.end_distance: {lf!r} must be < rod.length ({length!r}) to buckle"
+            )
+    if not bad_keys & {"light.t_on", "light.t_off"} and not lt["t_off"] > lt["t_on"]:
+        problems.append(f"light.t_off: {lt['t_off']!r} must be > light.t_on ({lt['t_on']!r})")
+    if scene == "ring" and resolved["drive"] == "light" and "light.faces" not in bad_keys:
+        if lt["faces"] == "top":
+            problems.append(
+                "light.faces: 'top' is the ring's inner face, which the light never reaches "
+                "(the ring's lit face is 'outer', its default)"
+            )
+        elif lt["faces"] == "both" and lt["shadowing"] == "local":
+            problems.append(
+                "light.faces: 'both' with local shadowing lights the inside of the ring; use "
+                "'outer' (the default) or light.shadowing: raycast"
+            )
+    problems += _table_problems(resolved, bad_keys)
+    if not bad_keys & {"time.t_end", "time.dt", "time.max_steps", "output.shape_every"}:
+        problems += _budget_problems(resolved)
+    return problems
+
+
+def _table_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
+    pr = resolved["prescribed"]
+    if resolved["drive"] != "prescribed" or pr["program"] != "table":
+        return []
+    if "prescribed.file" in bad_keys:
+        return []
+    if not pr["file"]:
+        return ["prescribed.file: a table program needs a CSV file (t, s, kappa0)"]
+    from rodsim.prescribed import Table, TableError
+
+    try:
+        Table(pr["file"])
+    except TableError as exc:
+        return [f"prescribed.file: {exc}"]
+    return []
+
+
+def _budget_problems(resolved: dict) -> list[str]:
+    """Refuse runs that would take for ever or fill the disk, before they start."""
+    tm = resolved["time"]
+    steps = tm["t_end"] / tm["dt"]
+    fixed = resolved["scene"] == "clamped" or tm["integrator"] != "rk23"
+    problems = []
+    if fixed and steps > tm["max_steps"]:
+        problems.append(
+            f"time.dt: t_end / dt = {tm['t_end']:g} / {tm['dt']:g} = {steps:.3g} steps exceeds "
+            f"time.max_steps ({tm['max_steps']}): use a larger time.dt or a shorter "
+            "time.t_end, or raise time.max_steps"
+        )
+    every = resolved["output"]["shape_every"]
+    if every > 0 and tm["t_end"] > 0:
+        frames = min(tm["t_end"] / every, steps if fixed else tm["max_steps"]) + 2
+        rows = frames * resolved["rod"]["nodes"]
+        if rows > MAX_SHAPE_ROWS:
+            problems.append(
+                f"output.shape_every: {every:g} tau would write about {rows:.3g} shape rows "
+                f"(at most {MAX_SHAPE_ROWS}): use a larger output.shape_every"
+            )
+    return problems
+
+
 def validate(raw: Any, source: str = "config") -> dict[str, Any]:
     """Validate a raw mapping against the schema and return the resolved config.
 
@@ -231,8 +354,9 @@ def validate(raw: Any, source: str = "config") -> dict[str, Any]:
         raise ConfigError(
             [f"{source}: the top level must be a mapping of keys, got {type(raw).__name__}"]
         )
-    problems: list[str] = []
-    flat = _flatten(raw)
+    problems = _section_problems(raw)
+    sections = {p.split(":")[0] for p in problems}
+    flat = flatten({k: v for k, v in raw.items() if k not in sections})
     resolved = copy.deepcopy(DEFAULTS)
     for key, value in flat.items():
         if key not in RULES:
@@ -245,80 +369,162 @@ def validate(raw: Any, source: str = "config") -> dict[str, Any]:
         if v is not None:
             _set(resolved, key, v)
     bad_keys = {p.split(":")[0] for p in problems}
-    if not bad_keys & {"clamped.end_distance", "rod.length"}:
-        lf = resolved["clamped"]["end_distance"]
-        length = resolved["rod"]["length"]
-        if resolved["scene"] == "clamped" and not lf < length:
-            problems.append(
-                f"clamped.end_distance: {lf!r} must be < rod.length ({length!r}) to buckle"
-            )
-    if not bad_keys & {"light.t_on", "light.t_off"}:
-        lt = resolved["light"]
-        if not lt["t_off"] > lt["t_on"]:
-            problems.append(f"light.t_off: {lt['t_off']!r} must be > light.t_on ({lt['t_on']!r})")
-    pr = resolved["prescribed"]
-    if (
-        resolved["drive"] == "prescribed"
-        and pr["program"] == "table"
-        and "prescribed.file" not in bad_keys
-    ):
-        from rodsim.prescribed import Table, TableError
-
-        try:
-            Table(pr["file"]) if pr["file"] else None
-        except TableError as exc:
-            problems.append(f"prescribed.file: {exc}")
-        if not pr["file"]:
-            problems.append("prescribed.file: a table program needs a CSV file (t, s, kappa0)")
+    scene = resolved["scene"]
+    for key, value in SCENE_DEFAULTS.get(scene, {}).items():
+        if key not in flat or key in bad_keys:
+            _set(resolved, key, value)
+    problems += _cross_problems(resolved, bad_keys)
     if problems:
         raise ConfigError(problems)
     return resolved
 
 
-def _parse_scalar(text: str) -> Any:
+def _parse_value(text: str) -> Any:
+    """An override's value: a YAML scalar or flow mapping, or the text itself."""
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
+        return safeyaml.load(text)
+    except (yaml.YAMLError, safeyaml.YamlInputError):
         return text
 
 
-def apply_overrides(raw: dict, overrides: list[str]) -> dict:
-    """Apply ``KEY=VALUE`` overrides (dotted keys, YAML scalars) to a raw config."""
+def set_values(raw: dict, values: dict[str, Any]) -> dict:
+    """A copy of ``raw`` with dotted keys set to parsed values.
+
+    A mapping value is merged into the section it names (``light={intensity: 3}`` sets
+    ``light.intensity`` and keeps the rest of ``light``).  Raises :class:`ConfigError` when a
+    key runs through a value (``light.intensity.x`` where ``light.intensity`` is a number).
+    """
     out = copy.deepcopy(raw)
+    problems = []
+    for key, value in values.items():
+        items = flatten(value, key + ".") if isinstance(value, dict) and value else {key: value}
+        for k, v in items.items():
+            why = _set(out, k, v)
+            if why:
+                problems.append(why)
+    if problems:
+        raise ConfigError(problems)
+    return out
+
+
+def parse_overrides(overrides: list[str]) -> dict[str, Any]:
+    """``["a.b=1", ...]`` -> ``{"a.b": 1, ...}`` (values parsed as YAML; the last one wins)."""
+    values: dict[str, Any] = {}
     problems = []
     for item in overrides:
         if "=" not in item:
             problems.append(f"{item}: override must look like KEY=VALUE")
             continue
         key, text = item.split("=", 1)
-        _set(out, key.strip(), _parse_scalar(text))
+        key = key.strip()
+        if not key or any(not part for part in key.split(".")):
+            problems.append(f"{item}: override key {key!r} is malformed (use a.b=VALUE)")
+            continue
+        values[key] = _parse_value(text)
     if problems:
         raise ConfigError(problems)
-    return out
+    return values
+
+
+def apply_overrides(raw: dict, overrides: list[str]) -> dict:
+    """Apply ``KEY=VALUE`` overrides (dotted keys, YAML values) to a raw config (a copy)."""
+    return set_values(raw, parse_overrides(overrides))
+
+
+def parse_config_bytes(data: bytes, source: str) -> dict:
+    """The raw mapping of a config document (before overrides and validation).
+
+    Raises
+    ------
+    ConfigError
+        Not UTF-8 text, not YAML, empty, not a mapping, duplicate keys, alias bombs.
+    """
+    try:
+        raw = safeyaml.load(safeyaml.decode(data))
+    except safeyaml.YamlInputError as exc:
+        raise ConfigError([f"{source}: {exc}"]) from None
+    except yaml.YAMLError as exc:
+        raise ConfigError([f"{source}: not valid YAML ({str(exc).splitlines()[0]})"]) from None
+    if raw is None:
+        raise ConfigError([f"{source}: config is empty (start from `rodsim init`)"])
+    if not isinstance(raw, dict):
+        raise ConfigError([f"{source}: the top level must be a mapping of keys"])
+    return raw
+
+
+def read_raw(path: str | Path) -> dict:
+    """Read a config file into its raw mapping (see :func:`parse_config_bytes`)."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError([f"{p}: file not found"]) from None
+    except IsADirectoryError:
+        raise ConfigError([f"{p}: is a directory, not a config file"]) from None
+    except OSError as exc:
+        raise ConfigError([f"{p}: cannot read file ({exc.strerror})"]) from None
+    return parse_config_bytes(data, str(p))
+
+
+def resolve(
+    raw: dict,
+    overrides: list[str] | None,
+    source: str,
+    base_dir: Path | None = None,
+    values: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Apply overrides (and parsed ``values``, e.g. a sweep point) to a raw config, make a
+    table file relative to ``base_dir``, and validate."""
+    cfg = set_values(raw, {**parse_overrides(overrides or []), **(values or {})})
+    pres = cfg.get("prescribed")
+    if base_dir is not None and isinstance(pres, dict):
+        f = pres.get("file")
+        if isinstance(f, str) and f and not Path(f).is_absolute():
+            pres["file"] = str((base_dir / f).resolve())
+    return validate(cfg, source=source)
 
 
 def load_config(path: str | Path, overrides: list[str] | None = None) -> dict[str, Any]:
-    """Read a YAML file with the safe loader, apply overrides and validate."""
+    """Read a YAML file strictly, apply overrides and validate (a table file is relative to
+    the config file's folder)."""
     p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise ConfigError([f"{p}: file not found"]) from None
-    except OSError as exc:
-        raise ConfigError([f"{p}: cannot read file ({exc.strerror})"]) from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ConfigError([f"{p}: not valid YAML ({str(exc).splitlines()[0]})"]) from None
-    if raw is None:
-        raw = {}
-    if not isinstance(raw, dict):
-        raise ConfigError([f"{p}: the top level must be a mapping of keys"])
-    raw = apply_overrides(raw, overrides or [])
-    # a table file is relative to the config file's folder
-    pres = raw.get("prescribed")
-    if isinstance(pres, dict) and isinstance(pres.get("file"), str) and pres["file"]:
-        f = Path(pres["file"])
-        if not f.is_absolute():
-            pres["file"] = str((p.parent / f).resolve())
-    return validate(raw, source=str(p))
+    return resolve(read_raw(p), overrides, str(p), p.parent)
+
+
+def json_schema() -> dict[str, Any]:
+    """JSON schema (draft 2020-12) of a config, built from :data:`RULES` and the defaults."""
+    props: dict = {}
+    for key, rule in RULES.items():
+        node = props
+        parts = key.split(".")
+        for p in parts[:-1]:
+            node = node.setdefault(
+                p, {"type": "object", "properties": {}, "additionalProperties": False}
+            )["properties"]
+        entry: dict = {"str": {"type": "string"}, "bool": {"type": "boolean"}}.get(
+            rule.kind, {"enum": list(rule.choices)}
+        )
+        if rule.kind in ("int", "float"):
+            entry = {"type": "integer" if rule.kind == "int" else "number"}
+            if rule.lo is not None:
+                entry["exclusiveMinimum" if rule.lo_open else "minimum"] = rule.lo
+            if rule.hi is not None:
+                entry["exclusiveMaximum" if rule.hi_open else "maximum"] = rule.hi
+        default: Any = DEFAULTS
+        for p in parts:
+            default = default.get(p) if isinstance(default, dict) else None
+        if default is not None and not (isinstance(default, float) and math.isinf(default)):
+            entry["default"] = default
+        per_scene = {s: d[key] for s, d in SCENE_DEFAULTS.items() if key in d}
+        if per_scene:
+            entry["description"] = "default per scene: " + ", ".join(
+                f"{v} ({s})" for s, v in per_scene.items()
+            )
+        node[parts[-1]] = entry
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "rodsim config",
+        "type": "object",
+        "properties": props,
+        "additionalProperties": False,
+    }

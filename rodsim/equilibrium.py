@@ -58,6 +58,24 @@ STATUS_MESSAGES = {
     9: "newton mode stagnated: no equilibrium near the starting point",
 }
 STAGNATION_WINDOW = 5  # newton mode: fail when 5 iterations have not halved the KKT residual
+FLOOR_FACTOR = 32.0  # the tolerances stay this far above the residual's round-off level
+
+
+def residual_floor(rod: Rod, theta: np.ndarray, natural_turning: np.ndarray) -> float:
+    """Round-off level of ``|grad L|_inf / h`` (units B/L^2) at ``theta``.
+
+    The gradient is a difference of joint moments ``M_j = J_j (dtheta_j - l_j kappa0_j)``,
+    each computed from angles of size ``|theta|`` with relative error ``eps``, and the residual
+    is divided by ``h``: its noise is about ``2 eps max(J) (max|theta| + max|l kappa0|) / h``,
+    which grows like ``N^2`` (``J ~ B/h``).  A fixed ``gtol`` below it can never be met (the
+    ring at ``N = 1201`` stopped at the iteration limit), so the tolerance is raised to
+    :data:`FLOOR_FACTOR` times this level.
+    """
+    ends = [abs(e.angle) for e in (rod.left, rod.right) if e is not None]
+    th = max(float(np.abs(theta).max(initial=0.0)), *ends, 1.0)
+    nt = float(np.abs(natural_turning).max(initial=0.0))
+    eps = np.finfo(float).eps
+    return 2.0 * eps * float(rod.joint_stiffness.max()) * (th + nt) / rod.h
 
 
 @dataclass(frozen=True)
@@ -218,9 +236,11 @@ def solve_equilibrium(
         ``minimize`` seeks a (local) minimum and escapes saddles; ``newton`` converges to the
         nearest KKT point whatever its stability.
     gtol : float
-        Tolerance on ``|grad L|_inf / h`` (a force, units B/L^2), relative to ``max(1, |lam|)``.
+        Tolerance on ``|grad L|_inf / h`` (a force), relative to ``max(B / L^2, |lam|)``; never
+        below :data:`FLOOR_FACTOR` times the residual's round-off level
+        (:func:`residual_floor`).
     ctol : float
-        Tolerance on ``|c|_inf`` (units L).
+        Tolerance on ``|c|_inf``, relative to ``L``.
     maxiter : int
         Cap on Newton iterations.
     check_stability : bool
@@ -258,6 +278,9 @@ def solve_equilibrium(
     minimize = mode == "minimize"
     eta = 1e-8 * scale_diag
     natural_turning = rod.joint_lengths * kappa0
+    force_unit = rod.stiffness / rod.length**2
+    g_floor = FLOOR_FACTOR * residual_floor(rod, theta, natural_turning)
+    c_tol = ctol * rod.length
 
     def evaluate(th, lm):
         e, g = rodmod.energy_and_gradient(rod, th, natural_turning)
@@ -279,7 +302,8 @@ def solve_equilibrium(
         if not (np.isfinite(rd) and np.isfinite(rc) and np.isfinite(e)):
             status = 7
             break
-        if rd <= gtol * max(1.0, float(np.abs(lam).max()) if k else 0.0) and rc <= ctol:
+        lam_max = float(np.abs(lam).max()) if k else 0.0
+        if rd <= max(gtol * max(force_unit, lam_max), g_floor) and rc <= c_tol:
             status = 1
             if check_stability:
                 wd = hdiag0 + hd

@@ -71,7 +71,7 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     ax.set_title("rolling ring: steady velocity")
     _save(fig, out)
     table = res[
-        ["light.theta_I", "light.intensity", "steady", "steady_velocity", "velocity_error"]
+        ["light.theta_I", "light.intensity", "steady", "steady_velocity", "steady_velocity_error"]
     ].rename(columns={"light.theta_I": "theta_I", "light.intensity": "Lambda"})
     table["theory_velocity"] = [linear_theory_velocity(t) for t in table["theta_I"]]
     return table
@@ -165,14 +165,39 @@ RECIPES = {
     "beam-regime": beam_regime,
 }
 
+_NEEDS = {  # recipe prefix -> (scene, a results.csv column only that scene writes)
+    "ring": ("ring", "steady_velocity"),
+    "beam": ("clamped-beam", "n_snaps"),
+}
+
+
+def _check_sweep(name: str, sweep: Path) -> None:
+    """The sweep must exist, be of the recipe's scene, sweep its axes and have ok runs."""
+    if not (sweep / "results.csv").exists():
+        raise ValueError(f"{sweep}: no results.csv (not a sweep directory, or run the sweep first)")
+    cols = set(pd.read_csv(sweep / "results.csv", nrows=0).columns)
+    scene, marker = _NEEDS[name.split("-")[0]]
+    axes = ["light.theta_I", "light.intensity"]
+    missing = [c for c in [marker, *axes] if c not in cols]
+    if marker in missing:
+        raise ValueError(f"figure {name} needs a {scene} sweep; {sweep} is not one")
+    if missing:
+        raise ValueError(
+            f"figure {name} needs a sweep over {' and '.join(axes)}; {sweep} does not sweep "
+            + ", ".join(missing)
+        )
+    if _runs(sweep).empty:
+        raise ValueError(f"{sweep}: no run finished ok; nothing to draw")
+
 
 def make_figure(name: str, sweep: Path, out: Path) -> Path:
     """Draw recipe ``name`` from ``sweep`` into ``out`` (PNG) and ``out.with_suffix('.csv')``."""
+    from rodsim.outputs import write_file_atomically
+
     if name not in RECIPES:
         raise ValueError(f"unknown figure {name!r}: expected one of {sorted(RECIPES)}")
-    if not (sweep / "results.csv").exists():
-        raise ValueError(f"{sweep}: no results.csv (run the sweep first)")
-    out.parent.mkdir(parents=True, exist_ok=True)
+    _check_sweep(name, sweep)
     table = RECIPES[name](sweep, out)
-    table.to_csv(out.with_suffix(".csv"), index=False)
+    text = table.to_csv(index=False)
+    write_file_atomically(out.with_suffix(".csv"), lambda p: p.write_text(text))
     return out

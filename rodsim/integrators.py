@@ -32,7 +32,7 @@ from scipy.optimize import brentq
 
 from rodsim.dynamics import QuasiStatic
 
-__all__ = ["INTEGRATORS", "Event", "IntegrationResult", "accuracy_verdict", "integrate"]
+__all__ = ["INTEGRATORS", "Event", "IntegrationResult", "integrate"]
 
 
 @dataclass(frozen=True)
@@ -382,31 +382,3 @@ def integrate(
             if why:
                 return finish("stopped", why, t, y, eq, steps, rejected, records)
     return finish("completed", f"reached t_end={t_end:g}", t, y, eq, steps, rejected, records)
-
-
-def accuracy_verdict(
-    rel_error: float, tolerance: float, method: str, dt: float
-) -> tuple[str, str] | None:
-    """``("inaccurate", reason)`` when the estimated relative error exceeds ``tolerance``.
-
-    ``rel_error`` is a run's ``error_estimate`` divided by ``max |kappa0|`` (see
-    :func:`integrate`); measured against independent fine references it is within a factor
-    1.5 of the relative error of the beam's snap times and period; the ring's steady velocity
-    error is 1-1.3x the estimate with ``euler`` but 4-5x with ``exponential`` (an
-    under-estimate: the rolling pattern's phase is neutral) (``benchmarks/bench_precision.py``).
-    None when it passes.
-    """
-    if not np.isfinite(rel_error):
-        return "inaccurate", "the time-step error estimate is not finite"
-    if rel_error <= tolerance:
-        return None
-    if INTEGRATORS[method].adaptive:
-        hint = "tighten time.rtol / time.atol"
-    else:
-        # first order: the error scales like dt; aim at half the tolerance
-        hint = f"reduce time.dt to about {dt * 0.5 * tolerance / rel_error:.2g} or use rk23"
-    return (
-        "inaccurate",
-        f"estimated relative time-step error of kappa0 {rel_error:.2g} exceeds "
-        f"time.tolerance {tolerance:g} ({method}, dt={dt:g}): {hint}",
-    )

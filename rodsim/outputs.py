@@ -1,59 +1,314 @@
-"""Writing a run's tables atomically (records -> tables -> files).  No numerics here.
+"""Where rodsim writes, and how (records -> tables -> files).  No numerics here.
 
-``write_run(outdir, cfg)`` runs a resolved config and writes, all at once (a temporary
-directory renamed into place, so a crash leaves no half-written output):
-``summary.csv``, ``timeseries.csv``, ``events.csv`` (header even when empty), ``shapes.csv``,
-``config.yaml`` (resolved) and ``meta.json`` (versions, git commit, wall time, solver
-statistics, status).  Tables hold no timestamps, so two runs give byte-identical CSVs.
+rodsim deletes or replaces only what it wrote itself:
+
+* A **run directory** is recognised by its ``meta.json`` (which carries ``"rodsim_run"`` and
+  the list of files the run wrote).  ``-o DIR`` may name a new path, an empty directory or an
+  existing run directory; anything else is refused before any simulation starts
+  (:func:`check_run_dir`).  A run directory that holds files rodsim did not write is refused
+  too, rather than having them deleted.
+* A run is written into a temporary sibling directory and then swapped into place: with
+  Linux's ``renameat2(RENAME_EXCHANGE)`` the swap is one atomic step, elsewhere two renames.
+  A crash, a signal or a full disk while writing leaves the previous run intact
+  (:func:`write_atomically`).
+* A **sweep directory** is recognised by its ``.rodsim-sweep`` marker (or, for sweeps made
+  before the marker existed, by ``results.csv`` beside ``runs/``); the marker is also the
+  sweep's lock (:func:`open_sweep_dir`), so two sweeps never share a directory.
+* Single files (tables, figures) are written to a temporary name in the same directory and
+  renamed into place (:func:`write_file_atomically`); a figure refuses to replace a file it
+  cannot recognise as its own (:func:`check_file_target`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
 import json
 import os
 import platform
 import shutil
 import subprocess
 import tempfile
-import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pandas as pd
-import scipy
-import yaml
+__all__ = [
+    "OutputError",
+    "RUN_FILES",
+    "check_file_target",
+    "check_run_dir",
+    "check_sweep_dir",
+    "is_run_dir",
+    "open_sweep_dir",
+    "read_json",
+    "remove_stale_temporaries",
+    "run_files",
+    "write_atomically",
+    "write_file_atomically",
+    "write_run",
+]
 
-import rodsim
-from rodsim.runner import run as run_config
+RUN_FILES = (
+    "summary.csv",
+    "timeseries.csv",
+    "events.csv",
+    "shapes.csv",
+    "config.yaml",
+    "meta.json",
+)
+"""The files of a run directory (``meta.json`` last: it marks a complete run)."""
 
-__all__ = ["flat_params", "write_atomically", "write_run"]
+DERIVED_RUN_FILES = ("timeseries.png", "shapes.gif", "failed.json")
+"""Files rodsim itself may add to a run directory later (plots, a sweep's failure record)."""
+
+SWEEP_MARKER = ".rodsim-sweep"
 
 
-def flat_params(cfg: dict, prefix: str = "") -> dict:
-    """Dotted-key view of a nested config."""
-    out = {}
-    for k, v in cfg.items():
-        if isinstance(v, dict):
-            out.update(flat_params(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
+class OutputError(ValueError):
+    """An output path rodsim may not or cannot write (the message names it and says why)."""
+
+
+def read_json(path: Path) -> dict | None:
+    """A JSON object from ``path``; None if it is missing, empty, truncated or not an object."""
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError, UnicodeDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def is_run_dir(path: Path) -> bool:
+    """True if ``path`` is a directory with a rodsim ``meta.json``."""
+    meta = read_json(path / "meta.json")
+    return meta is not None and ("rodsim_run" in meta or "rodsim_version" in meta)
+
+
+def _foreign_entries(path: Path) -> list[str]:
+    """Entries of a run directory that rodsim did not write."""
+    meta = read_json(path / "meta.json") or {}
+    own = set(meta.get("files", RUN_FILES)) | set(RUN_FILES) | set(DERIVED_RUN_FILES)
+    return sorted(p.name for p in path.iterdir() if p.name not in own)
+
+
+def _nearest_existing(path: Path) -> Path:
+    p = path
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    return p
+
+
+def _check_writable_parent(path: Path) -> None:
+    """The nearest existing ancestor of ``path`` must be a directory we can create files in."""
+    anc = _nearest_existing(path.parent)
+    if not anc.is_dir():
+        raise OutputError(f"{path}: {anc} is a file, not a directory")
+    try:
+        probe = tempfile.mkdtemp(prefix=".rodsim-probe-", dir=anc)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write in {anc} ({exc.strerror})") from None
+    os.rmdir(probe)
+
+
+def _check_not_cwd(path: Path) -> None:
+    cwd = Path.cwd().resolve()
+    if path == cwd or path in cwd.parents:
+        raise OutputError(
+            f"{path}: is the current directory or contains it; give a new directory, e.g. "
+            f"-o {path / 'run'}"
+        )
+
+
+def check_run_dir(path: Path) -> Path:
+    """Check that a run may be written to ``path``, before anything is computed.
+
+    Returns the resolved path.  Raises :class:`OutputError` for a file, a path below a file,
+    an unwritable place, the current directory, or an existing directory that is not empty
+    and not a rodsim run directory (or holds files rodsim did not write).
+    """
+    path = Path(path).expanduser().resolve()
+    _check_not_cwd(path)
+    if path.exists():
+        if not path.is_dir():
+            raise OutputError(f"{path}: exists and is a file, not a run directory")
+        entries = list(path.iterdir())
+        if entries and not is_run_dir(path):
+            names = ", ".join(sorted(p.name for p in entries)[:3])
+            raise OutputError(
+                f"{path}: exists and is not a rodsim run directory (it holds {len(entries)} "
+                f"entries: {names}{', ...' if len(entries) > 3 else ''}); rodsim only replaces "
+                "its own runs: choose a new or empty directory"
+            )
+        if entries:
+            foreign = _foreign_entries(path)
+            if foreign:
+                raise OutputError(
+                    f"{path}: this run directory holds files rodsim did not write "
+                    f"({', '.join(foreign[:3])}); move them, or choose another directory"
+                )
+    _check_writable_parent(path)
+    return path
+
+
+def check_sweep_dir(path: Path) -> Path:
+    """Like :func:`check_run_dir` for a sweep directory (resumed if it is one already)."""
+    path = Path(path).expanduser().resolve()
+    _check_not_cwd(path)
+    if path.exists():
+        if not path.is_dir():
+            raise OutputError(f"{path}: exists and is a file, not a sweep directory")
+        entries = list(path.iterdir())
+        legacy = (path / "results.csv").is_file() and (path / "runs").is_dir()
+        if entries and not ((path / SWEEP_MARKER).is_file() or legacy):
+            raise OutputError(
+                f"{path}: exists and is not a rodsim sweep directory (no {SWEEP_MARKER}); "
+                "choose a new or empty directory"
+            )
+    _check_writable_parent(path)
+    return path
+
+
+def _fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically swap two paths (Linux ``renameat2``); False where unsupported."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p]
+    renameat2.argtypes += [ctypes.c_uint]
+    rc = renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE)
+    if rc == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, errno.ENOTSUP):
+        return False
+    raise OSError(err, os.strerror(err), str(b))
 
 
 def write_atomically(out: Path, files: dict[str, str]) -> None:
-    """Write ``files`` into a temporary sibling of ``out``, then rename it into place."""
+    """Write ``files`` (name -> text) as the directory ``out``, replacing a previous run.
+
+    The files go to a temporary sibling of ``out`` (fsynced, the last one last), which is then
+    swapped with ``out``; the previous run is deleted only after the swap.  On any error the
+    temporary directory is removed and ``out`` is as it was.
+    """
+    out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
     try:
         for name, text in files.items():
-            (tmp / name).write_text(text)
+            with open(tmp / name, "w", encoding="utf-8") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+        _fsync_dir(tmp)
         if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+            if out.is_dir() and any(out.iterdir()) and not is_run_dir(out):
+                raise OutputError(f"{out}: is no longer a rodsim run directory; not replaced")
+            if not _exchange(tmp, out):
+                old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+                os.rename(out, old / "run")
+                os.rename(tmp, out)
+                tmp = old
+        else:
+            os.rename(tmp, out)
+            tmp = None
+        _fsync_dir(out.parent)
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def write_file_atomically(path: Path, write: Callable[[Path], None]) -> None:
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def check_file_target(path: Path, is_ours: Callable[[Path], bool]) -> Path:
+    """A file rodsim may write: new, or recognised by ``is_ours`` as rodsim's own."""
+    path = Path(path).expanduser().resolve()
+    if path.exists():
+        if path.is_dir():
+            raise OutputError(f"{path}: is a directory; give a file name")
+        if not is_ours(path):
+            raise OutputError(
+                f"{path}: exists and was not written by rodsim; not overwritten (choose "
+                "another name or remove it)"
+            )
+    _check_writable_parent(path)
+    return path
+
+
+_TEMP_MARKS = (".new-", ".old-")
+
+
+def remove_stale_temporaries(path: Path) -> list[str]:
+    """Remove what interrupted writes of rodsim left in ``path`` (``.NAME.new-*`` and
+    ``.NAME.old-*`` directories, ``.rodsim-probe-*``); call it only under the sweep lock.
+    Returns the names removed."""
+    removed = []
+    for p in Path(path).glob(".*"):
+        ours = p.name.startswith(".rodsim-probe-") or any(m in p.name for m in _TEMP_MARKS)
+        if ours and p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+            removed.append(p.name)
+    return removed
+
+
+@contextlib.contextmanager
+def open_sweep_dir(path: Path) -> Iterator[Path]:
+    """Create (or reopen) the sweep directory ``path`` and hold its lock while in the block.
+
+    The lock is an ``flock`` on the ``.rodsim-sweep`` marker, released by the kernel even if
+    the process is killed.  Raises :class:`OutputError` if another sweep holds it.
+    """
+    import fcntl
+
+    path = check_sweep_dir(path)
+    (path / "runs").mkdir(parents=True, exist_ok=True)
+    fh = open(path / SWEEP_MARKER, "a+")  # noqa: SIM115 - held for the whole sweep
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip()
+            raise OutputError(
+                f"{path}: another rodsim sweep is running in this directory"
+                + (f" ({holder})" if holder else "")
+                + "; wait for it to finish or use another -o"
+            ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()}\n")
+        fh.flush()
+        yield path
+    finally:
+        fh.close()  # releases the lock
 
 
 def _git_commit() -> str | None:
@@ -70,13 +325,19 @@ def _git_commit() -> str | None:
         return None
 
 
-def write_run(out: Path, cfg: dict[str, Any]) -> dict[str, Any]:
-    """Run ``cfg`` and write its outputs into ``out``; returns the runner's result."""
-    t0 = time.perf_counter()
-    result = run_config(cfg)
-    wall = time.perf_counter() - t0
-    summary = pd.DataFrame([{**flat_params(cfg), **result["summary"]}])
+def run_files(cfg: dict[str, Any], result: dict[str, Any], wall: float) -> dict[str, str]:
+    """The text of each file of a run directory (``meta.json`` last)."""
+    import numpy as np
+    import pandas as pd
+    import scipy
+    import yaml
+
+    import rodsim
+    from rodsim.config import flatten
+
+    summary = pd.DataFrame([{**flatten(cfg), **result["summary"]}])
     meta = {
+        "rodsim_run": 1,
         "rodsim_version": rodsim.__version__,
         "python": platform.python_version(),
         "numpy": np.__version__,
@@ -90,16 +351,29 @@ def write_run(out: Path, cfg: dict[str, Any]) -> dict[str, Any]:
             for k in ("solves", "newton_iterations")
             if k in result["summary"]
         },
+        "files": list(RUN_FILES),
     }
-    write_atomically(
-        out,
-        {
-            "summary.csv": summary.to_csv(index=False),
-            "timeseries.csv": result["timeseries"].to_csv(index=False),
-            "events.csv": result["events"].to_csv(index=False),
-            "shapes.csv": result["shapes"].to_csv(index=False),
-            "config.yaml": yaml.safe_dump(cfg, sort_keys=True),
-            "meta.json": json.dumps(meta, indent=2) + "\n",
-        },
-    )
+    return {
+        "summary.csv": summary.to_csv(index=False),
+        "timeseries.csv": result["timeseries"].to_csv(index=False),
+        "events.csv": result["events"].to_csv(index=False),
+        "shapes.csv": result["shapes"].to_csv(index=False),
+        "config.yaml": yaml.safe_dump(cfg, sort_keys=True),
+        "meta.json": json.dumps(meta, indent=2) + "\n",
+    }
+
+
+def write_run(out: Path, cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]:
+    """Run ``cfg`` and write its outputs atomically into ``out``; returns the runner's result.
+
+    ``progress(t, t_end)``, if given, is called as the simulation advances.
+    """
+    import time
+
+    from rodsim.runner import run as run_config
+
+    t0 = time.perf_counter()
+    result = run_config(cfg, progress=progress)
+    wall = time.perf_counter() - t0
+    write_atomically(out, run_files(cfg, result, wall))
     return result

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["animate_shapes", "plot_map", "plot_timeseries"]
+__all__ = ["animate_shapes", "is_rodsim_figure", "plot_map", "plot_timeseries"]
 
 REGIMES = ["static", "single-snap", "periodic", "other"]
 
@@ -30,10 +30,38 @@ def _plt():
     return plt
 
 
+SOFTWARE = "rodsim"
+"""Written into every figure rodsim makes (PNG ``Software`` text, GIF comment), so that a
+later run recognises the file as its own and may replace it."""
+
+
+def is_rodsim_figure(path: Path) -> bool:
+    """True for a PNG or GIF that rodsim wrote (see :data:`SOFTWARE`); a figure's tidy CSV
+    counts as rodsim's when its PNG twin does."""
+    path = Path(path)
+    if path.suffix.lower() == ".csv":
+        twin = path.with_suffix(".png")
+        return twin.exists() and is_rodsim_figure(twin)
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(65536)
+    except OSError:
+        return False
+    if head.startswith(b"\x89PNG"):
+        return b"tEXtSoftware\x00" + SOFTWARE.encode() in head
+    if head.startswith(b"GIF8"):
+        return SOFTWARE.encode() in head
+    return False
+
+
 def _save(fig, out: Path) -> Path:
-    """Lay out, write and close a figure."""
+    """Lay out, write (atomically, stamped with :data:`SOFTWARE`) and close a figure."""
+    from rodsim.outputs import write_file_atomically
+
     fig.tight_layout()
-    fig.savefig(out)
+    write_file_atomically(
+        out, lambda p: fig.savefig(p, format="png", metadata={"Software": SOFTWARE})
+    )
     _plt().close(fig)
     return out
 
@@ -63,8 +91,6 @@ def plot_timeseries(run_dir: Path, out: Path) -> Path:
 def animate_shapes(run_dir: Path, out: Path, fps: int = 10) -> Path:
     """Animated GIF of ``shapes.csv`` (one frame per recorded time)."""
     plt = _plt()
-    from matplotlib.animation import FuncAnimation, PillowWriter
-
     sh = pd.read_csv(run_dir / "shapes.csv")
     times = np.unique(sh["t"].to_numpy())
     if times.size == 0:
@@ -84,10 +110,36 @@ def animate_shapes(run_dir: Path, out: Path, fps: int = 10) -> Path:
         label.set_text(f"t = {times[i]:.2f} tau")
         return (line,)
 
-    anim = FuncAnimation(fig, frame, frames=len(times), blit=False)
-    anim.save(out, writer=PillowWriter(fps=fps))
+    _save_gif(fig, frame, len(times), out, fps)
     plt.close(fig)
     return out
+
+
+def _save_gif(fig, draw, n_frames: int, out: Path, fps: int) -> None:
+    """Render ``draw(i)`` for each frame on the Agg canvas and write an animated GIF
+    (atomically, with the :data:`SOFTWARE` comment)."""
+    from PIL import Image
+
+    from rodsim.outputs import write_file_atomically
+
+    frames = []
+    for i in range(n_frames):
+        draw(i)
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        frames.append(Image.fromarray(rgba[..., :3].copy()).quantize(colors=64))
+    write_file_atomically(
+        out,
+        lambda p: frames[0].save(
+            p,
+            format="GIF",
+            save_all=True,
+            append_images=frames[1:],
+            duration=int(1000 / fps),
+            loop=0,
+            comment=SOFTWARE.encode(),
+        ),
+    )
 
 
 def plot_map(sweep_dir: Path, x: str, y: str, out: Path) -> Path:

@@ -13,11 +13,18 @@ finished run is recognised by its ``meta.json`` and skipped by a later sweep.
 
 Local execution runs each simulation in its own process (at most ``workers`` at a time, BLAS
 threads pinned to 1), so a run that raises, diverges, or whose process is killed outright costs
-only that run: it is recorded with a status and the others finish.
+only that run: it is recorded with a status and the others finish.  A worker dies with the
+sweep (``PR_SET_PDEATHSIG`` on Linux, and a check of its parent elsewhere), ignores the
+terminal's Ctrl-C (the sweep stops it), and leaves no half-written run when it is stopped.
+
+State files (``failed.json``) are written atomically; one that cannot be read (a full disk
+left it empty) counts as "not run", with a warning.  :data:`MAX_RUNS` bounds what a sweep may
+expand to, counted before anything is built.
 """
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import itertools
 import json
@@ -25,6 +32,8 @@ import math
 import multiprocessing as mp
 import os
 import re
+import signal
+import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -36,6 +45,7 @@ import yaml
 
 __all__ = [
     "MODEL_VERSION",
+    "MAX_RUNS",
     "SweepError",
     "Task",
     "expand",
@@ -46,6 +56,9 @@ __all__ = [
 
 MODEL_VERSION = "rodsim-model-2"  # bumped: ring contact, error estimates, statuses
 """Bumped whenever a change alters results; part of every run key."""
+
+MAX_RUNS = 10_000
+"""Default cap on the number of runs one sweep may expand to (``--max-runs``)."""
 
 _RANGE = re.compile(r"^\s*(range|linspace)\s*\((.*)\)\s*$")
 
@@ -64,8 +77,18 @@ def _number(key: str, text: str) -> float:
     return v
 
 
-def parse_axis(item: str) -> tuple[str, list[Any]]:
-    """Parse ``KEY=EXPR`` into ``(key, values)``; raises :class:`SweepError`."""
+def _too_many(key: str, n: float, limit: int) -> SweepError:
+    return SweepError(
+        f"{key}: expands to {n:.6g} values, more than the sweep limit of {limit} runs "
+        "(raise it with --max-runs)"
+    )
+
+
+def parse_axis(item: str, limit: int = MAX_RUNS) -> tuple[str, list[Any]]:
+    """Parse ``KEY=EXPR`` into ``(key, values)``; raises :class:`SweepError`.
+
+    ``limit``: an axis longer than this is refused before its values are built.
+    """
     if "=" not in item:
         raise SweepError(f"{item}: a sweep axis must look like KEY=a,b,c or KEY=range(...)")
     key, expr = (s.strip() for s in item.split("=", 1))
@@ -82,6 +105,8 @@ def parse_axis(item: str) -> tuple[str, list[Any]]:
             if step == 0:
                 raise SweepError(f"{key}: range step must not be 0")
             n = max(0, math.ceil((stop - start) / step - 1e-12))
+            if n > limit:
+                raise _too_many(key, n, limit)
             vals = [start + i * step for i in range(n)]
             if all(float(v).is_integer() for v in [start, step]):
                 vals = [int(round(v)) for v in vals]
@@ -92,6 +117,8 @@ def parse_axis(item: str) -> tuple[str, list[Any]]:
             if n < 1 or not float(n).is_integer():
                 raise SweepError(f"{key}: linspace n must be a positive integer, got {args[2]!r}")
             n = int(n)
+            if n > limit:
+                raise _too_many(key, n, limit)
             vals = [a + (b - a) * i / (n - 1) for i in range(n)] if n > 1 else [a]
         if not vals:
             raise SweepError(f"{key}: {expr!r} expands to no values")
@@ -99,6 +126,8 @@ def parse_axis(item: str) -> tuple[str, list[Any]]:
     if "(" in expr or ")" in expr:
         raise SweepError(f"{key}: cannot parse {expr!r} (use a,b,c, range(...) or linspace(...))")
     parts = [p.strip() for p in expr.split(",")]
+    if len(parts) > limit:
+        raise _too_many(key, len(parts), limit)
     if any(p == "" for p in parts):
         raise SweepError(f"{key}: empty value in {expr!r}")
     vals = []
@@ -110,9 +139,15 @@ def parse_axis(item: str) -> tuple[str, list[Any]]:
     return key, vals
 
 
-def expand(axes: list[str], zip_keys: list[str] | None = None) -> tuple[list[str], list[dict]]:
-    """Expand axes into a stable list of override dicts; returns ``(keys, points)``."""
-    parsed = [parse_axis(a) for a in axes]
+def expand(
+    axes: list[str], zip_keys: list[str] | None = None, max_runs: int = MAX_RUNS
+) -> tuple[list[str], list[dict]]:
+    """Expand axes into a stable list of override dicts; returns ``(keys, points)``.
+
+    Raises :class:`SweepError` when the product would exceed ``max_runs`` (checked on the axis
+    lengths, before any point is built).
+    """
+    parsed = [parse_axis(a, max_runs) for a in axes]
     keys = [k for k, _ in parsed]
     if len(set(keys)) != len(keys):
         raise SweepError(
@@ -139,6 +174,12 @@ def expand(axes: list[str], zip_keys: list[str] | None = None) -> tuple[list[str
                 placed_zip = True
         else:
             groups.append([k])
+    total = math.prod(len(values[g[0]]) for g in groups)
+    if total > max_runs:
+        raise SweepError(
+            f"the sweep expands to {total} runs, more than the limit of {max_runs} "
+            "(raise it with --max-runs)"
+        )
     choices = []
     for g in groups:
         choices.append(
@@ -167,25 +208,63 @@ class Task:
     params: dict
 
 
-def _child(cfg: dict, outdir: str) -> None:  # pragma: no cover - runs in a child process
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ[var] = "1"
+def _record_failure(outdir: str, exc: BaseException) -> None:
+    """Write ``failed.json`` for a run that raised (atomically: a full disk leaves none)."""
+    from rodsim.outputs import write_file_atomically
+
+    text = json.dumps(
+        {
+            "status": "error",
+            "error": f"{type(exc).__name__}: {exc}",
+            "traceback": traceback.format_exc(),
+        }
+    )
+    Path(outdir).mkdir(parents=True, exist_ok=True)
+    write_file_atomically(Path(outdir) / "failed.json", lambda p: p.write_text(text))
+
+
+def _attempt(cfg: dict, outdir: str) -> bool:
+    """Run ``cfg`` into ``outdir``; on an exception record it and return False."""
     from rodsim.outputs import write_run
 
     try:
         write_run(Path(outdir), cfg)
-    except BaseException as exc:  # record the failure for the parent
-        Path(outdir).mkdir(parents=True, exist_ok=True)
-        (Path(outdir) / "failed.json").write_text(
-            json.dumps(
-                {
-                    "status": "error",
-                    "error": f"{type(exc).__name__}: {exc}",
-                    "traceback": traceback.format_exc(),
-                }
-            )
-        )
-        raise SystemExit(1) from None
+    except Exception as exc:  # the run's own failure, recorded for the parent
+        try:
+            _record_failure(outdir, exc)
+        except OSError:
+            pass  # cannot even write the record (full disk): the parent reports "no output"
+        return False
+    return True
+
+
+def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in a child process
+    """Make this worker die when the sweep process does (even by SIGKILL)."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        import threading
+
+        def watch() -> None:
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, daemon=True).start()
+    if os.getppid() != parent:  # the parent died before the death signal was armed
+        os._exit(1)
+
+
+def _child(cfg: dict, outdir: str, parent: int) -> None:  # pragma: no cover - child process
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+    _die_with_parent(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep handles Ctrl-C and stops us
+    # stopped by the sweep: unwind (temporary files are removed), record nothing
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    if not _attempt(cfg, outdir):
+        raise SystemExit(1)
 
 
 def execute(
@@ -211,7 +290,9 @@ def execute(
                 task = pending.pop(0)
                 rundir = out / "runs" / task.key
                 (rundir / "failed.json").unlink(missing_ok=True)
-                p = ctx.Process(target=_child, args=(task.cfg, str(rundir)), daemon=True)
+                p = ctx.Process(
+                    target=_child, args=(task.cfg, str(rundir), os.getpid()), daemon=True
+                )
                 p.start()
                 running[task.run_id] = (task, p)
             done = [rid for rid, (_, p) in running.items() if not p.is_alive()]
@@ -235,36 +316,43 @@ def execute(
 
 
 def _status_of(rundir: Path, exitcode: int | None) -> tuple[str, str]:
-    meta = rundir / "meta.json"
-    failed = rundir / "failed.json"
-    if meta.exists():
-        st = json.loads(meta.read_text()).get("status", "ok")
+    from rodsim.outputs import read_json
+
+    meta = read_json(rundir / "meta.json")
+    if meta is not None:
+        st = meta.get("status", "ok")
         return ("ok", "") if st == "ok" else ("failed", f"run status {st}")
-    if failed.exists():
-        return "error", json.loads(failed.read_text()).get("error", "")
+    failed = read_json(rundir / "failed.json")
+    if failed is not None:
+        return "error", str(failed.get("error", ""))
     if exitcode is not None and exitcode < 0:
         return "killed", f"worker process killed by signal {-exitcode}"
     return "error", f"worker exited with code {exitcode} and no output"
 
 
 def cached_status(rundir: Path) -> tuple[str, str] | None:
-    """Status of a previous attempt of this run (None if never attempted)."""
-    if (rundir / "meta.json").exists() or (rundir / "failed.json").exists():
-        return _status_of(rundir, 0)
-    return None  # never attempted, or killed / interrupted mid-run: run it
+    """Status of a previous attempt of this run.
+
+    None if it was never attempted (or killed mid-run); ``("unreadable", why)`` if its state
+    file exists but cannot be read (treat it as not run, and say so).
+    """
+    from rodsim.outputs import read_json
+
+    present = [n for n in ("meta.json", "failed.json") if (rundir / n).exists()]
+    if not present:
+        return None
+    if all(read_json(rundir / n) is None for n in present):
+        return "unreadable", f"{rundir / present[0]} is empty or corrupt; the run is redone"
+    return _status_of(rundir, 0)
 
 
 def _dask_task(cfg: dict, outdir: str) -> str:  # pragma: no cover - runs on a Dask worker
-    try:
-        from rodsim.outputs import write_run
-
-        write_run(Path(outdir), cfg)
-    except Exception as exc:
-        Path(outdir).mkdir(parents=True, exist_ok=True)
-        (Path(outdir) / "failed.json").write_text(
-            json.dumps({"status": "error", "error": f"{type(exc).__name__}: {exc}"})
-        )
+    _attempt(cfg, outdir)
     return outdir
+
+
+DASK_CONNECT_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler before giving up with a clear error."""
 
 
 def execute_dask(
@@ -298,7 +386,13 @@ def execute_dask(
         )
         client = Client(cluster)
     else:
-        client = Client(scheduler, timeout=30)
+        try:
+            client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT)
+        except (OSError, TimeoutError) as exc:
+            raise SweepError(
+                f"--scheduler {scheduler}: cannot reach a Dask scheduler there within "
+                f"{DASK_CONNECT_TIMEOUT:g} s ({type(exc).__name__})"
+            ) from None
     results: dict[int, tuple[str, str]] = {}
     try:
         futs = {

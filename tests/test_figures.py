@@ -54,7 +54,7 @@ def test_reduced_figure_pipeline(tmp_path):
         "Lambda",
         "steady",
         "steady_velocity",
-        "velocity_error",
+        "steady_velocity_error",
         "theory_velocity",
     ]
     assert vel["steady"].all()

@@ -18,10 +18,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rodsim.accuracy import kappa_verdict
 from rodsim.constraints import EndPosition
 from rodsim.dynamics import QuasiStatic, light_target
 from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
-from rodsim.integrators import INTEGRATORS, accuracy_verdict, integrate
+from rodsim.integrators import INTEGRATORS, integrate
 from rodsim.prescribed import discretize
 from rodsim.records import shape_records
 from rodsim.rod import Rod, node_tangents, positions
@@ -170,6 +171,7 @@ def simulate_clamped(
     max_snaps: int = 200,
     steady_tol: float = 1e-3,
     max_jump: float | None = None,
+    progress=None,
 ) -> ClampedRun:
     """Simulate the clamped beam under light or a prescribed ``kappa0(s, t)``.
 
@@ -200,7 +202,7 @@ def simulate_clamped(
         Tolerances of ``rk23``.
     tolerance : float
         Largest accepted estimated relative time-step error of kappa0
-        (:func:`rodsim.integrators.accuracy_verdict`); above it the status is
+        (:func:`rodsim.accuracy.kappa_verdict`); above it the status is
         ``inaccurate``.
 
     Returns
@@ -339,6 +341,8 @@ def simulate_clamped(
             err[1] = max(err[1], err[0])
             kscale = max(kscale, float(np.max(np.abs(y))))
             record(t, y, eq, mu1)
+            if progress is not None:
+                progress(t, t_end)
             if t >= next_shape - 1e-12:
                 shape(t, y, eq)
                 next_shape += shape_every
@@ -458,7 +462,11 @@ def simulate_clamped(
         drive_scale = max(1.0, abs(program.amplitude))
     out.summary = _classify(out.events, t, t_end, rate, steady_tol * drive_scale, status, reason)
     rel = err[1] / kscale if kscale > 0 else 0.0
-    verdict = accuracy_verdict(rel, tolerance, integrator, dt) if drive == "light" else None
+    verdict = (
+        kappa_verdict(rel, tolerance, {"integrator": integrator, "dt": dt, "rtol": rtol})
+        if drive == "light"
+        else None
+    )
     if verdict is not None and out.summary["status"] == "ok":
         out.summary["status"], out.summary["reason"] = verdict
     out.summary.update(

@@ -16,10 +16,11 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from rodsim import rod as rodmod
+from rodsim.accuracy import kappa_verdict
 from rodsim.constraints import closure
 from rodsim.dynamics import QuasiStatic, light_target
 from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
-from rodsim.integrators import accuracy_verdict, integrate
+from rodsim.integrators import integrate
 from rodsim.records import shape_records
 from rodsim.rod import Rod
 
@@ -217,6 +218,8 @@ def simulate_ring(
     rtol: float = 1e-5,
     atol: float = 1e-7,
     tolerance: float = 0.05,
+    max_steps: int = 10_000_000,
+    progress=None,
 ) -> RingRun:
     """Simulate the ring rolling under ``light`` (or a prescribed ``program(s, t)``).
 
@@ -225,7 +228,7 @@ def simulate_ring(
     steady velocity is the last window's mean and its error estimate the difference.
     ``summary`` also carries ``kappa_rel_error``, the a posteriori time-step error estimate
     of kappa0 (:func:`rodsim.integrators.integrate`); above ``tolerance`` the status is
-    ``inaccurate`` (:func:`rodsim.integrators.accuracy_verdict`).  Contact jumps (the tracked
+    ``inaccurate`` (:func:`rodsim.accuracy.kappa_verdict`).  Contact jumps (the tracked
     resting minimum vanished) are counted; late ones make the regime ``tumbling``.
     """
     if contact not in ("continuous", "node-shift"):
@@ -296,6 +299,8 @@ def simulate_ring(
             kn = np.interp(np.arange(rod.n_nodes) * rod.h, np.r_[0.0, rod.joint_s], np.r_[k[-1], k])
             out.shapes.extend(shape_records(t, rod.h, lab, tang, kn))
             next_shape[0] += shape_every if shape_every > 0 else np.inf
+        if progress is not None:
+            progress(t, t_end)
         recent = [tj for tj in jumps if tj > t - window]
         if len(recent) >= TUMBLE_JUMPS:
             return f"stopped at t={t:.4g}: tumbling ({len(recent)} contact jumps in {window:g} tau)"
@@ -334,6 +339,7 @@ def simulate_ring(
             breakpoints=light.breakpoints(),
             on_step=on_step,
             eq0=eq,
+            max_steps=max_steps,
         )
         res_status, msg = res.status, res.message
         # the steady velocity depends on the last two windows: the estimate there (an early
@@ -347,11 +353,15 @@ def simulate_ring(
             "kappa_rel_error": kerr / kscale if kscale > 0 else 0.0,
         }
     out.summary = _steady_summary(
-        out.timeseries, window, steady_rtol, res_status, msg, state["tumbled"], jumps
+        out.timeseries, window, steady_rtol, res_status, msg, state["tumbled"], jumps, round_jumps
     )
     out.summary.update(err_est)
     verdict = (
-        accuracy_verdict(err_est["kappa_rel_error"], tolerance, integrator, dt)
+        kappa_verdict(
+            err_est["kappa_rel_error"],
+            tolerance,
+            {"integrator": integrator, "dt": dt, "rtol": rtol},
+        )
         if program is None
         else None
     )
@@ -379,13 +389,15 @@ def simulate_ring(
     return out
 
 
-def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=()) -> dict:
+def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=(), round_jumps=()) -> dict:
     """Steady-velocity criterion and the ring's regime.
 
     ``regime``: ``rolling`` (steady, moving), ``resting`` (steady, ``|v| <= 1e-9``),
     ``tumbling`` (the resting contact was lost, or it jumped during the last two windows:
-    no quasi-static rolling), ``not-steady`` (velocity still changing) or ``-`` (the run did
-    not complete).
+    no quasi-static rolling), ``not-steady`` (velocity still changing, or the contact of a
+    nearly round ring jumped during the last two windows, so that it is ill-defined) or ``-``
+    (the run did not complete).  A contact that jumped while the velocity was measured never
+    gives ``rolling``.
     """
     t = np.array([r["t"] for r in ts])
     X = np.array([r["distance"] for r in ts])
@@ -395,7 +407,7 @@ def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=()) -> dict:
         "regime": "-",
         "steady": False,
         "steady_velocity": float("nan"),
-        "velocity_error": float("nan"),
+        "window_change": float("nan"),
         "time_to_steady": float("nan"),
         "direction": 0,
     }
@@ -422,6 +434,16 @@ def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=()) -> dict:
         }
     if t[-1] < 2 * window:
         return {**base, "reason": f"t_end < 2 windows ({2 * window:g} tau)"}
+    late_round = [tj for tj in round_jumps if tj > t[-1] - 2 * window]
+    if late_round:
+        return {
+            **base,
+            "regime": "not-steady",
+            "reason": (
+                f"the contact of the nearly round ring jumped {len(late_round)} times in the "
+                f"last {2 * window:g} tau: its resting point is ill-defined, no steady rolling"
+            ),
+        }
 
     def mean_v(a, b):
         return (np.interp(b, t, X) - np.interp(a, t, X)) / (b - a)
@@ -433,7 +455,7 @@ def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=()) -> dict:
     out = {
         **base,
         "steady_velocity": float(v1) if steady else float("nan"),
-        "velocity_error": float(err),
+        "window_change": float(err),
         "steady": bool(steady),
         "direction": int(np.sign(v1)) if steady and abs(v1) > 1e-9 else 0,
     }

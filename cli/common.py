@@ -1,0 +1,77 @@
+"""Helpers shared by the commands: errors, config loading, signals, exit codes."""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import NoReturn
+
+import click
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+EXIT_CODES_HELP = (
+    "Exit codes: 0 all ok; 1 finished, but a run's status is not ok or it failed (its outputs "
+    "are kept); 2 bad config, override, option or output path (nothing is computed or "
+    "written); 130 interrupted (Ctrl-C); 143 terminated (SIGTERM)."
+)
+OVERRIDES_HELP = (
+    "KEY=VALUE overrides set dotted keys of the config (rodsim schema lists them), e.g. "
+    "light.intensity=-6 or light.theta_I=pi/3; a mapping is merged into its section: "
+    "'light={theta_I: 0.5, intensity: 8}'."
+)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM, carrying the exit code (128 + signal number)."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.exit_code = 128 + int(signum)
+
+
+def fail(lines: list[str] | str, code: int = EXIT_USAGE) -> NoReturn:
+    """Print ``error: ...`` lines on stderr and exit (2 by default)."""
+    for line in [lines] if isinstance(lines, str) else lines:
+        click.echo(f"error: {line}", err=True)
+    sys.exit(code)
+
+
+def note(text: str) -> None:
+    click.echo(text, err=True)
+
+
+def load(config: str, overrides: list[str]) -> tuple[dict, str]:
+    """Resolved config from a file or ``-`` (stdin), and a name for default outputs."""
+    from rodsim.config import ConfigError, load_config, parse_config_bytes, resolve
+
+    try:
+        if config == "-":
+            raw = parse_config_bytes(sys.stdin.buffer.read(), "<stdin>")
+            return resolve(raw, overrides, "<stdin>", Path.cwd()), "stdin"
+        return load_config(config, overrides), Path(config).stem
+    except ConfigError as err:
+        fail(err.problems)
+
+
+@contextlib.contextmanager
+def signals_as_interrupts() -> Iterator[None]:
+    """Turn SIGTERM (and SIGHUP) into :class:`Interrupted`, like Ctrl-C, inside the block."""
+
+    def handler(signum, _frame):
+        raise Interrupted(signum)
+
+    names = ("SIGINT", "SIGTERM", "SIGHUP")
+    sigs = [getattr(signal, n) for n in names if hasattr(signal, n)]
+    old = {s: signal.signal(s, handler) for s in sigs}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def exit_code_of(exc: KeyboardInterrupt) -> int:
+    return getattr(exc, "exit_code", 130)

@@ -1,0 +1,111 @@
+"""``rodsim plot`` and ``rodsim figure``: figures from run and sweep directories."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from rodsim.cli.common import fail
+
+CONTEXT = {"help_option_names": ["-h", "--help"]}
+
+
+def _target(out: Path | None, default: Path) -> Path:
+    """The file to write: a default name inside a rodsim directory, or a checked ``-o``."""
+    from rodsim.outputs import OutputError, check_file_target
+    from rodsim.plots import is_rodsim_figure
+
+    if out is None:
+        return default
+    try:
+        target = check_file_target(out, is_rodsim_figure)
+        if target.suffix.lower() == ".png":
+            check_file_target(target.with_suffix(".csv"), is_rodsim_figure)
+    except OutputError as err:
+        fail(str(err))
+    return target
+
+
+def _run_dir(path: Path, run_id: int | None) -> Path:
+    import pandas as pd
+
+    if run_id is None:
+        return path
+    res = pd.read_csv(path / "results.csv") if (path / "results.csv").exists() else None
+    if res is None or run_id not in set(res["run_id"]):
+        fail(f"--run {run_id}: no such run in {path / 'results.csv'}")
+    return path / "runs" / res.loc[res["run_id"] == run_id, "key"].iloc[0]
+
+
+@click.command(context_settings=CONTEXT)
+@click.argument("path", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option(
+    "--map",
+    "map_keys",
+    nargs=2,
+    default=None,
+    metavar="X Y",
+    help="A sweep's map over two swept keys (regime or steady velocity).",
+)
+@click.option("--gif", is_flag=True, help="Animated GIF of a run's shapes.")
+@click.option(
+    "--run",
+    "run_id",
+    type=int,
+    default=None,
+    help="With a sweep directory: plot run RUN_ID of the sweep.",
+)
+@click.option(
+    "-o",
+    "--output",
+    "out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="Output file (default: inside PATH). An existing file is replaced only if rodsim "
+    "wrote it.",
+)
+def plot(path: Path, map_keys, gif: bool, run_id: int | None, out: Path | None) -> None:
+    """Figures from a run directory (time series, --gif) or a sweep directory (--map X Y)."""
+    from rodsim import plots
+
+    path = _run_dir(path, run_id)
+    try:
+        if map_keys:
+            if not (path / "results.csv").exists():
+                fail(f"{path}: no results.csv (not a sweep directory)")
+            target = _target(out, path / "map.png")
+            plots.plot_map(path, map_keys[0], map_keys[1], target)
+        else:
+            if not (path / "timeseries.csv").exists():
+                fail(f"{path}: no timeseries.csv (not a run directory)")
+            target = _target(out, path / ("shapes.gif" if gif else "timeseries.png"))
+            (plots.animate_shapes if gif else plots.plot_timeseries)(path, target)
+    except (ValueError, RuntimeError, KeyError) as err:
+        fail(str(err))
+    click.echo(str(target))
+
+
+@click.command(context_settings=CONTEXT)
+@click.argument("name")
+@click.argument("sweep_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option(
+    "-o",
+    "--output",
+    "out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    required=True,
+    help="PNG to write (the tidy CSV goes next to it). An existing file is replaced only if "
+    "rodsim wrote it.",
+)
+def figure(name: str, sweep_dir: Path, out: Path) -> None:
+    """Draw the paper figure NAME (ring-distance, ring-velocity, ring-profile,
+    beam-midheight, beam-regime) from SWEEP_DIR."""
+    from rodsim.figures import make_figure
+
+    target = _target(out, out)
+    try:
+        make_figure(name, sweep_dir, target)
+    except (ValueError, RuntimeError, KeyError) as err:
+        fail(str(err))
+    click.echo(str(target))
