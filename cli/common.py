@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
 from collections.abc import Iterator
@@ -75,3 +76,27 @@ def signals_as_interrupts() -> Iterator[None]:
 
 def exit_code_of(exc: KeyboardInterrupt) -> int:
     return getattr(exc, "exit_code", 130)
+
+
+def progress_bar(total: float, desc: str, fmt: str | None = None):
+    """A tqdm bar on stderr when it is a terminal, else None.
+
+    A terminal may report a size of 0 x 0 (some pseudo-terminals), in which tqdm draws
+    nothing: 80 x 24 is assumed then.
+    """
+    if not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    try:
+        cols, rows = os.get_terminal_size(sys.stderr.fileno())
+    except OSError:
+        cols, rows = 80, 24
+    return tqdm(
+        total=total,
+        file=sys.stderr,
+        desc=desc,
+        bar_format=fmt,
+        ncols=cols or 80,
+        nrows=rows or 24,
+    )

@@ -24,6 +24,7 @@ from rodsim.cli.common import (  # noqa: E402
     fail,
     load,
     note,
+    progress_bar,
     signals_as_interrupts,
 )
 
@@ -67,21 +68,16 @@ def _describe(cfg: dict, summary: dict, wall: float) -> str:
 
 
 def _progress_bar(cfg: dict):
-    """A tqdm bar of simulated time when stderr is a terminal (None otherwise)."""
-    t_end = float(cfg["time"]["t_end"])
-    if not (sys.stderr.isatty() and t_end > 0):
+    """A bar of the run's progress when stderr is a terminal (None otherwise)."""
+    if float(cfg["time"]["t_end"]) <= 0:
         return None, None
-    from tqdm import tqdm
+    fmt = "{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]"
+    bar = progress_bar(1.0, cfg["scene"], fmt)
+    if bar is None:
+        return None, None
 
-    bar = tqdm(
-        total=t_end,
-        file=sys.stderr,
-        unit="tau",
-        bar_format="{l_bar}{bar}| {n:.3g}/{total:g} tau [{elapsed}<{remaining}]",
-    )
-
-    def progress(t: float, _t_end: float) -> None:
-        bar.update(max(0.0, min(t, t_end) - bar.n))
+    def progress(fraction: float) -> None:
+        bar.update(max(0.0, min(fraction, 1.0) - bar.n))
 
     return bar, progress
 

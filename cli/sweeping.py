@@ -13,6 +13,7 @@ from rodsim.cli.common import (
     exit_code_of,
     fail,
     note,
+    progress_bar,
     signals_as_interrupts,
 )
 
@@ -99,11 +100,7 @@ def _dry_run(tasks, status) -> None:
 
 def _reporter(todo):
     """``on_done`` callback: a tqdm bar on a terminal, and one line per finished run."""
-    bar = None
-    if sys.stderr.isatty() and todo:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(todo), file=sys.stderr, unit="run")
+    bar = progress_bar(len(todo), "runs") if todo else None
 
     def on_done(task, st, err):
         line = f"run {task.run_id} {task.key} {st}{': ' + err if err else ''}"

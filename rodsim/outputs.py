@@ -80,9 +80,15 @@ def read_json(path: Path) -> dict | None:
 
 
 def is_run_dir(path: Path) -> bool:
-    """True if ``path`` is a directory with a rodsim ``meta.json``."""
+    """True if ``path`` is a directory with a rodsim ``meta.json``, or with a damaged
+    ``meta.json`` (a full disk) beside nothing but the files a run writes."""
     meta = read_json(path / "meta.json")
-    return meta is not None and ("rodsim_run" in meta or "rodsim_version" in meta)
+    if meta is not None:
+        return "rodsim_run" in meta or "rodsim_version" in meta
+    if not (path / "meta.json").is_file():
+        return False
+    known = set(RUN_FILES) | set(DERIVED_RUN_FILES)
+    return all(p.name in known for p in path.iterdir())
 
 
 def _foreign_entries(path: Path) -> list[str]:

@@ -82,6 +82,7 @@ def test_mirrored_patch_gives_mirrored_snap():
     ta = {round(r["t"], 9): r for r in a.timeseries}
     tb = {round(r["t"], 9): r for r in b.timeseries}
     common = [t for t in ta if t in tb][5:40]
+    assert len(common) == 35  # the two runs share their time grid
     for t in common:
         assert ta[t]["antisym_amplitude"] == pytest.approx(-tb[t]["antisym_amplitude"], abs=1e-9)
         assert ta[t]["force_y"] == pytest.approx(-tb[t]["force_y"], abs=1e-7)

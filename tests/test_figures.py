@@ -9,7 +9,7 @@ from rodsim.cli.main import main
 
 def sweep(*args):
     r = CliRunner().invoke(main, ["sweep", *args])
-    assert r.exit_code in (0, 1), r.output
+    assert r.exit_code == 0, r.output  # every run of a figure is ok
     return r
 
 

@@ -66,8 +66,9 @@ def test_sweep_resume_dry_run_and_identical_tables(tmp_path):
     assert list(res["status"]) == ["ok", "ok"] and list(res["light.intensity"]) == [2, -3]
     first = (out / "results.csv").read_bytes()
     mtimes = {p: p.stat().st_mtime_ns for p in (out / "runs").glob("*/summary.csv")}
-    r2 = invoke(*args)  # resume: nothing recomputed
-    assert r2.exit_code == 0 and "ok" not in r2.stderr_bytes.decode() if r2.stderr_bytes else True
+    r2 = invoke(*args)  # resume: nothing recomputed, and it says so
+    assert r2.exit_code == 0, r2.output
+    assert "2 runs, all cached" in r2.output and " ok" not in r2.output
     assert {p: p.stat().st_mtime_ns for p in mtimes} == mtimes
     assert (out / "results.csv").read_bytes() == first
     dry = invoke(*args, "--dry-run")

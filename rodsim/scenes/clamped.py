@@ -168,7 +168,7 @@ def simulate_clamped(
     continuation_steps: int = 8,
     shape_every: float = 0.0,
     snap_xtol: float = 1e-7,
-    max_snaps: int = 200,
+    max_snaps: float = np.inf,
     steady_tol: float = 1e-3,
     max_jump: float | None = None,
     progress=None,
@@ -193,6 +193,9 @@ def simulate_clamped(
         Shape output cadence in tau (0: first, last and around snaps only).
     snap_xtol : float
         Width of the bracket locating a snap in time (tau).
+    max_snaps : float
+        Stop (status ``other``) after this many snaps (default: no limit; chattering, 20 snaps
+        within 1 tau, always stops the run).
     steady_tol : float
         The end state counts as steady when ``max |d kappa0/dt| < steady_tol * max(1, |Lambda|)``
         (for a prescribed drive: the change of kappa0 over the last tau, times max(1, |A|)).

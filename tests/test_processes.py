@@ -1,0 +1,196 @@
+"""Sweeps under signals and contention: workers die with the sweep, SIGTERM is Ctrl-C, one
+sweep per directory, state files that a full disk truncated, worker limits, huge sweeps."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from rodsim.cli.main import main
+
+BASE = "configs/beam_static.yaml"
+SLOW = ["time.t_end=400", "light.intensity=10", "rod.nodes=31", "time.dt=0.05"]
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def sweep_cmd(out, *axes):
+    return [sys.executable, "-m", "rodsim", "sweep", BASE, *axes, "-o", str(out)]
+
+
+def workers_of(pid: int) -> list[int]:
+    kids = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text().rsplit(")", 1)[1].split()
+                cmd = (d / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if int(stat[1]) == pid and b"multiprocessing" in cmd and b"resource_tracker" not in cmd:
+                kids.append(int(d.name))
+    return kids
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def wait_for(cond, timeout=60.0):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if cond():
+            return True
+        time.sleep(0.1)
+    return False
+
+
+pytestmark = pytest.mark.skipif(not Path("/proc").exists(), reason="needs /proc")
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_workers_die_with_the_sweep(sig, tmp_path):
+    out = tmp_path / "sw"
+    proc = subprocess.Popen(
+        sweep_cmd(out, *SLOW[:1], "light.intensity=10,11", *SLOW[2:]),
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert wait_for(lambda: len(workers_of(proc.pid)) == 2), "workers did not start"
+    kids = workers_of(proc.pid)
+    time.sleep(0.5)
+    proc.send_signal(sig)
+    proc.wait(timeout=60)
+    assert wait_for(lambda: not any(alive(k) for k in kids), timeout=15), "orphaned workers"
+    if sig == signal.SIGTERM:  # handled like Ctrl-C: tables written, runs marked not-run
+        assert proc.returncode == 128 + signal.SIGTERM
+        res = pd.read_csv(out / "results.csv")
+        assert list(res["status"]) == ["not-run", "not-run"]
+    assert not list((out / "runs").glob(".*")) or sig == signal.SIGKILL
+
+
+def test_two_sweeps_cannot_share_a_directory(tmp_path):
+    out = tmp_path / "sw"
+    first = subprocess.Popen(
+        sweep_cmd(out, *SLOW), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    try:
+        assert wait_for(lambda: len(workers_of(first.pid)) == 1)
+        second = subprocess.run(
+            sweep_cmd(out, *SLOW), cwd=ROOT, capture_output=True, text=True, timeout=120
+        )
+        assert second.returncode == 2
+        assert "another rodsim sweep is running" in second.stderr
+        assert f"pid {first.pid}" in second.stderr and "Traceback" not in second.stderr
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.wait(timeout=60)
+    assert first.returncode == 130
+
+
+def test_a_truncated_state_file_means_not_run(tmp_path):
+    out = tmp_path / "sw"
+    args = ["sweep", BASE, "light.intensity=1,2", "rod.nodes=31", "time.t_end=0.2"]
+    args += ["time.dt=0.05", "-o", str(out)]
+    assert CliRunner().invoke(main, args).exit_code == 0
+    runs = sorted((out / "runs").iterdir())
+    (runs[0] / "meta.json").write_text("")  # what a full disk leaves behind
+    (runs[1] / "failed.json").write_text('{"status": "er')
+    dry = CliRunner().invoke(main, [*args, "--dry-run"])
+    assert dry.exit_code == 0 and "Traceback" not in dry.output
+    assert dry.output.count("empty or corrupt") == 1 and " no" in dry.output
+    again = CliRunner().invoke(main, args)
+    assert again.exit_code == 0, again.output
+    assert list(pd.read_csv(out / "results.csv")["status"]) == ["ok", "ok"]
+
+
+def test_worker_counts(tmp_path):
+    args = ["sweep", BASE, "light.intensity=1", "rod.nodes=31", "time.t_end=0.1"]
+    for n in ("0", "-3"):
+        r = CliRunner().invoke(main, [*args, "--workers", n, "-o", str(tmp_path / n)])
+        assert r.exit_code == 2 and "at least 1" in r.output
+        assert not (tmp_path / n).exists()
+    r = CliRunner().invoke(main, [*args, "--workers", "64", "-o", str(tmp_path / "64")])
+    assert r.exit_code == 0 and "runs at most" in r.output
+
+
+@pytest.mark.parametrize(
+    ("axes", "needle"),
+    [
+        (["light.intensity=range(0,1e9,1)"], "1e+09 values"),
+        (["light.intensity=linspace(0,1,1000)", "light.theta_I=linspace(0,1,1000)"], "1000000"),
+    ],
+)
+def test_huge_sweeps_are_refused_before_anything_is_built(axes, needle, tmp_path):
+    t0 = time.process_time()
+    r = CliRunner().invoke(main, ["sweep", BASE, *axes, "--dry-run", "-o", str(tmp_path / "s")])
+    assert r.exit_code == 2 and needle in r.output and "--max-runs" in r.output
+    assert time.process_time() - t0 < 5
+
+
+def test_max_runs_can_be_raised(tmp_path):
+    args = ["sweep", BASE, "light.intensity=linspace(0,1,30)", "--dry-run"]
+    assert CliRunner().invoke(main, [*args, "--max-runs", "20"]).exit_code == 2
+    r = CliRunner().invoke(main, [*args, "--max-runs", "30", "-o", str(tmp_path / "s")])
+    assert r.exit_code == 0 and r.output.count(" no") == 30
+
+
+def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path):
+    pytest.importorskip("dask.distributed")
+    r = CliRunner().invoke(
+        main,
+        ["sweep", BASE, "light.intensity=1", "--executor", "dask", "--scheduler",
+         "tcp://127.0.0.1:9", "-o", str(tmp_path / "s")],
+    )  # fmt: skip
+    assert r.exit_code == 2 and "cannot reach a Dask scheduler" in r.output
+    assert "Traceback" not in r.output
+
+
+def test_a_figure_of_the_wrong_scene(tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "beam"
+    args = ["sweep", BASE, "light.intensity=1", "light.theta_I=0.3", "rod.nodes=31"]
+    assert CliRunner().invoke(main, [*args, "time.t_end=0.2", "-o", str(out)]).exit_code == 0
+    r = CliRunner().invoke(
+        main, ["figure", "ring-velocity", str(out), "-o", str(tmp_path / "f.png")]
+    )
+    assert r.exit_code == 2 and "needs a ring sweep" in r.output
+    assert not (tmp_path / "f.png").exists()
+
+
+def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(tmp_path):
+    import pty
+
+    out = tmp_path / "run"
+    master, slave = pty.openpty()
+    cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "rod.nodes=31"]
+    proc = subprocess.Popen(
+        [*cmd, "time.t_end=400", "time.dt=0.05", "-o", str(out)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=slave,
+    )
+    os.close(slave)
+    seen = b""
+    deadline = time.time() + 60
+    while b"%|" not in seen and time.time() < deadline:
+        try:
+            seen += os.read(master, 4096)
+        except OSError:  # the run ended and closed the terminal
+            break
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)
+    os.close(master)
+    assert b"%|" in seen  # a tqdm bar on the terminal
+    assert proc.returncode == 130
+    assert not out.exists() and not list(tmp_path.glob(".*"))  # nothing half-written
