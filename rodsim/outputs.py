@@ -223,21 +223,33 @@ def write_atomically(out: Path, files: dict[str, str]) -> None:
                 fh.flush()
                 os.fsync(fh.fileno())
         _fsync_dir(tmp)
-        if out.exists():
-            if out.is_dir() and any(out.iterdir()) and not is_run_dir(out):
-                raise OutputError(f"{out}: is no longer a rodsim run directory; not replaced")
-            if not _exchange(tmp, out):
-                old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-                os.rename(out, old / "run")
-                os.rename(tmp, out)
-                tmp = old
-        else:
-            os.rename(tmp, out)
-            tmp = None
+        tmp = _swap_in(tmp, out)
         _fsync_dir(out.parent)
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _swap_in(new: Path, out: Path) -> Path | None:
+    """Put the directory ``new`` at ``out``; returns what is left to delete (the old run)."""
+    for _ in range(3):  # another rodsim run may create ``out`` between the test and the rename
+        if not out.exists():
+            try:
+                os.rename(new, out)
+                return None
+            except OSError as exc:
+                if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
+                    raise
+                continue
+        if out.is_dir() and any(out.iterdir()) and not is_run_dir(out):
+            raise OutputError(f"{out}: is no longer a rodsim run directory; not replaced")
+        if _exchange(new, out):
+            return new  # now holds the previous run
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        os.rename(out, old / "run")
+        os.rename(new, out)
+        return old
+    raise OutputError(f"{out}: changed while rodsim was writing it; try again")
 
 
 def write_file_atomically(path: Path, write: Callable[[Path], None]) -> None:

@@ -194,3 +194,19 @@ def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(tmp_path):
     assert b"%|" in seen  # a tqdm bar on the terminal
     assert proc.returncode == 130
     assert not out.exists() and not list(tmp_path.glob(".*"))  # nothing half-written
+
+
+def test_concurrent_runs_into_one_directory_leave_one_complete_run(tmp_path):
+    from rodsim.outputs import is_run_dir
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "rodsim", "run", "configs/beam_static_elastica.yaml"]
+    procs = [
+        subprocess.Popen([*cmd, f"rod.nodes={n}", "-o", str(out)], cwd=ROOT,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        for n in (31, 41, 51, 61)
+    ]  # fmt: skip
+    codes = [p.wait(timeout=120) for p in procs]
+    assert codes == [0, 0, 0, 0], [p.stderr.read() for p in procs]
+    assert is_run_dir(out) and sorted(p.name for p in tmp_path.iterdir()) == ["run"]
+    assert len(pd.read_csv(out / "shapes.csv")) in (31, 41, 51, 61)

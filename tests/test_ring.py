@@ -150,3 +150,16 @@ def test_continuous_contact_beats_node_shift():
     e_cont = abs(cont["steady_velocity"] / ref - 1)
     e_node = abs(node["steady_velocity"] / ref - 1)
     assert e_cont < 1e-3 and e_node > 10 * e_cont  # measured: 3.9e-4 vs 2.8e-2
+
+
+def test_fine_meshes_run_and_the_velocity_converges_with_n():
+    # N >= 1201 used to stop at the first equilibrium (gtol below the gradient's round-off
+    # floor, which grows like N^2); the velocity now converges at second order in h
+    light = Light(theta_I=0.3, intensity=1.0, faces="outer")
+    v = {}
+    for n in (101, 401, 1601, 3201):
+        s = simulate_ring(n, light, t_end=8, dt=0.05, integrator="exponential", window=2).summary
+        assert s["status"] == "ok" and s["regime"] == "rolling", (n, s)
+        v[n] = s["steady_velocity"]
+    d1, d2, d3 = abs(v[401] - v[101]), abs(v[1601] - v[401]), abs(v[3201] - v[1601])
+    assert d2 < d1 / 8 and d3 < d2 / 2, v  # measured: 5.7e-7, 1.9e-8 (order 2.5)
