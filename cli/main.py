@@ -151,6 +151,56 @@ def show(config: str, overrides: tuple[str, ...]) -> None:
     click.echo(yaml.safe_dump(cfg, sort_keys=False), nl=False)
 
 
+EXAMPLES = {"beam": "default", "ring": "ring_rolling"}
+"""Short names of the example configs (``rodsim init beam``); any shipped stem works too."""
+
+
+def _shipped_configs() -> dict[str, str]:
+    from importlib.resources import files
+
+    root = files("rodsim.configs")
+    return {p.name[:-5]: p.read_text() for p in root.iterdir() if p.name.endswith(".yaml")}
+
+
+@main.command(context_settings=CONTEXT)
+@click.argument("name", required=False)
+@click.option(
+    "-o",
+    "--output",
+    "out",
+    type=click.Path(dir_okay=False, path_type=Path),
+    default=None,
+    help="File to write (default: NAME.yaml here). Never overwritten.",
+)
+@click.option("--list", "list_", is_flag=True, help="List the example configs.")
+def init(name: str | None, out: Path | None, list_: bool) -> None:
+    """Write an example config to start from: `rodsim init beam` or `rodsim init ring`.
+
+    NAME is beam (the flapping beam), ring (the rolling ring) or any example listed by
+    --list.  Then: rodsim run NAME.yaml.
+    """
+    shipped = _shipped_configs()
+    if list_ or name is None:
+        for short, stem in EXAMPLES.items():
+            click.echo(f"{short:18s} = {stem}")
+        for stem in sorted(shipped):
+            first = shipped[stem].splitlines()[0].lstrip("# ") if shipped[stem] else ""
+            click.echo(f"{stem:18s}   {first[:70]}")
+        return
+    stem = EXAMPLES.get(name, name)
+    if stem not in shipped:
+        fail(f"init {name}: no such example (rodsim init --list shows them)")
+    target = out or Path(f"{name}.yaml")
+    if target.exists():
+        fail(f"{target}: exists; rodsim does not overwrite it (give -o NEW.yaml)")
+    try:
+        with open(target, "x", encoding="utf-8") as fh:
+            fh.write(shipped[stem])
+    except OSError as exc:
+        fail(f"{target}: cannot write ({exc.strerror})")
+    click.echo(str(target))
+
+
 def _register() -> None:
     from rodsim.cli import plotting, sweeping
 

@@ -112,57 +112,89 @@ MAX_SHAPE_ROWS = 20_000_000
 
 @dataclass(frozen=True)
 class Rule:
-    kind: str  # "int", "float", "choice", "bool"
+    """What a config key accepts, and what it means (for ``rodsim schema``)."""
+
+    kind: str  # "int", "float", "choice", "str", "bool"
     lo: float | None = None
     hi: float | None = None
     lo_open: bool = False
     hi_open: bool = False
     choices: tuple = ()
     allow_inf: bool = False
+    doc: str = ""
+    unit: str = ""
 
+
+def _r(kind: str, doc: str, unit: str = "", **kw: Any) -> Rule:
+    return Rule(kind, doc=doc, unit=unit, **kw)
+
+
+POS = {"lo": 0.0, "lo_open": True}
 
 RULES: dict[str, Rule] = {
-    "scene": Rule("choice", choices=("clamped", "ring")),
-    "ring.contact": Rule("choice", choices=("continuous", "node-shift")),
-    "ring.window": Rule("float", lo=0.0, lo_open=True),
-    "ring.steady_rtol": Rule("float", lo=0.0, lo_open=True),
-    "drive": Rule("choice", choices=("light", "prescribed")),
-    "light.theta_I": Rule("float", lo=-np.pi / 2, hi=np.pi / 2),
-    "light.intensity": Rule("float", lo=-1000.0, hi=1000.0),
-    "light.faces": Rule("choice", choices=("top", "bottom", "both", "outer")),
-    "light.shadowing": Rule("choice", choices=("local", "raycast")),
-    "light.profile": Rule("choice", choices=("uniform", "gaussian")),
-    "light.center": Rule("float"),
-    "light.width": Rule("float", lo=0.0, lo_open=True),
-    "light.t_on": Rule("float", lo=0.0),
-    "light.t_off": Rule("float", lo=0.0, lo_open=True, allow_inf=True),
-    "prescribed.program": Rule("choice", choices=("patch", "table", "travelling")),
-    "prescribed.speed": Rule("float"),
-    "prescribed.mode": Rule("int", lo=0, hi=1000),
-    "prescribed.base": Rule("float"),
-    "prescribed.center": Rule("float"),
-    "prescribed.width": Rule("float", lo=0.0, lo_open=True),
-    "prescribed.amplitude": Rule("float"),
-    "prescribed.rate": Rule("float", lo=0.0),
-    "prescribed.shape": Rule("choice", choices=("tophat", "cosine", "gaussian")),
-    "prescribed.file": Rule("str"),
-    "time.t_end": Rule("float", lo=0.0),
-    "time.dt": Rule("float", lo=0.0, lo_open=True),
-    "time.integrator": Rule("choice", choices=("euler", "exponential", "rk23")),
-    "time.rtol": Rule("float", lo=0.0, lo_open=True),
-    "time.atol": Rule("float", lo=0.0, lo_open=True),
-    "time.tolerance": Rule("float", lo=0.0, lo_open=True),
-    "time.max_steps": Rule("int", lo=1, hi=10**9),
-    "output.shape_every": Rule("float", lo=0.0),
-    "clamped.snap_xtol": Rule("float", lo=0.0, lo_open=True),
-    "rod.nodes": Rule("int", lo=11, hi=100001),
-    "rod.length": Rule("float", lo=0.0, lo_open=True),
-    "rod.stiffness": Rule("float", lo=0.0, lo_open=True),
-    "rod.clamp": Rule("choice", choices=("second-order", "seed")),
-    "clamped.end_distance": Rule("float", lo=0.0, lo_open=True),
-    "clamped.continuation_steps": Rule("int", lo=1, hi=10000),
-    "clamped.direction": Rule("choice", choices=("up", "down")),
-}
+    "scene": _r("choice", "what is simulated: the doubly clamped beam or the ring",
+                choices=("clamped", "ring")),
+    "drive": _r("choice", "what sets the natural curvature: light, or a prescribed program",
+                choices=("light", "prescribed")),
+    "rod.nodes": _r("int", "number of nodes N (N - 1 segments)", lo=11, hi=100001),
+    "rod.length": _r("float", "strip length (the unit of length)", "L", **POS),
+    "rod.stiffness": _r("float", "bending stiffness (the unit of B)", "B", **POS),
+    "rod.clamp": _r("choice", "clamp discretisation: second-order (half-length end joint) or "
+                    "seed (the supplement's frozen end segment, first order)",
+                    choices=("second-order", "seed")),
+    "clamped.end_distance": _r("float", "end-to-end distance l_f (< rod.length)", "L", **POS),
+    "clamped.continuation_steps": _r("int", "steps of the continuation from the straight beam",
+                                     lo=1, hi=10000),
+    "clamped.direction": _r("choice", "initial arch", choices=("up", "down")),
+    "clamped.snap_xtol": _r("float", "width of the bracket locating a snap in time", "tau",
+                            **POS),
+    "ring.contact": _r("choice", "contact point: continuous (between nodes) or node-shift "
+                       "(the supplement's)", choices=("continuous", "node-shift")),
+    "ring.window": _r("float", "window of the steady-velocity average", "tau", **POS),
+    "ring.steady_rtol": _r("float", "largest relative change of the velocity between the last "
+                           "two windows for a steady state", **POS),
+    "light.theta_I": _r("float", "light direction from the downward vertical; > 0 propagates "
+                        "toward +x", "rad", lo=-np.pi / 2, hi=np.pi / 2),
+    "light.intensity": _r("float", "Lambda: > 0 a lit face contracts (bends toward the light), "
+                          "< 0 it expands", "1/L", lo=-1000.0, hi=1000.0),
+    "light.faces": _r("choice", "photo-active face(s); outer is the ring's outer face",
+                      choices=("top", "bottom", "both", "outer")),
+    "light.shadowing": _r("choice", "local (faces turned away are dark; exact for convex "
+                          "shapes) or raycast (the rod shadows itself)",
+                          choices=("local", "raycast")),
+    "light.profile": _r("choice", "intensity profile along x", choices=("uniform", "gaussian")),
+    "light.center": _r("float", "gaussian profile: centre on the ground", "L"),
+    "light.width": _r("float", "gaussian profile: standard deviation", "L", **POS),
+    "light.t_on": _r("float", "the light switches on", "tau", lo=0.0),
+    "light.t_off": _r("float", "the light switches off (inf: never)", "tau", lo=0.0,
+                      lo_open=True, allow_inf=True),
+    "prescribed.program": _r("choice", "kappa0(s, t): a patch, a table (CSV) or a travelling "
+                             "wave", choices=("patch", "table", "travelling")),
+    "prescribed.center": _r("float", "patch centre (arc length)", "L"),
+    "prescribed.width": _r("float", "patch width", "L", **POS),
+    "prescribed.amplitude": _r("float", "patch or wave amplitude", "1/L"),
+    "prescribed.rate": _r("float", "patch ramp rate (0: constant amplitude)", "1/(L tau)",
+                          lo=0.0),
+    "prescribed.shape": _r("choice", "patch shape", choices=("tophat", "cosine", "gaussian")),
+    "prescribed.file": _r("str", "table program: CSV with columns t, s, kappa0 (relative to "
+                          "the config file)"),
+    "prescribed.speed": _r("float", "travelling wave speed through the material", "L/tau"),
+    "prescribed.mode": _r("int", "travelling wave mode number", lo=0, hi=1000),
+    "prescribed.base": _r("float", "travelling wave mean", "1/L"),
+    "time.t_end": _r("float", "end time (0 with the beam: the static buckled state)", "tau",
+                     lo=0.0),
+    "time.dt": _r("float", "time step (rk23: the first step and the output cadence)", "tau",
+                  **POS),
+    "time.integrator": _r("choice", "euler (the supplement's), exponential (any dt) or rk23 "
+                          "(error controlled)", choices=("euler", "exponential", "rk23")),
+    "time.rtol": _r("float", "rk23 relative tolerance", **POS),
+    "time.atol": _r("float", "rk23 absolute tolerance", "1/L", **POS),
+    "time.tolerance": _r("float", "largest estimated relative error of the headline (period, "
+                         "snap time, velocity) for status ok", **POS),
+    "time.max_steps": _r("int", "refuse runs of more steps than this", lo=1, hi=10**9),
+    "output.shape_every": _r("float", "shape output cadence (0: first, last and snaps)", "tau",
+                             lo=0.0),
+}  # fmt: skip
 
 
 _PI = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)?)\s*\*?\s*pi\s*(?:/\s*(\d+\.?\d*))?\s*$")
@@ -515,11 +547,13 @@ def json_schema() -> dict[str, Any]:
             default = default.get(p) if isinstance(default, dict) else None
         if default is not None and not (isinstance(default, float) and math.isinf(default)):
             entry["default"] = default
+        desc = rule.doc
         per_scene = {s: d[key] for s, d in SCENE_DEFAULTS.items() if key in d}
         if per_scene:
-            entry["description"] = "default per scene: " + ", ".join(
-                f"{v} ({s})" for s, v in per_scene.items()
-            )
+            desc += "; default per scene: " + ", ".join(f"{v} ({s})" for s, v in per_scene.items())
+        entry["description"] = desc
+        if rule.unit:
+            entry["unit"] = rule.unit
         node[parts[-1]] = entry
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",

@@ -1,5 +1,5 @@
-"""The paper's figures, from sweep directories (issue 8).  Each recipe writes a PNG and the
-tidy CSV of exactly what it plots (same name, ``.csv``).
+"""The paper's figures, from sweep directories.  Each recipe writes a PNG and the tidy CSV of
+exactly what it plots (same name, ``.csv``).
 
 * ``ring-distance`` -- distance rolled vs time for every run of a ring sweep.
 * ``ring-velocity`` -- steady velocity vs theta_I, one curve per Lambda, with the small-Lambda
@@ -7,7 +7,8 @@ tidy CSV of exactly what it plots (same name, ``.csv``).
 * ``ring-profile`` -- the final natural curvature ``kappa0 / Lambda`` vs lab angle around the
   ring (from the contact, counter-clockwise), one curve per Lambda, with the analytic steady
   profile (:func:`rodsim.scenes.ring.steady_profile`) at the measured velocity.
-* ``beam-midheight`` -- mid-height vs time with snap marks for every run of a beam sweep.
+* ``beam-midheight`` -- mid-height vs time with snap marks for every run of a beam sweep
+  (one shared height scale).
 * ``beam-regime`` -- regime map (and periods) over theta_I x Lambda.
 """
 
@@ -18,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rodsim.plots import _plt, _save, plot_map
-from rodsim.scenes.ring import linear_theory_velocity, steady_profile
+from rodsim.plots import _plt, _save, label, plot_map, snap_lines
+from rodsim.scenes.ring import centre_of_mass, linear_theory_velocity, steady_profile
 
 __all__ = ["RECIPES", "make_figure"]
 
@@ -35,7 +36,7 @@ def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
     fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
     for _, r in _runs(sweep).iterrows():
         ts = pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")
-        lab = f"θI={r['light.theta_I']:.2f}, Λ={r['light.intensity']:g}"
+        lab = f"θI = {r['light.theta_I']:.2f}, ΛL = {r['light.intensity']:g}"
         ax.plot(ts["t"], ts["distance"], lw=1.1, label=lab)
         rows.append(
             pd.DataFrame(
@@ -61,12 +62,12 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=110)
     for lam, g in res.groupby("light.intensity"):
         g = g.sort_values("light.theta_I")
-        ax.plot(g["light.theta_I"], g["steady_velocity"], "o-", ms=3, lw=1, label=f"Λ={lam:g}")
+        ax.plot(g["light.theta_I"], g["steady_velocity"], "o-", ms=3, lw=1, label=f"ΛL = {lam:g}")
     th = np.linspace(res["light.theta_I"].min(), res["light.theta_I"].max(), 60)
     theory = [linear_theory_velocity(t) for t in th]
     ax.plot(th, theory, "k--", lw=1.5, label="small-Λ theory")
-    ax.set_xlabel("θI (rad)")
-    ax.set_ylabel("steady velocity / (L/τ)")
+    ax.set_xlabel(label("light.theta_I"))
+    ax.set_ylabel("steady velocity vτ/L (> 0: away from the source)")
     ax.legend(fontsize=7)
     ax.set_title("rolling ring: steady velocity")
     _save(fig, out)
@@ -86,7 +87,7 @@ def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:
         sh = pd.read_csv(sweep / "runs" / r["key"] / "shapes.csv")
         last = sh[sh["t"] == sh["t"].max()]
         xy = last[["x", "y"]].to_numpy()
-        c = 0.5 * (xy[:-1] + xy[1:]).mean(axis=0)
+        c = centre_of_mass(xy)
         contact_x = float(
             pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")["distance"].iloc[-1]
         )
@@ -97,7 +98,7 @@ def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:
         )
         k = last["kappa0"].to_numpy() / r["light.intensity"]
         order = np.argsort(psi)
-        ax.plot(psi[order], k[order], lw=1.1, label=f"Λ={r['light.intensity']:g}")
+        ax.plot(psi[order], k[order], lw=1.1, label=f"ΛL = {r['light.intensity']:g}")
         rows.append(
             pd.DataFrame(
                 {
@@ -128,23 +129,34 @@ def beam_midheight(sweep: Path, out: Path) -> pd.DataFrame:
     plt = _plt()
     runs = _runs(sweep).sort_values("light.intensity")
     fig, axes = plt.subplots(
-        len(runs), 1, figsize=(6.5, 1.3 * len(runs) + 0.6), dpi=110, sharex=True, squeeze=False
+        len(runs),
+        1,
+        figsize=(6.5, 1.3 * len(runs) + 0.6),
+        dpi=110,
+        sharex=True,
+        sharey=True,
+        squeeze=False,
     )
     rows = []
     for ax, (_, r) in zip(axes[:, 0], runs.iterrows(), strict=False):
         ts = pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")
         ev = pd.read_csv(sweep / "runs" / r["key"] / "events.csv")
         ax.plot(ts["t"], ts["mid_height"], lw=1)
-        for _, e in ev.iterrows():
-            ax.axvline(e["t"], color="C3" if e["direction"] == "up-to-down" else "C2", lw=0.7)
-        ax.set_ylabel(f"Λ={r['light.intensity']:g}", fontsize=8)
+        snap_lines(ax, ev)
+        if ev.empty:
+            ax.text(0.99, 0.1, "static: no snaps", transform=ax.transAxes, ha="right", fontsize=8)
+        ax.set_ylabel(f"ΛL = {r['light.intensity']:g}", fontsize=8)
         rows.append(
             pd.DataFrame(
                 {"Lambda": r["light.intensity"], "t": ts["t"], "mid_height": ts["mid_height"]}
             )
         )
     axes[-1, 0].set_xlabel("t / τ")
-    axes[0, 0].set_title("flapping beam: mid-height / L (red ↓, green ↑ snaps)")
+    th = runs["light.theta_I"].iloc[0] if len(runs) else float("nan")
+    axes[0, 0].set_title(
+        f"flapping beam, θI = {th:.3g}: mid-height / L, one scale (red ↓, green ↑ snaps)",
+        fontsize=9,
+    )
     _save(fig, out)
     return pd.concat(rows, ignore_index=True)
 

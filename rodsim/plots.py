@@ -2,9 +2,14 @@
 
 * :func:`plot_timeseries` -- a run: mid-height vs time with snap marks (clamped beam), or
   distance rolled vs time (ring).
-* :func:`animate_shapes` -- a run's ``shapes.csv`` as an animated GIF (like Movies S1/S2).
-* :func:`plot_map` -- a sweep's ``results.csv`` over two swept keys: the regime (clamped beam)
-  or the steady velocity (ring), as a coloured grid.
+* :func:`animate_shapes` -- a run's shapes as an animated GIF (like Movies S1/S2): axes in
+  units of L, the light's direction, a material mark on the ring, frames at uniform times.
+* :func:`plot_map` -- a sweep's ``results.csv`` over two swept keys: the regime of the beam
+  (categories with a legend, the period in each periodic cell) or the steady velocity of the
+  ring.  Each sampled point gets one cell on an axis labelled by the sampled values, so no
+  cell claims ground that was not sampled.
+
+Every figure is stamped with :data:`SOFTWARE` and written atomically.
 """
 
 from __future__ import annotations
@@ -14,9 +19,48 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["animate_shapes", "is_rodsim_figure", "plot_map", "plot_timeseries"]
+__all__ = [
+    "LABELS",
+    "REGIME_COLOURS",
+    "animate_shapes",
+    "is_rodsim_figure",
+    "label",
+    "plot_map",
+    "plot_timeseries",
+]
 
-REGIMES = ["static", "single-snap", "periodic", "other"]
+SOFTWARE = "rodsim"
+"""Written into every figure rodsim makes (PNG ``Software`` text, GIF comment), so that a
+later run recognises the file as its own and may replace it."""
+
+LABELS = {
+    "light.theta_I": r"$\theta_I$ (rad)",
+    "light.intensity": r"$\Lambda L$",
+    "clamped.end_distance": r"$l_f / L$",
+    "rod.nodes": "N (nodes)",
+    "time.dt": r"$\Delta t / \tau$",
+    "time.rtol": "rtol",
+    "light.width": "light width / L",
+    "prescribed.amplitude": r"patch amplitude $\kappa_0 L$",
+}
+"""Axis labels (symbols and units) of the usual swept keys."""
+
+REGIME_COLOURS = {  # colour-blind safe (Okabe & Ito)
+    "static": "#0072B2",
+    "single-snap": "#E69F00",
+    "periodic": "#009E73",
+    "other": "#CC79A7",
+    "rolling": "#009E73",
+    "resting": "#0072B2",
+    "tumbling": "#D55E00",
+    "not-steady": "#CC79A7",
+    "not ok": "#BBBBBB",
+}
+
+
+def label(key: str) -> str:
+    """Axis label of a config key: its symbol and unit where known, else the key."""
+    return LABELS.get(key, key)
 
 
 def _plt():
@@ -28,11 +72,6 @@ def _plt():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-SOFTWARE = "rodsim"
-"""Written into every figure rodsim makes (PNG ``Software`` text, GIF comment), so that a
-later run recognises the file as its own and may replace it."""
 
 
 def is_rodsim_figure(path: Path) -> bool:
@@ -66,51 +105,119 @@ def _save(fig, out: Path) -> Path:
     return out
 
 
+def run_config(run_dir: Path) -> dict:
+    """The resolved config of a run directory (empty if it has none)."""
+    import yaml
+
+    try:
+        return yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
+    except (OSError, yaml.YAMLError):
+        return {}
+
+
+def snap_lines(ax, events: pd.DataFrame) -> None:
+    """Vertical lines at the snaps: red up-to-down, green down-to-up."""
+    for _, e in events.iterrows():
+        colour = "#D55E00" if e["direction"] == "up-to-down" else "#009E73"
+        ax.axvline(e["t"], color=colour, lw=0.8, alpha=0.8)
+
+
+def _note(ax, text: str) -> None:
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.35")
+
+
 def plot_timeseries(run_dir: Path, out: Path) -> Path:
     """Time-series figure of one run directory; returns the PNG path."""
     plt = _plt()
     ts = pd.read_csv(run_dir / "timeseries.csv")
     fig, ax = plt.subplots(figsize=(7, 3.2), dpi=110)
-    if "mid_height" in ts:
+    if ts.empty:
+        _note(ax, "static state: no time series (time.t_end = 0)")
+    elif "mid_height" in ts:
         ax.plot(ts["t"], ts["mid_height"], lw=1.2, color="C0")
         ev = pd.read_csv(run_dir / "events.csv")
-        for _, e in ev.iterrows():
-            ax.axvline(
-                e["t"], color="C3" if e["direction"] == "up-to-down" else "C2", lw=0.8, alpha=0.7
-            )
+        snap_lines(ax, ev)
+        if ev.empty:
+            ax.text(0.98, 0.92, "static: no snaps", transform=ax.transAxes, ha="right")
         ax.set_ylabel("mid-height / L")
         ax.set_title(f"clamped beam: {len(ev)} snaps (red: up-to-down, green: down-to-up)")
     else:
         ax.plot(ts["t"], ts["distance"], lw=1.2)
         ax.set_ylabel("distance rolled / L")
-        ax.set_title("rolling ring")
+        ax.set_title("rolling ring (distance counted once the ring is no longer round)")
     ax.set_xlabel(r"t / $\tau$")
     return _save(fig, out)
 
 
+def _uniform_frames(shapes: pd.DataFrame, every: float) -> np.ndarray:
+    """For each time ``k * every``, the recorded frame nearest to it (extra frames recorded at
+    snaps are not used, so the animation runs at a uniform pace)."""
+    times = np.unique(shapes["t"].to_numpy())
+    if every <= 0:
+        raise ValueError(
+            "shapes.csv holds frames only at the start, the end and the snaps; rerun with "
+            "output.shape_every > 0 (e.g. 0.1) for an animation at uniform times"
+        )
+    grid = np.arange(0.0, times[-1] + 0.5 * every, every)
+    idx = np.clip(np.searchsorted(times, grid), 1, times.size - 1)
+    nearest = np.where(grid - times[idx - 1] <= times[idx] - grid, idx - 1, idx)
+    if times.size == 1:
+        nearest = np.zeros(grid.size, dtype=int)
+    return times[np.unique(nearest)]
+
+
+def _light_arrow(ax, cfg: dict, corner: tuple[float, float], size: float) -> None:
+    """An arrow along the light's propagation, drawn in data units at ``corner`` (the axes
+    have equal aspect, so its angle is the light's)."""
+    light = cfg.get("light", {})
+    if cfg.get("drive", "light") != "light" or not light.get("intensity"):
+        return
+    th = float(light.get("theta_I", 0.0))
+    p = np.array([np.sin(th), -np.cos(th)])  # propagation direction
+    centre = np.asarray(corner) + np.array([0.6 * size, -0.6 * size])
+    ax.annotate(
+        "",
+        xy=centre + 0.5 * size * p,
+        xytext=centre - 0.5 * size * p,
+        arrowprops={"arrowstyle": "-|>", "color": "#E69F00", "lw": 2},
+    )
+    text = rf"light, $\Lambda L$ = {light['intensity']:g}"
+    ax.text(centre[0] + 0.8 * size, centre[1], text, fontsize=8, color="#B07000", va="center")
+
+
 def animate_shapes(run_dir: Path, out: Path, fps: int = 10) -> Path:
-    """Animated GIF of ``shapes.csv`` (one frame per recorded time)."""
+    """Animated GIF of a run's shapes at uniform times (the ``output.shape_every`` grid)."""
     plt = _plt()
     sh = pd.read_csv(run_dir / "shapes.csv")
-    times = np.unique(sh["t"].to_numpy())
-    if times.size == 0:
+    if sh.empty:
         raise ValueError(f"{run_dir / 'shapes.csv'}: no shapes recorded")
-    fig, ax = plt.subplots(figsize=(5, 3.2), dpi=90)
-    pad = 0.05
-    ax.set_xlim(sh["x"].min() - pad, sh["x"].max() + pad)
-    ax.set_ylim(min(sh["y"].min(), 0.0) - pad, sh["y"].max() + pad)
+    cfg = run_config(run_dir)
+    times = _uniform_frames(sh, float(cfg.get("output", {}).get("shape_every", 0.0)))
+    ring = cfg.get("scene") == "ring"
+    pad = 0.08
+    x0, x1 = sh["x"].min() - pad, sh["x"].max() + pad
+    y0, y1 = min(sh["y"].min(), 0.0) - pad, sh["y"].max() + 3 * pad
+    height = float(np.clip(6.0 * (y1 - y0) / (x1 - x0), 1.2, 4.5)) + 1.0
+    fig, ax = plt.subplots(figsize=(6.5, height), dpi=90)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
+    ax.set_xlabel("x / L")
+    ax.set_ylabel("y / L")
     ax.axhline(0.0, color="0.6", lw=0.8)
-    (line,) = ax.plot([], [], lw=2)
-    label = ax.set_title("")
+    _light_arrow(ax, cfg, (x0, y1), max(0.1, 0.3 * (y1 - y0)))
+    (line,) = ax.plot([], [], lw=2, color="#0072B2")
+    (mark,) = ax.plot([], [], "o", color="#D55E00", ms=5)
+    title = ax.set_title("")
 
-    def frame(i):
+    def draw(i):
         f = sh[sh["t"] == times[i]]
         line.set_data(f["x"], f["y"])
-        label.set_text(f"t = {times[i]:.2f} tau")
-        return (line,)
+        if ring:  # node 0, a material point: it turns as the ring rolls
+            mark.set_data([f["x"].iloc[0]], [f["y"].iloc[0]])
+        title.set_text(rf"t = {times[i]:.2f} $\tau$")
 
-    _save_gif(fig, frame, len(times), out, fps)
+    _save_gif(fig, draw, len(times), out, fps)
     plt.close(fig)
     return out
 
@@ -122,6 +229,7 @@ def _save_gif(fig, draw, n_frames: int, out: Path, fps: int) -> None:
 
     from rodsim.outputs import write_file_atomically
 
+    fig.tight_layout()
     frames = []
     for i in range(n_frames):
         draw(i)
@@ -142,51 +250,103 @@ def _save_gif(fig, draw, n_frames: int, out: Path, fps: int) -> None:
     )
 
 
+def _fixed_parameters(sweep_dir: Path, res: pd.DataFrame, swept: set[str]) -> str:
+    """The main parameters the sweep did not vary, for the title."""
+    cfg = run_config(sweep_dir / "runs" / str(res["key"].iloc[0])) if len(res) else {}
+    if not cfg:
+        return ""
+    t = cfg["time"]
+    items = {"rod.nodes": ("N", cfg["rod"]["nodes"])}
+    if cfg["scene"] == "clamped":
+        items["clamped.end_distance"] = (r"$l_f/L$", cfg["clamped"]["end_distance"])
+    items["light.theta_I"] = (r"$\theta_I$", round(cfg["light"]["theta_I"], 4))
+    items["light.intensity"] = (r"$\Lambda L$", cfg["light"]["intensity"])
+    step = f"rtol {t['rtol']:g}" if t["integrator"] == "rk23" else rf"$\Delta t$ = {t['dt']:g}"
+    parts = [f"{sym} = {val:g}" for key, (sym, val) in items.items() if key not in swept]
+    return ", ".join([*parts, f"{t['integrator']} {step}"])
+
+
+def _cells(res: pd.DataFrame, x: str, y: str):
+    """Index positions of each row on the sampled values of ``x`` and ``y``."""
+    xs, ys = np.unique(res[x].to_numpy(float)), np.unique(res[y].to_numpy(float))
+    ix = np.searchsorted(xs, res[x].to_numpy(float))
+    iy = np.searchsorted(ys, res[y].to_numpy(float))
+    return xs, ys, ix, iy
+
+
+def _index_axes(ax, xs, ys, x: str, y: str) -> None:
+    """Label index axes with the sampled values (the grid may be non-uniform)."""
+    ax.set_xticks(range(xs.size), [f"{v:.3g}" for v in xs], rotation=45 if xs.size > 8 else 0)
+    ax.set_yticks(range(ys.size), [f"{v:.3g}" for v in ys])
+    ax.set_xlim(-0.5, xs.size - 0.5)
+    ax.set_ylim(-0.5, ys.size - 0.5)
+    ax.set_xlabel(label(x) + "  (sampled values)")
+    ax.set_ylabel(label(y) + "  (sampled values)")
+
+
+def _regime_of(row: pd.Series) -> str:
+    if row.get("status") != "ok" or not isinstance(row.get("regime"), str):
+        return "not ok"
+    return row["regime"]
+
+
+def _regime_map(ax, res: pd.DataFrame, x: str, y: str) -> None:
+    from matplotlib.patches import Patch, Rectangle
+
+    xs, ys, ix, iy = _cells(res, x, y)
+    present = []
+    for (_, r), i, j in zip(res.iterrows(), ix, iy, strict=True):
+        reg = _regime_of(r)
+        colour = REGIME_COLOURS.get(reg, REGIME_COLOURS["other"])
+        hatch = "//" if reg == "not ok" else None
+        ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=colour, hatch=hatch,
+                               edgecolor="white", lw=1))  # fmt: skip
+        if reg == "periodic" and np.isfinite(r.get("period", np.nan)):
+            ax.text(i, j, f"{r['period']:.2f}", ha="center", va="center", fontsize=7, color="w")
+        present.append(reg)
+    order = [k for k in REGIME_COLOURS if k in present]
+    handles = [Patch(facecolor=REGIME_COLOURS[k], label=k, hatch="//" if k == "not ok" else None)
+               for k in order]  # fmt: skip
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              title="regime", title_fontsize=8, frameon=False)  # fmt: skip
+    _index_axes(ax, xs, ys, x, y)
+
+
+def _velocity_map(fig, ax, res: pd.DataFrame, x: str, y: str) -> None:
+    from matplotlib.colors import TwoSlopeNorm
+
+    xs, ys, ix, iy = _cells(res, x, y)
+    grid = np.full((ys.size, xs.size), np.nan)
+    for (_, r), i, j in zip(res.iterrows(), ix, iy, strict=True):
+        if r.get("status") == "ok" and r.get("regime") in ("rolling", "resting"):
+            grid[j, i] = r["steady_velocity"]
+            ax.text(i, j, f"{r['steady_velocity']:.3g}", ha="center", va="center", fontsize=7)
+        else:
+            text = "not ok" if r.get("status") != "ok" else str(r.get("regime"))
+            ax.text(i, j, text, ha="center", va="center", fontsize=6, color="0.3", rotation=30)
+    vmax = float(np.nanmax(np.abs(grid))) if np.isfinite(grid).any() else 1.0
+    norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax or -1.0, vmax=vmax or 1.0)
+    im = ax.imshow(grid, origin="lower", cmap="RdBu_r", norm=norm, aspect="auto",
+                   extent=(-0.5, xs.size - 0.5, -0.5, ys.size - 0.5))  # fmt: skip
+    fig.colorbar(im, ax=ax, label=r"steady velocity $v\,\tau / L$ (> 0: toward +x)")
+    _index_axes(ax, xs, ys, x, y)
+
+
 def plot_map(sweep_dir: Path, x: str, y: str, out: Path) -> Path:
-    """Regime (clamped) or steady velocity (ring) over two swept keys."""
+    """Regime map (beam) or steady-velocity map (ring) of a sweep over ``x`` and ``y``."""
     plt = _plt()
     res = pd.read_csv(sweep_dir / "results.csv")
     for k in (x, y):
         if k not in res:
             raise ValueError(f"{k}: not a column of {sweep_dir / 'results.csv'}")
-    xs, ys = np.unique(res[x]), np.unique(res[y])
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=110)
-    if "regime" in res:
-        grid = np.full((ys.size, xs.size), np.nan)
-        for _, r in res.iterrows():
-            reg = r.get("regime")
-            if isinstance(reg, str) and reg in REGIMES:
-                grid[np.searchsorted(ys, r[y]), np.searchsorted(xs, r[x])] = REGIMES.index(reg)
-        im = ax.pcolormesh(_edges(xs), _edges(ys), grid, cmap="viridis", vmin=0, vmax=3)
-        cb = fig.colorbar(im, ax=ax, ticks=range(4))
-        cb.ax.set_yticklabels(REGIMES)
-        for _, r in res.iterrows():
-            if r.get("regime") == "periodic":
-                ax.text(
-                    r[x],
-                    r[y],
-                    f"{r['period']:.2f}",
-                    ha="center",
-                    va="center",
-                    fontsize=7,
-                    color="w",
-                )
-        ax.set_title("regime (numbers: period / tau)")
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=110)
+    fixed = _fixed_parameters(sweep_dir, res, {x, y})
+    if "steady_velocity" in res:
+        _velocity_map(fig, ax, res, x, y)
+        ax.set_title(f"rolling ring: steady velocity\n{fixed}", fontsize=9)
+    elif "n_snaps" in res:
+        _regime_map(ax, res, x, y)
+        ax.set_title(rf"clamped beam: regime (numbers: period / $\tau$)" f"\n{fixed}", fontsize=9)
     else:
-        grid = np.full((ys.size, xs.size), np.nan)
-        for _, r in res.iterrows():
-            grid[np.searchsorted(ys, r[y]), np.searchsorted(xs, r[x])] = r["steady_velocity"]
-        im = ax.pcolormesh(_edges(xs), _edges(ys), grid, cmap="coolwarm")
-        fig.colorbar(im, ax=ax, label=r"steady velocity / (L/$\tau$)")
-        ax.set_title("steady velocity (blank: no steady state)")
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+        raise ValueError(f"{sweep_dir}: its results.csv has neither regimes nor velocities")
     return _save(fig, out)
-
-
-def _edges(v: np.ndarray) -> np.ndarray:
-    v = np.asarray(v, dtype=float)
-    if v.size == 1:
-        return np.array([v[0] - 0.5, v[0] + 0.5])
-    mid = 0.5 * (v[:-1] + v[1:])
-    return np.concatenate(([v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]))

@@ -56,7 +56,8 @@ contact.  ``contact="node-shift"`` is the supplement's scheme: the contact is th
 the centre of mass, so it moves in steps of ``h``.
 
 Rolling without slip: the distance travelled is the arc length rolled over,
-``X(t) = s_c(t) - s_c(0)`` (unwrapped).  The ring is traversed counter-clockwise, so an
+``X(t) = s_c(t) - s_c(t_0)`` (unwrapped), from the time ``t_0`` when the ring stops being
+round (before, a circle rests anywhere).  The ring is traversed counter-clockwise, so an
 increasing ``s_c`` rolls it toward ``+e1``.
 """
 
@@ -245,9 +246,8 @@ def simulate_ring(
     if not eq.success:
         out.summary = {"status": "failed", "reason": eq.message, "steady": False}
         return out
-    state = {"s_c": 0.0, "s0": None, "X": 0.0, "tumbled": False}
-    s_c = find_contact(rod, eq.theta, 0.0, contact).s
-    state["s_c"], state["s0"] = s_c, s_c
+    state = {"s_c": 0.0, "X": 0.0, "tumbled": False, "settled": False}
+    state["s_c"] = find_contact(rod, eq.theta, 0.0, contact).s
     jumps: list[float] = []  # times of contact jumps (accepted steps) on a deformed ring
     round_jumps: list[float] = []  # ... and on a nearly round one
 
@@ -269,16 +269,21 @@ def simulate_ring(
 
     def on_step(t, k, e):
         s, pp, cc, ok, jumped = find_contact(rod, e.theta, state["s_c"], contact)
+        round_now = _roundness(rod, e.theta) <= ROUND_TOL
         if jumped and t > 0:
             # on a nearly round ring the contact is ill-defined: its jumps are not tumbles
-            (jumps if _roundness(rod, e.theta) > ROUND_TOL else round_jumps).append(t)
-        if not ok and _roundness(rod, e.theta) > ROUND_TOL:
+            (round_jumps if round_now else jumps).append(t)
+        if not ok and not round_now:
             # a nearly circular ring is nearly neutral: the contact is then ill-defined at the
             # level of the spline's O(h^2) artefacts, which is harmless; a lost minimum on a
             # clearly deformed ring means it tumbles
             state["tumbled"] = True
-        ds = ((s - state["s_c"] + 0.5 * rod.length) % rod.length) - 0.5 * rod.length
-        state["X"] += ds
+        # the distance rolled counts from the moment the ring stops being round: before, its
+        # rest point is undefined (a circle rests anywhere) and moving it is no rolling
+        state["settled"] = state["settled"] or not round_now
+        if state["settled"]:
+            ds = ((s - state["s_c"] + 0.5 * rod.length) % rod.length) - 0.5 * rod.length
+            state["X"] += ds
         state["s_c"] = s
         lab, tang, alpha = lab_pose(rod, e.theta, s, pp, cc, state["X"])
         com = centre_of_mass(lab)

@@ -1,0 +1,1 @@
+"""Example configs shipped with rodsim (``rodsim init --list``); YAML files only."""
