@@ -1,5 +1,5 @@
-# Shallow arch (l_f/L = 0.996) with a central natural-curvature patch ramped slowly: snaps
-# through the antisymmetric mode near the shallow-arch threshold (tests/test_clamped.py).
+# Shallow arch (l_f/L = 0.996) with a central natural-curvature patch ramped slowly: it snaps
+# through its antisymmetric mode near the threshold of linear shallow-arch theory.
 scene: clamped
 rod:
   nodes: 101

@@ -1,4 +1,5 @@
-# Base config of `make beam-map`: regime over theta_I x Lambda at l_f/L = 0.95 (coarse, fast).
+# Base config of `make beam-map`: the beam's regime over theta_I x Lambda at l_f/L = 0.95
+# (a coarse mesh, N = 41, for a quick map).
 scene: clamped
 rod:
   nodes: 41

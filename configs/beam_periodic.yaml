@@ -1,5 +1,5 @@
-# Flapping-beam regime example: l_f/L = 0.95, theta_I = pi/4, Lambda = 10 / L, top face
-# (regimes found and regression-tested in tests/test_clamped.py at N = 41).
+# The flapping beam, l_f/L = 0.95, lit on its top face from theta_I = pi/4 with
+# Lambda = 10 / L (the lit face contracts): it snaps back and forth periodically.
 scene: clamped
 rod:
   nodes: 61

@@ -1,5 +1,5 @@
-# Static buckled beam (t_end = 0): the first-mode elastica, compared with the exact solution
-# in summary.csv (exact_* columns).
+# The static buckled beam (t_end = 0): the first-mode elastica, with the exact solution
+# beside it in summary.csv (exact_* columns).
 scene: clamped
 rod:
   nodes: 101

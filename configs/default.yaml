@@ -1,7 +1,7 @@
-# Default run (`make run`): the paper's flapping beam.  A doubly clamped strip compressed to
-# l_f / L = 0.95, lit from theta_I = pi/4 with Lambda = 10 / L on its top face: it snaps back
-# and forth periodically (period ~3.04 tau at N = 101; see README).  Error 2e-3 (period) and
-# 5e-4 (first snap) against N = 161 rk23, in 0.8 s: on the efficient frontier (make bench).
+# The default run (`make run`): the paper's flapping beam.  A doubly clamped strip
+# compressed to l_f / L = 0.95, lit from theta_I = pi/4 with Lambda = 10 / L on its top face,
+# snaps back and forth periodically.  Its period and first snap time come with error
+# estimates in summary.csv; docs/performance.md compares these settings with others.
 scene: clamped
 rod:
   nodes: 101

@@ -1,6 +1,5 @@
 # Base config of the beam figures (`make figures`): l_f/L = 0.95 (the paper's experiments),
-# N = 41, exponential, dt = 0.02: first-snap error 4e-3, period 8e-4, in 0.54 s, on the
-# efficient frontier (make bench, benchmarks/bench_precision.py).
+# N = 41, exponential Euler at dt = 0.02.
 scene: clamped
 rod:
   nodes: 41

@@ -1,6 +1,5 @@
 # Base config of the ring figures (`make figures`): N = 51, rk23 at rtol 1e-4, outer face,
-# local shadowing.  Velocity error 5.7e-5 at theta_I = 0.2, Lambda = 1 (spatial error of
-# N = 51 included) in 1.1 s; rtol 1e-5 gave 9.8e-5 in 2.0 s (make bench).
+# local shadowing.
 scene: ring
 rod:
   nodes: 51

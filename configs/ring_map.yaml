@@ -1,6 +1,5 @@
-# Base config of `make ring-map`: steady velocity over theta_I x Lambda (coarse, fast).
-# rk23 at rtol 1e-3: velocity error 1.5e-4 at theta_I = 0.2, Lambda = 1 for 0.69 s, against
-# 2.8e-2 for 0.58 s with exponential at dt = 0.05 (make bench, benchmarks/bench_precision.py).
+# Base config of `make ring-map`: the ring's steady velocity over theta_I x Lambda (N = 51,
+# rk23 at rtol 1e-3, for a quick map).
 scene: ring
 rod:
   nodes: 51

@@ -1,7 +1,6 @@
-# Rolling ring (supplement A.1, Movie S1): a straight photo-active strip closed into a ring,
-# lit from theta_I = 0.2 on its outer face.  Rolls toward +e1 at a steady velocity
-# ~0.0329 L/tau (N = 201, rk23; small-Lambda theory 0.0333, see tests/test_ring.py).
-# N = 101, rk23: velocity error 8e-6 in 2.6 s, on the efficient frontier (make bench).
+# The rolling ring (supplement A.1, Movie S1): a photo-active strip closed into a ring, lit
+# from theta_I = 0.2 on its outer face (the default).  Light from the upper left rolls it
+# away from the source, toward +x, at a steady velocity close to the small-Lambda theory.
 scene: ring
 rod:
   nodes: 101

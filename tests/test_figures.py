@@ -130,8 +130,8 @@ def test_static_run_says_so_and_gif_has_axes_and_light(tmp_path, captured):
     from rodsim.plots import animate_shapes, plot_timeseries
 
     run_dir = tmp_path / "run"
-    r = CliRunner().invoke(main, ["run", "configs/beam_static.yaml", "rod.nodes=31",
-                                  "time.t_end=2", "output.shape_every=0.5", "-o", str(run_dir)])  # fmt: skip
+    args = ["configs/beam_static.yaml", "rod.nodes=31", "time.t_end=2", "output.shape_every=0.5"]
+    r = CliRunner().invoke(main, ["run", *args, "-o", str(run_dir)])
     assert r.exit_code == 0, r.output
     plot_timeseries(run_dir, tmp_path / "ts.png")
     texts = [t.get_text() for t in captured[-1].axes[0].texts]
