@@ -16,7 +16,7 @@ headline itself, and is ``ok`` only when the largest relative estimate is within
   periodic, rolling against tumbling) the run is ``inaccurate``: its outcome depends on the
   step.
 * ``kappa_rel_error`` is the run's own a posteriori estimate of the natural curvature's
-  time-step error (:func:`rodsim.integrators.integrate`); it is a second, independent
+  time-step error (:mod:`rodsim.timeloop`); it is a second, independent
   estimate (within 1.5x of the beam's headline errors; it under-reads the ring's velocity,
   whose phase is neutral, which Richardson does not).
 * ``m(H)`` is the headline's own measurement error: the change of the ring's velocity between
@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from rodsim.integrators import INTEGRATORS
+from rodsim.steppers import STEPPERS as INTEGRATORS
 
 __all__ = ["Companion", "companion", "headline_errors", "kappa_verdict", "headline_verdict"]
 
@@ -140,7 +140,7 @@ def kappa_verdict(
     rel_error: float, tolerance: float, time_cfg: dict[str, Any]
 ) -> tuple[str, str] | None:
     """``("inaccurate", reason)`` when the natural curvature's own estimate exceeds
-    ``tolerance`` (:func:`rodsim.integrators.integrate`), else None."""
+    ``tolerance`` (:mod:`rodsim.timeloop`), else None."""
     if not math.isfinite(rel_error):
         return "inaccurate", "the time-step error estimate of kappa0 is not finite"
     if rel_error <= tolerance:

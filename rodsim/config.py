@@ -26,6 +26,12 @@ import numpy as np
 import yaml
 
 from rodsim import safeyaml
+from rodsim.light import FACES, PROFILES, SHADOWING
+from rodsim.prescribed import PATCH_SHAPES, PROGRAMS
+from rodsim.rod import CLAMP_SCHEMES
+from rodsim.runner import SCENES
+from rodsim.scenes.ring import CONTACTS
+from rodsim.steppers import STEPPERS
 
 __all__ = [
     "ConfigError",
@@ -132,69 +138,112 @@ def _r(kind: str, doc: str, unit: str = "", **kw: Any) -> Rule:
 POS = {"lo": 0.0, "lo_open": True}
 
 RULES: dict[str, Rule] = {
-    "scene": _r("choice", "what is simulated: the doubly clamped beam or the ring",
-                choices=("clamped", "ring")),
-    "drive": _r("choice", "what sets the natural curvature: light, or a prescribed program",
-                choices=("light", "prescribed")),
+    "scene": _r(
+        "choice",
+        "what is simulated: the doubly clamped beam or the ring",
+        choices=tuple(SCENES),
+    ),
+    "drive": _r(
+        "choice",
+        "what sets the natural curvature: light, or a prescribed program",
+        choices=("light", "prescribed"),
+    ),
     "rod.nodes": _r("int", "number of nodes N (N - 1 segments)", lo=11, hi=100001),
     "rod.length": _r("float", "strip length (the unit of length)", "L", **POS),
     "rod.stiffness": _r("float", "bending stiffness (the unit of B)", "B", **POS),
-    "rod.clamp": _r("choice", "clamp discretisation: second-order (half-length end joint) or "
-                    "seed (the supplement's frozen end segment, first order)",
-                    choices=("second-order", "seed")),
+    "rod.clamp": _r(
+        "choice",
+        "clamp discretisation: second-order (half-length end joint) or "
+        "seed (the supplement's frozen end segment, first order)",
+        choices=CLAMP_SCHEMES,
+    ),
     "clamped.end_distance": _r("float", "end-to-end distance l_f (< rod.length)", "L", **POS),
-    "clamped.continuation_steps": _r("int", "steps of the continuation from the straight beam",
-                                     lo=1, hi=10000),
+    "clamped.continuation_steps": _r(
+        "int", "steps of the continuation from the straight beam", lo=1, hi=10000
+    ),
     "clamped.direction": _r("choice", "initial arch", choices=("up", "down")),
-    "clamped.snap_xtol": _r("float", "width of the bracket locating a snap in time", "tau",
-                            **POS),
-    "ring.contact": _r("choice", "contact point: continuous (between nodes) or node-shift "
-                       "(the supplement's)", choices=("continuous", "node-shift")),
+    "clamped.snap_xtol": _r("float", "width of the bracket locating a snap in time", "tau", **POS),
+    "ring.contact": _r(
+        "choice",
+        "contact point: continuous (between nodes) or node-shift (the supplement's)",
+        choices=CONTACTS,
+    ),
     "ring.window": _r("float", "window of the steady-velocity average", "tau", **POS),
-    "ring.steady_rtol": _r("float", "largest relative change of the velocity between the last "
-                           "two windows for a steady state", **POS),
-    "light.theta_I": _r("float", "light direction from the downward vertical; > 0 propagates "
-                        "toward +x", "rad", lo=-np.pi / 2, hi=np.pi / 2),
-    "light.intensity": _r("float", "Lambda: > 0 a lit face contracts (bends toward the light), "
-                          "< 0 it expands", "1/L", lo=-1000.0, hi=1000.0),
-    "light.faces": _r("choice", "photo-active face(s); outer is the ring's outer face",
-                      choices=("top", "bottom", "both", "outer")),
-    "light.shadowing": _r("choice", "local (faces turned away are dark; exact for convex "
-                          "shapes) or raycast (the rod shadows itself)",
-                          choices=("local", "raycast")),
-    "light.profile": _r("choice", "intensity profile along x", choices=("uniform", "gaussian")),
+    "ring.steady_rtol": _r(
+        "float",
+        "largest relative change of the velocity between the last two windows for a steady state",
+        **POS,
+    ),
+    "light.theta_I": _r(
+        "float",
+        "light direction from the downward vertical; > 0 propagates toward +x",
+        "rad",
+        lo=-np.pi / 2,
+        hi=np.pi / 2,
+    ),
+    "light.intensity": _r(
+        "float",
+        "Lambda: > 0 a lit face contracts (bends toward the light), < 0 it expands",
+        "1/L",
+        lo=-1000.0,
+        hi=1000.0,
+    ),
+    "light.faces": _r(
+        "choice",
+        "photo-active face(s); outer is the ring's outer face",
+        choices=FACES,
+    ),
+    "light.shadowing": _r(
+        "choice",
+        "local (faces turned away are dark; exact for convex "
+        "shapes) or raycast (the rod shadows itself)",
+        choices=SHADOWING,
+    ),
+    "light.profile": _r("choice", "intensity profile along x", choices=PROFILES),
     "light.center": _r("float", "gaussian profile: centre on the ground", "L"),
     "light.width": _r("float", "gaussian profile: standard deviation", "L", **POS),
     "light.t_on": _r("float", "the light switches on", "tau", lo=0.0),
-    "light.t_off": _r("float", "the light switches off (inf: never)", "tau", lo=0.0,
-                      lo_open=True, allow_inf=True),
-    "prescribed.program": _r("choice", "kappa0(s, t): a patch, a table (CSV) or a travelling "
-                             "wave", choices=("patch", "table", "travelling")),
+    "light.t_off": _r(
+        "float", "the light switches off (inf: never)", "tau", lo=0.0, lo_open=True, allow_inf=True
+    ),
+    "prescribed.program": _r(
+        "choice",
+        "kappa0(s, t): a patch, a table (CSV) or a travelling wave",
+        choices=tuple(PROGRAMS),
+    ),
     "prescribed.center": _r("float", "patch centre (arc length)", "L"),
     "prescribed.width": _r("float", "patch width", "L", **POS),
     "prescribed.amplitude": _r("float", "patch or wave amplitude", "1/L"),
-    "prescribed.rate": _r("float", "patch ramp rate (0: constant amplitude)", "1/(L tau)",
-                          lo=0.0),
-    "prescribed.shape": _r("choice", "patch shape", choices=("tophat", "cosine", "gaussian")),
-    "prescribed.file": _r("str", "table program: CSV with columns t, s, kappa0 (relative to "
-                          "the config file)"),
+    "prescribed.rate": _r("float", "patch ramp rate (0: constant amplitude)", "1/(L tau)", lo=0.0),
+    "prescribed.shape": _r("choice", "patch shape", choices=PATCH_SHAPES),
+    "prescribed.file": _r(
+        "str", "table program: CSV with columns t, s, kappa0 (relative to the config file)"
+    ),
     "prescribed.speed": _r("float", "travelling wave speed through the material", "L/tau"),
     "prescribed.mode": _r("int", "travelling wave mode number", lo=0, hi=1000),
     "prescribed.base": _r("float", "travelling wave mean", "1/L"),
-    "time.t_end": _r("float", "end time (0 with the beam: the static buckled state)", "tau",
-                     lo=0.0),
-    "time.dt": _r("float", "time step (rk23: the first step and the output cadence)", "tau",
-                  **POS),
-    "time.integrator": _r("choice", "euler (the supplement's), exponential (any dt) or rk23 "
-                          "(error controlled)", choices=("euler", "exponential", "rk23")),
+    "time.t_end": _r(
+        "float", "end time (0 with the beam: the static buckled state)", "tau", lo=0.0
+    ),
+    "time.dt": _r("float", "time step (rk23: the first step and the output cadence)", "tau", **POS),
+    "time.integrator": _r(
+        "choice",
+        "euler (the supplement's), exponential (any dt) or rk23 (error controlled)",
+        choices=tuple(k for k, v in STEPPERS.items() if v.order),
+    ),
     "time.rtol": _r("float", "rk23 relative tolerance", **POS),
     "time.atol": _r("float", "rk23 absolute tolerance", "1/L", **POS),
-    "time.tolerance": _r("float", "largest estimated relative error of the headline (period, "
-                         "snap time, velocity) for status ok", **POS),
+    "time.tolerance": _r(
+        "float",
+        "largest estimated relative error of the headline (period, "
+        "snap time, velocity) for status ok",
+        **POS,
+    ),
     "time.max_steps": _r("int", "refuse runs of more steps than this", lo=1, hi=10**9),
-    "output.shape_every": _r("float", "shape output cadence (0: first, last and snaps)", "tau",
-                             lo=0.0),
-}  # fmt: skip
+    "output.shape_every": _r(
+        "float", "shape output cadence (0: first, last and snaps)", "tau", lo=0.0
+    ),
+}
 
 
 _PI = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)?)\s*\*?\s*pi\s*(?:/\s*(\d+\.?\d*))?\s*$")

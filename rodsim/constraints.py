@@ -26,6 +26,7 @@ class Constraint(Protocol):
 
     name: str
     size: int
+    kind: str  # "force" (a position constraint) or "moment" (an angle constraint)
 
     def value(self, theta: np.ndarray) -> np.ndarray: ...
 
@@ -56,6 +57,7 @@ class EndPosition:
     """
 
     size = 2
+    kind = "force"
 
     def __init__(self, rod: Rod, target, name: str = "end") -> None:
         self.h = rod.h
@@ -94,6 +96,7 @@ class FixedAngle:
     """
 
     size = 1
+    kind = "moment"
 
     def __init__(self, index: int, value: float = 0.0, name: str | None = None) -> None:
         self.index = int(index)

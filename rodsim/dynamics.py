@@ -25,6 +25,7 @@ import numpy as np
 from rodsim import rod as rodmod
 from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
 from rodsim.linalg import SingularKKT, solve_kkt
+from rodsim.status import SolveStatus
 
 __all__ = ["QuasiStatic", "SolverStats"]
 
@@ -36,7 +37,6 @@ class SolverStats:
     solves: int = 0
     newton_iterations: int = 0
     failed_solves: int = 0
-    time_error: float = 0.0  # current global kappa0 error estimate (set by the integrator)
 
 
 @dataclass
@@ -99,8 +99,8 @@ class QuasiStatic:
             if jump > self.max_jump:
                 # Newton left the branch it was following (a snap, or a step far too large)
                 res.success = False
-                res.status = 8
-                res.message = f"left the equilibrium branch (max |d theta| = {jump:.3g} rad)"
+                res.status = SolveStatus.LEFT_BRANCH
+                res.message = f"{res.status.message} (max |d theta| = {jump:.3g} rad)"
         if not res.success:
             self.stats.failed_solves += 1
         return res

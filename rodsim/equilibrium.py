@@ -43,20 +43,10 @@ from rodsim.constraints import stack
 from rodsim.linalg import SingularKKT, lowest_eigenvalue, solve_kkt, tridiag_matvec
 from rodsim.rod import Rod
 from rodsim.stability import lowest_modes, reduced_count
+from rodsim.status import SolveStatus
 
 __all__ = ["EquilibriumProblem", "EquilibriumResult", "solve_equilibrium"]
 
-STATUS_MESSAGES = {
-    0: "converged to a stable equilibrium",
-    1: "converged to an equilibrium (stability not checked)",
-    2: "converged to an unstable equilibrium (saddle) in newton mode",
-    3: "converged to a saddle point and could not escape it",
-    4: "maximum number of iterations reached",
-    5: "line search failed: no decrease of the merit function",
-    6: "KKT system singular even after regularisation",
-    7: "non-finite values encountered",
-    9: "newton mode stagnated: no equilibrium near the starting point",
-}
 STAGNATION_WINDOW = 5  # newton mode: fail when 5 iterations have not halved the KKT residual
 FLOOR_FACTOR = 32.0  # the tolerances stay this far above the residual's round-off level
 
@@ -107,6 +97,13 @@ class EquilibriumProblem:
         _, a, hd = stack(self.constraints, theta, lam)
         return self.rod.hess_diag + hd, self.rod.hess_off, a
 
+    def force(self, reactions: dict[str, np.ndarray]) -> np.ndarray | None:
+        """The reaction of the first force constraint (end position, closure), if any."""
+        for c in self.constraints:
+            if getattr(c, "kind", "") == "force":
+                return reactions[c.name]
+        return None
+
     def reactions(self, lam: np.ndarray) -> dict[str, np.ndarray]:
         """Reaction of each constraint on the rod, ``-lam`` (see :mod:`rodsim.conventions`)."""
         out, i = {}, 0
@@ -135,8 +132,8 @@ class EquilibriumResult(OptimizeResult):
         Newton iterations.
     success : bool
         True when a KKT point was found (and, in ``minimize`` mode, it is a minimum).
-    status : int
-        See ``STATUS_MESSAGES``.
+    status : SolveStatus
+        Why it ended (:class:`rodsim.status.SolveStatus`, an ``int``).
     message : str
     stable : bool or None
         Reduced Hessian positive definite (None if not checked).
@@ -374,27 +371,23 @@ def solve_equilibrium(
                 status = 9
                 break
 
-    success = status in (0, 1, 2)
+    status = SolveStatus(status)
     stable = None
     n_negative = None
     if status in (0, 2, 3):
         stable = status == 0
         n_negative = 0 if stable else max(1, int(reduced_count(hdiag0 + cur[4], off, cur[3], 0.0)))
     reactions = problem.reactions(lam)
-    force = None
-    for name in ("end", "closure"):
-        if name in reactions:
-            force = reactions[name]
     return EquilibriumResult(
         theta=theta,
         multipliers=lam,
         reactions=reactions,
-        force=force,
+        force=problem.force(reactions),
         energy=float(cur[0]),
         nit=nit,
-        success=success,
+        success=status.success,
         status=status,
-        message=STATUS_MESSAGES[status],
+        message=status.message,
         stable=stable,
         n_negative=n_negative,
         escapes=escapes,

@@ -3,10 +3,10 @@ exactly what it plots (same name, ``.csv``).
 
 * ``ring-distance`` -- distance rolled vs time for every run of a ring sweep.
 * ``ring-velocity`` -- steady velocity vs theta_I, one curve per Lambda, with the small-Lambda
-  linear theory (:func:`rodsim.scenes.ring.linear_theory_velocity`) overlaid.
+  linear theory (:func:`rodsim.theory.linear_theory_velocity`) overlaid.
 * ``ring-profile`` -- the final natural curvature ``kappa0 / Lambda`` vs lab angle around the
   ring (from the contact, counter-clockwise), one curve per Lambda, with the analytic steady
-  profile (:func:`rodsim.scenes.ring.steady_profile`) at the measured velocity.
+  profile (:func:`rodsim.theory.steady_profile`) at the measured velocity.
 * ``beam-midheight`` -- mid-height vs time with snap marks for every run of a beam sweep
   (one shared height scale).
 * ``beam-regime`` -- regime map (and periods) over theta_I x Lambda.
@@ -20,7 +20,8 @@ import numpy as np
 import pandas as pd
 
 from rodsim.plots import _plt, _save, label, plot_map, snap_lines
-from rodsim.scenes.ring import centre_of_mass, linear_theory_velocity, steady_profile
+from rodsim.scenes.ring import centre_of_mass
+from rodsim.theory import linear_theory_velocity, steady_profile
 
 __all__ = ["RECIPES", "make_figure"]
 

@@ -47,7 +47,7 @@ Intensity profile
 Schedule
 --------
 The light is on for ``t_on <= t < t_off`` (``t_off = inf`` by default).  The switch times are
-breakpoints: the integrators step exactly onto them.
+breakpoints: the time loop steps exactly onto them.
 """
 
 from __future__ import annotations
@@ -104,6 +104,22 @@ class Light:
             raise ValueError(f"gaussian width must be > 0, got {self.width!r}")
         if not self.t_off > self.t_on:
             raise ValueError(f"t_off ({self.t_off}) must be > t_on ({self.t_on})")
+
+    @classmethod
+    def from_config(cls, section: dict) -> Light:
+        """The light of a config's ``light`` section (all keys resolved)."""
+        keys = (
+            "theta_I",
+            "intensity",
+            "faces",
+            "shadowing",
+            "profile",
+            "center",
+            "width",
+            "t_on",
+            "t_off",
+        )
+        return cls(**{k: section[k] for k in keys})
 
     @property
     def source_direction(self) -> np.ndarray:

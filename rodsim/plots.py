@@ -299,16 +299,28 @@ def _regime_map(ax, res: pd.DataFrame, x: str, y: str) -> None:
         reg = _regime_of(r)
         colour = REGIME_COLOURS.get(reg, REGIME_COLOURS["other"])
         hatch = "//" if reg == "not ok" else None
-        ax.add_patch(Rectangle((i - 0.5, j - 0.5), 1, 1, facecolor=colour, hatch=hatch,
-                               edgecolor="white", lw=1))  # fmt: skip
+        ax.add_patch(
+            Rectangle(
+                (i - 0.5, j - 0.5), 1, 1, facecolor=colour, hatch=hatch, edgecolor="white", lw=1
+            )
+        )
         if reg == "periodic" and np.isfinite(r.get("period", np.nan)):
             ax.text(i, j, f"{r['period']:.2f}", ha="center", va="center", fontsize=7, color="w")
         present.append(reg)
     order = [k for k in REGIME_COLOURS if k in present]
-    handles = [Patch(facecolor=REGIME_COLOURS[k], label=k, hatch="//" if k == "not ok" else None)
-               for k in order]  # fmt: skip
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              title="regime", title_fontsize=8, frameon=False)  # fmt: skip
+    handles = [
+        Patch(facecolor=REGIME_COLOURS[k], label=k, hatch="//" if k == "not ok" else None)
+        for k in order
+    ]
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=8,
+        title="regime",
+        title_fontsize=8,
+        frameon=False,
+    )
     _index_axes(ax, xs, ys, x, y)
 
 
@@ -326,8 +338,14 @@ def _velocity_map(fig, ax, res: pd.DataFrame, x: str, y: str) -> None:
             ax.text(i, j, text, ha="center", va="center", fontsize=6, color="0.3", rotation=30)
     vmax = float(np.nanmax(np.abs(grid))) if np.isfinite(grid).any() else 1.0
     norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax or -1.0, vmax=vmax or 1.0)
-    im = ax.imshow(grid, origin="lower", cmap="RdBu_r", norm=norm, aspect="auto",
-                   extent=(-0.5, xs.size - 0.5, -0.5, ys.size - 0.5))  # fmt: skip
+    im = ax.imshow(
+        grid,
+        origin="lower",
+        cmap="RdBu_r",
+        norm=norm,
+        aspect="auto",
+        extent=(-0.5, xs.size - 0.5, -0.5, ys.size - 0.5),
+    )
     fig.colorbar(im, ax=ax, label=r"steady velocity $v\,\tau / L$ (> 0: toward +x)")
     _index_axes(ax, xs, ys, x, y)
 

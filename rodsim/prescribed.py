@@ -25,7 +25,15 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Patch", "Table", "Travelling", "TableError", "discretize"]
+__all__ = [
+    "PROGRAMS",
+    "Patch",
+    "Table",
+    "Travelling",
+    "TableError",
+    "discretize",
+    "program_from_config",
+]
 
 
 def discretize(program, rod, t: float) -> np.ndarray:
@@ -58,7 +66,7 @@ class Patch:
     shape: str = "tophat"
 
     def __post_init__(self) -> None:
-        if self.shape not in ("tophat", "cosine", "gaussian"):
+        if self.shape not in PATCH_SHAPES:
             raise ValueError(f"patch shape must be tophat, cosine or gaussian, got {self.shape!r}")
         if not self.width > 0:
             raise ValueError(f"patch width must be > 0, got {self.width!r}")
@@ -147,3 +155,31 @@ class Table:
             w = (tc - self.t[j]) / (self.t[j + 1] - self.t[j])
             row = (1 - w) * self.values[j] + w * self.values[j + 1]
         return np.interp(s, self.s, row)
+
+
+def program_from_config(cfg: dict):
+    """The program of a config's ``prescribed`` section (all keys resolved)."""
+    pr = cfg["prescribed"]
+    if pr["program"] == "table":
+        return Table(pr["file"])
+    if pr["program"] == "travelling":
+        return Travelling(
+            speed=pr["speed"],
+            amplitude=pr["amplitude"],
+            mode=pr["mode"],
+            base=pr["base"],
+            length=cfg["rod"]["length"],
+        )
+    return Patch(
+        center=pr["center"],
+        width=pr["width"],
+        amplitude=pr["amplitude"],
+        rate=pr["rate"] or None,
+        shape=pr["shape"],
+    )
+
+
+PROGRAMS = {"patch": Patch, "table": Table, "travelling": Travelling}
+"""The programs by name (a config's ``prescribed.program``)."""
+
+PATCH_SHAPES = ("tophat", "cosine", "gaussian")

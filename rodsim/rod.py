@@ -250,9 +250,23 @@ class Rod:
                 )
         return off
 
+    def kappa0_at_nodes(self, kappa0: np.ndarray) -> np.ndarray:
+        """Natural curvature at the ``N`` nodes, linear between the joints (1/L).
+
+        A ring is periodic: node 1 (and ``N``, the same point) carries the last joint's value.
+        """
+        s = np.arange(self.n_nodes) * self.h
+        if self.closed:
+            return np.interp(s, np.r_[0.0, self.joint_s], np.r_[kappa0[-1], kappa0])
+        return np.interp(s, self.joint_s, kappa0)
+
     def discretize_curvature(self, kappa0_of_s) -> np.ndarray:
         """Sample a natural curvature ``kappa0(s)`` (1/L) at the joints."""
         return np.asarray(kappa0_of_s(self.joint_s), dtype=float) * np.ones(self.n_joints)
+
+
+CLAMP_SCHEMES = ("second-order", "seed")
+"""The clamp discretisations (a config's ``rod.clamp``)."""
 
 
 def _end_for_scheme(scheme: str) -> End:
@@ -260,7 +274,7 @@ def _end_for_scheme(scheme: str) -> End:
         return End.clamp()
     if scheme == "seed":
         return End.seed_clamp()
-    raise ValueError(f"unknown clamp scheme {scheme!r}: expected 'second-order' or 'seed'")
+    raise ValueError(f"unknown clamp scheme {scheme!r}: expected one of {CLAMP_SCHEMES}")
 
 
 def _extended(rod: Rod, theta: np.ndarray) -> np.ndarray:

@@ -23,3 +23,62 @@ def fd_jacobian(f, x, eps=1e-6):
         e[i] = eps
         cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * eps))
     return np.array(cols).T
+
+
+def beam(
+    problem,
+    *,
+    light=None,
+    program=None,
+    t_end,
+    dt,
+    integrator="exponential",
+    rtol=1e-5,
+    atol=1e-7,
+    tolerance=0.05,
+    shape_every=0.0,
+    **scene,
+):
+    """Run the clamped scene; the result's records as plain lists (``.summary``, ``.events``,
+    ``.timeseries``, ``.shapes``)."""
+    from rodsim.scenes.base import TimeSettings, run_scene
+    from rodsim.scenes.clamped import ClampedScene
+
+    sc = ClampedScene(problem, light=light, program=program, **scene)
+    settings = TimeSettings(t_end, dt, integrator, rtol, atol, tolerance, shape_every=shape_every)
+    return _records(sc, run_scene(sc, settings))
+
+
+def ring(
+    n,
+    light,
+    *,
+    t_end,
+    dt,
+    integrator="exponential",
+    program=None,
+    rtol=1e-5,
+    atol=1e-7,
+    tolerance=0.05,
+    shape_every=0.0,
+    **scene,
+):
+    """Run the ring scene (see :func:`beam`)."""
+    from rodsim.scenes.base import TimeSettings, run_scene
+    from rodsim.scenes.ring import RingScene, ring_problem
+
+    sc = RingScene(ring_problem(n), light=light, program=program, **scene)
+    settings = TimeSettings(t_end, dt, integrator, rtol, atol, tolerance, shape_every=shape_every)
+    return _records(sc, run_scene(sc, settings))
+
+
+def _records(scene, res):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(
+        summary=res.summary,
+        events=scene.records.events,
+        timeseries=scene.records.timeseries,
+        shapes=scene.records.shapes,
+        tables=res,
+    )

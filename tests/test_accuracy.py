@@ -20,21 +20,30 @@ REFERENCE = ["time.integrator=rk23", "time.rtol=1e-5", "time.atol=1e-7"]
 
 CASES = {
     # the trust issue's case: reported ok at 0.551 L/tau with a 3.6% kappa0 estimate
-    "ring-fast-exponential": (RING, ["light.theta_I=0.75", "light.intensity=1",
-                                     "time.integrator=exponential", "time.dt=0.01"]),
-    "ring-coarse-euler": (RING, ["light.theta_I=0.3", "light.intensity=1",
-                                 "time.integrator=euler", "time.dt=0.2"]),
-    "ring-coarse-exponential": (RING, ["light.theta_I=0.3", "light.intensity=1",
-                                       "time.integrator=exponential", "time.dt=0.5"]),
-    "ring-rk23-loose": (RING, ["light.theta_I=0.6", "light.intensity=3", "time.rtol=1e-3",
-                               "time.atol=1e-5"]),
+    "ring-fast-exponential": (
+        RING,
+        ["light.theta_I=0.75", "light.intensity=1", "time.integrator=exponential", "time.dt=0.01"],
+    ),
+    "ring-coarse-euler": (
+        RING,
+        ["light.theta_I=0.3", "light.intensity=1", "time.integrator=euler", "time.dt=0.2"],
+    ),
+    "ring-coarse-exponential": (
+        RING,
+        ["light.theta_I=0.3", "light.intensity=1", "time.integrator=exponential", "time.dt=0.5"],
+    ),
+    "ring-rk23-loose": (
+        RING,
+        ["light.theta_I=0.6", "light.intensity=3", "time.rtol=1e-3", "time.atol=1e-5"],
+    ),
     "beam-coarse-exponential": (BEAM, ["light.intensity=10", "time.dt=0.2"]),
-    "beam-coarse-euler": (BEAM, ["light.intensity=10", "time.dt=0.1",
-                                 "time.integrator=euler"]),
+    "beam-coarse-euler": (BEAM, ["light.intensity=10", "time.dt=0.1", "time.integrator=euler"]),
     "beam-strong-light": (BEAM, ["light.intensity=20", "time.dt=0.05"]),
-    "beam-rk23-loose": (BEAM, ["light.intensity=10", "time.integrator=rk23",
-                               "time.rtol=1e-2", "time.atol=1e-4"]),
-}  # fmt: skip
+    "beam-rk23-loose": (
+        BEAM,
+        ["light.intensity=10", "time.integrator=rk23", "time.rtol=1e-2", "time.atol=1e-4"],
+    ),
+}
 
 
 @pytest.mark.parametrize("case", CASES)

@@ -2,12 +2,13 @@
 
 import numpy as np
 import pytest
+from conftest import beam
 from scipy.integrate import quad
 
 from rodsim.elastica import clamped_first_mode
 from rodsim.light import Light
 from rodsim.prescribed import Patch
-from rodsim.scenes.clamped import clamped_problem, simulate_clamped
+from rodsim.scenes.clamped import clamped_problem
 
 K2 = 2 * 4.493409457909064  # antisymmetric clamped mode: root of tan(k/2) = k/2
 
@@ -39,18 +40,14 @@ def patch_run(lf, n=101, width=0.3, rate=0.5, t_end=None, dt=0.05, center=0.5):
     t_end = t_end or 1.3 * theory / rate
     prog = Patch(center, width, 10 * theory, rate=rate)
     return (
-        simulate_clamped(
-            clamped_problem(n, lf), drive="prescribed", program=prog, t_end=t_end, dt=dt
-        ),
+        beam(clamped_problem(n, lf), program=prog, t_end=t_end, dt=dt),
         theory,
         rate,
     )
 
 
 def test_initial_state_is_the_exact_elastica():
-    run = simulate_clamped(
-        clamped_problem(101, 0.95), drive="light", light=Light(intensity=0.0), t_end=0.1, dt=0.05
-    )
+    run = beam(clamped_problem(101, 0.95), light=Light(intensity=0.0), t_end=0.1, dt=0.05)
     ex = clamped_first_mode(0.95)
     first = run.timeseries[0]
     assert first["mid_height"] == pytest.approx(ex.mid_height, rel=5e-4)
@@ -90,9 +87,7 @@ def test_mirrored_patch_gives_mirrored_snap():
 
 def test_uniform_kappa0_never_snaps():
     prog = Patch(0.5, 4.0, 60.0, rate=10.0)  # covers the whole beam, ramps to 60 / L
-    run = simulate_clamped(
-        clamped_problem(61, 0.95), drive="prescribed", program=prog, t_end=8.0, dt=0.1
-    )
+    run = beam(clamped_problem(61, 0.95), program=prog, t_end=8.0, dt=0.1)
     assert run.events == [] and run.summary["regime"] == "static"
     h = [r["mid_height"] for r in run.timeseries]
     assert np.ptp(h) < 1e-9  # nothing moves at all
@@ -122,9 +117,8 @@ LIGHT_CASES = {  # l_f/L = 0.95, theta_I = pi/4, N = 41, exponential, dt = 0.01 
 @pytest.mark.parametrize("lam", LIGHT_CASES)
 def test_light_regimes_at_paper_compression(lam):
     regime, period = LIGHT_CASES[lam]
-    run = simulate_clamped(
+    run = beam(
         clamped_problem(41, 0.95),
-        drive="light",
         light=Light(theta_I=np.pi / 4, intensity=lam, faces="top"),
         t_end=12.0,
         dt=0.01,

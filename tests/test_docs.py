@@ -20,9 +20,11 @@ def test_readme_is_short_and_has_the_two_setup_commands():
 def test_numbers_in_the_docs_come_from_the_bench_files():
     # benchmarks/report.py renders docs/bench/*.csv into the marked blocks; nothing stale
     res = subprocess.run(
-        [sys.executable, "benchmarks/report.py", "--check"], cwd=ROOT, capture_output=True,
+        [sys.executable, "benchmarks/report.py", "--check"],
+        cwd=ROOT,
+        capture_output=True,
         text=True,
-    )  # fmt: skip
+    )
     assert res.returncode == 0, res.stdout + res.stderr
     for path in DOCS:
         for name in re.findall(r"<!-- bench:([\w-]+) -->", path.read_text()):

@@ -95,9 +95,13 @@ def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_pa
     from rodsim.plots import plot_map
 
     out = _sweep_dir(
-        tmp_path, "configs/beam_map.yaml", "light.theta_I=0.2,1.0", "light.intensity=-10,6,10",
-        "rod.nodes=31", "time.t_end=8",
-    )  # fmt: skip
+        tmp_path,
+        "configs/beam_map.yaml",
+        "light.theta_I=0.2,1.0",
+        "light.intensity=-10,6,10",
+        "rod.nodes=31",
+        "time.t_end=8",
+    )
     plot_map(out, "light.theta_I", "light.intensity", tmp_path / "m.png")
     ax = captured[-1].axes[0]
     assert "theta_I" in ax.get_xlabel() and "(rad)" in ax.get_xlabel()
@@ -116,9 +120,14 @@ def test_ring_map_shows_velocities_not_a_blank_regime_map(tmp_path, captured):
     from rodsim.plots import plot_map
 
     out = _sweep_dir(
-        tmp_path, "configs/ring_map.yaml", "light.theta_I=0.1,0.3", "light.intensity=0.5,2",
-        "rod.nodes=31", "time.t_end=12", "ring.window=3",
-    )  # fmt: skip
+        tmp_path,
+        "configs/ring_map.yaml",
+        "light.theta_I=0.1,0.3",
+        "light.intensity=0.5,2",
+        "rod.nodes=31",
+        "time.t_end=12",
+        "ring.window=3",
+    )
     plot_map(out, "light.theta_I", "light.intensity", tmp_path / "m.png")
     fig = captured[-1]
     img = fig.axes[0].images[0].get_array()

@@ -16,32 +16,69 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parent / "golden"))
 from cases import HERE, cases, run_case  # noqa: E402
 
-RTOL = 1e-9
-MOVED: dict[tuple[str, str], str] = {}
-"""(case, column) -> why the value moved, and which test shows it is not worse."""
+RTOL, ATOL = 1e-9, 1e-12
+_DENSE = "rk23 steps are checked one by one and snaps bracketed on their dense output"
+_EXTRAPOLATE = "kappa0 past a snap is the scheme's own update (was exponential Euler's)"
+_GRID = "a breakpoint inside a step is a step's end (the old loop split the step)"
+MOVED: dict[tuple[str, str], str] = {
+    ("beam-rk23", "summary"): _DENSE,
+    ("beam-rk23", "events"): _DENSE,
+    ("beam-rk23", "timeseries"): _DENSE,
+    ("beam-euler", "lowest_eigenvalue_before"): _EXTRAPOLATE,
+    ("beam-raycast-schedule", "summary"): _GRID,
+    ("beam-raycast-schedule", "timeseries"): _GRID,
+    **{
+        (case, "reason"): "an ok ring no longer carries the loop's 'reached t_end' message"
+        for case in (
+            "ring_rolling",
+            "fig_ring",
+            "ring_map",
+            "ring-euler",
+            "ring-exponential",
+            "ring-node-shift",
+        )
+    },
+}
+"""(case, column or table) -> why the value moved; test_moved_values_are_not_worse shows,
+against a fine reference, that the new values are at least as close as the old."""
+FINE = {  # the reference of each moved case
+    "beam-rk23": ["time.rtol=1e-8", "time.atol=1e-10", "time.dt=0.01"],
+    "beam-euler": ["time.dt=0.001"],
+    "beam-raycast-schedule": ["time.dt=0.001"],
+}
+ADDED = {"t_final"}
+"""Columns the redesign added (the ring's summary now ends with t_final, as the beam's)."""
 
 
-def _close(case: str, table: str, col: str, new, old, scale: float) -> None:
-    if (case, col) in MOVED:
-        return
+def _same(new, old, scale: float) -> bool:
     if isinstance(old, str) or isinstance(new, str) or isinstance(old, (bool, np.bool_)):
-        assert str(new) == str(old), (case, table, col, new, old)
-        return
+        return str(new) == str(old)
     new, old = float(new), float(old)
     if math.isnan(old) or math.isnan(new):
-        assert math.isnan(old) and math.isnan(new), (case, table, col, new, old)
-        return
-    assert abs(new - old) <= RTOL * max(abs(old), scale) + 1e-300, (case, table, col, new, old)
+        return math.isnan(old) and math.isnan(new)
+    return abs(new - old) <= RTOL * max(abs(old), scale) + ATOL
 
 
-def _compare(case: str, table: str, new: pd.DataFrame, old: pd.DataFrame) -> None:
-    assert list(new.columns) == list(old.columns), (case, table)
-    assert len(new) == len(old), (case, table, len(new), len(old))
-    for col in old.columns:
+def _compare(case: str, table: str, new: pd.DataFrame, old: pd.DataFrame) -> list[str]:
+    """The differences of one table (a list of messages)."""
+    if (case, table) in MOVED:
+        return []
+    cols = [c for c in old.columns if (case, c) not in MOVED]
+    added = [c for c in new.columns if c not in old.columns]
+    bad = [f"{table}: new columns {added}"] if set(added) - ADDED else []
+    if [c for c in new.columns if c in old.columns] != list(old.columns):
+        bad.append(f"{table}: columns {list(new.columns)} != {list(old.columns)}")
+        return bad
+    if len(new) != len(old):
+        return bad + [f"{table}: {len(new)} rows, golden {len(old)}"]
+    for col in cols:
         finite = old[col].dtype.kind == "f" and bool(np.isfinite(old[col]).any())
         scale = float(np.nanmax(np.abs(old[col]))) if finite else 0.0
-        for a, b in zip(new[col], old[col], strict=True):
-            _close(case, table, col, a, b, scale if np.isfinite(scale) else 0.0)
+        for i, (a, b) in enumerate(zip(new[col], old[col], strict=True)):
+            if not _same(a, b, scale):
+                bad.append(f"{table}.{col}[{i}]: {a!r} != {b!r}")
+                break
+    return bad
 
 
 @pytest.mark.parametrize("case", list(cases()))
@@ -52,8 +89,33 @@ def test_golden(case, tmp_path):
     pd.DataFrame([res["summary"]]).to_csv(tmp_path / "s.csv", index=False)
     res["events"].to_csv(tmp_path / "e.csv", index=False)
     res["timeseries"].to_csv(tmp_path / "t.csv", index=False)
+    bad = []
     for table, name in (("summary", "summary.csv"), ("events", "events.csv")):
         new = pd.read_csv(tmp_path / f"{table[0]}.csv")
-        _compare(case, table, new, pd.read_csv(gold / name))
+        bad += _compare(case, table, new, pd.read_csv(gold / name))
     new = pd.read_csv(tmp_path / "t.csv")
-    _compare(case, "timeseries", new, pd.read_csv(gold / "timeseries.csv.gz"))
+    bad += _compare(case, "timeseries", new, pd.read_csv(gold / "timeseries.csv.gz"))
+    assert not bad, (case, bad)
+
+
+@pytest.mark.parametrize("case", list(FINE))
+def test_moved_values_are_not_worse(case):
+    from rodsim.config import load_config
+    from rodsim.runner import simulate
+
+    stem, overrides = cases()[case]
+    ref = simulate(
+        load_config(HERE.parents[1] / "configs" / f"{stem}.yaml", overrides + FINE[case])
+    )
+    new = run_case(case)
+    old = pd.read_csv(HERE / case / "summary.csv").iloc[0]
+    old_ts = pd.read_csv(HERE / case / "timeseries.csv.gz")
+
+    def errors(summary, final_mid):
+        out = [abs(summary[k] - ref["summary"][k]) for k in ("first_snap_time", "period")]
+        out.append(abs(final_mid - ref["timeseries"]["mid_height"].iloc[-1]))
+        return np.nansum(out)
+
+    e_new = errors(new["summary"], new["timeseries"]["mid_height"].iloc[-1])
+    e_old = errors(old, old_ts["mid_height"].iloc[-1])
+    assert e_new <= e_old * (1 + 1e-6), (case, e_new, e_old)

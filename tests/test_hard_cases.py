@@ -2,17 +2,17 @@
 
 import numpy as np
 import pytest
+from conftest import beam, ring
 
 from rodsim.light import Light
 from rodsim.prescribed import Patch
-from rodsim.scenes.clamped import clamped_problem, simulate_clamped
+from rodsim.scenes.clamped import clamped_problem
 
 
 @pytest.mark.parametrize("lam", [10.0, -10.0])
 def test_vertical_light_exactly_is_symmetric_and_static(lam):
-    run = simulate_clamped(
+    run = beam(
         clamped_problem(41, 0.95),
-        drive="light",
         light=Light(theta_I=0.0, intensity=lam, faces="top"),
         t_end=8.0,
         dt=0.02,
@@ -23,9 +23,8 @@ def test_vertical_light_exactly_is_symmetric_and_static(lam):
 
 
 def test_zero_intensity_changes_nothing():
-    run = simulate_clamped(
+    run = beam(
         clamped_problem(41, 0.95),
-        drive="light",
         light=Light(theta_I=0.7, intensity=0.0),
         t_end=3.0,
         dt=0.1,
@@ -35,9 +34,8 @@ def test_zero_intensity_changes_nothing():
 
 
 def test_nearly_straight_beam_works():
-    run = simulate_clamped(
+    run = beam(
         clamped_problem(61, 0.999),
-        drive="light",
         light=Light(theta_I=np.pi / 4, intensity=10.0),
         t_end=6.0,
         dt=0.02,
@@ -49,9 +47,7 @@ def test_nearly_straight_beam_works():
 def test_very_slow_ramp_through_a_fold():
     # off-centre patch: a fold (limit point), approached with critical slowing down
     prog = Patch(center=0.35, width=0.2, amplitude=30.0, rate=0.05)
-    run = simulate_clamped(
-        clamped_problem(61, 0.99), drive="prescribed", program=prog, t_end=120.0, dt=0.25
-    )
+    run = beam(clamped_problem(61, 0.99), program=prog, t_end=120.0, dt=0.25)
     assert len(run.events) >= 1
     ev = run.events[0]
     assert ev["lowest_eigenvalue_before"] < 1e-3 * run.timeseries[0]["lowest_eigenvalue"]
@@ -60,9 +56,8 @@ def test_very_slow_ramp_through_a_fold():
 
 
 def test_forward_euler_beyond_its_stability_limit_is_reported():
-    run = simulate_clamped(
+    run = beam(
         clamped_problem(31, 0.95),
-        drive="light",
         light=Light(theta_I=0.7, intensity=10.0),
         t_end=20.0,
         dt=2.5,
@@ -72,9 +67,8 @@ def test_forward_euler_beyond_its_stability_limit_is_reported():
 
 
 def _beam(dt, integrator, n=31, t_end=8.0):
-    return simulate_clamped(
+    return beam(
         clamped_problem(n, 0.95),
-        drive="light",
         light=Light(theta_I=np.pi / 4, intensity=10.0, faces="top"),
         t_end=t_end,
         dt=dt,
@@ -121,47 +115,30 @@ def test_time_step_error_estimate_is_honest(dt, beam_reference):
 
 
 def test_coarse_ring_step_is_flagged_and_rk23_is_accurate():
-    from rodsim.scenes.ring import simulate_ring
 
-    def ring(dt, integrator):
+    def rolling(dt, integrator):
         light = Light(theta_I=0.3, intensity=1.0, faces="outer")
-        return simulate_ring(41, light, t_end=16.0, dt=dt, integrator=integrator, window=4).summary
+        return ring(41, light, t_end=16.0, dt=dt, integrator=integrator, window=4).summary
 
-    fine = ring(0.05, "rk23")
+    fine = rolling(0.05, "rk23")
     assert fine["status"] == "ok" and fine["regime"] == "rolling"
     for integrator in ("euler", "exponential"):
-        s = ring(1.0, integrator)
+        s = rolling(1.0, integrator)
         err = abs(s["steady_velocity"] / fine["steady_velocity"] - 1)
         assert err > 0.1  # dt = 1 really is inaccurate here (42% for exponential) ...
         assert s["status"] == "inaccurate" and "time.dt" in s["reason"], s  # ... and says so
-    s = ring(1.0, "rk23")
+    s = rolling(1.0, "rk23")
     assert s["status"] == "ok"
     assert abs(s["steady_velocity"] / fine["steady_velocity"] - 1) < 1e-3
 
 
 def test_fine_mesh_needs_the_same_newton_iterations_per_step():
-    from rodsim.dynamics import QuasiStatic, light_target
-    from rodsim.integrators import integrate
-    from rodsim.scenes.clamped import buckled_state
-
     per_step = {}
     for n in (101, 1601):
-        prob = clamped_problem(n, 0.95)
-        base = buckled_state(prob)
-        assert base.success, base.message
         light = Light(theta_I=np.pi / 4, intensity=10.0, faces="top")
-        k0 = np.zeros(prob.rod.n_joints)
-        model = QuasiStatic(
-            prob,
-            light_target(prob.rod, light),
-            base.theta,
-            base.multipliers,
-            k0,
-            solver_options={"mode": "newton"},
-        )
-        res = integrate(model, k0, 0.0, 0.2, method="exponential", dt=0.01, eq0=base)
-        assert res.status == "completed"
-        per_step[n] = res.newton_iterations / res.steps
+        run = beam(clamped_problem(n, 0.95), light=light, t_end=0.2, dt=0.01)
+        assert run.summary["status"] == "ok" and run.events == []
+        per_step[n] = run.summary["newton_iterations"] / (len(run.timeseries) - 1)
     assert per_step[1601] <= per_step[101] + 0.1, per_step
 
 
@@ -169,10 +146,9 @@ def test_fine_mesh_needs_the_same_newton_iterations_per_step():
 def test_ring_without_quasi_static_rolling_is_reported_as_tumbling(dt):
     # expanding lit outer face: the resting minimum vanishes at every step, so the ring
     # "rolls" a fixed arc per step (v ~ 0.17 L / dt before this check): no steady velocity
-    from rodsim.scenes.ring import simulate_ring
 
     light = Light(theta_I=0.3, intensity=-0.5, faces="outer")
-    run = simulate_ring(41, light, t_end=16.0, dt=dt, window=4)
+    run = ring(41, light, t_end=16.0, dt=dt, window=4)
     s = run.summary
     assert s["contact_jumps"] > 10, s
     # never a silent "ok, rolling": either tumbling, or flagged inaccurate (estimate ~1)
@@ -184,9 +160,8 @@ def test_ring_without_quasi_static_rolling_is_reported_as_tumbling(dt):
 
 @pytest.mark.parametrize(("theta_i", "lam"), [(0.0, 5.0), (0.3, 0.0)])
 def test_degenerate_ring_rests(theta_i, lam):
-    from rodsim.scenes.ring import simulate_ring
 
     light = Light(theta_I=theta_i, intensity=lam, faces="outer")
-    s = simulate_ring(41, light, t_end=12.0, dt=0.05, integrator="rk23", window=4).summary
+    s = ring(41, light, t_end=12.0, dt=0.05, integrator="rk23", window=4).summary
     assert s["status"] == "ok" and s["regime"] == "resting", s
     assert abs(s["steady_velocity"]) < 1e-10 and s["contact_jumps"] == 0

@@ -141,9 +141,14 @@ def test_every_failed_status_has_a_reason(tmp_path):
             "time.dt=2.5",
             "time.t_end=10",
         ],  # unstable
-        ["configs/beam_static_elastica.yaml", "rod.clamp=seed", "rod.nodes=11",
-         "clamped.continuation_steps=1", "clamped.end_distance=0.01"],  # no convergence
-    ]  # fmt: skip
+        [
+            "configs/beam_static_elastica.yaml",
+            "rod.clamp=seed",
+            "rod.nodes=11",
+            "clamped.continuation_steps=1",
+            "clamped.end_distance=0.01",
+        ],  # no convergence
+    ]
     for i, (cfg, *ov) in enumerate(cases):
         r = invoke("run", cfg, *ov, "-o", str(tmp_path / str(i)))
         s = pd.read_csv(tmp_path / str(i) / "summary.csv").iloc[0]

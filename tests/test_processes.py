@@ -149,9 +149,18 @@ def test_an_unreachable_dask_scheduler_is_a_clear_error(tmp_path):
     pytest.importorskip("dask.distributed")
     r = CliRunner().invoke(
         main,
-        ["sweep", BASE, "light.intensity=1", "--executor", "dask", "--scheduler",
-         "tcp://127.0.0.1:9", "-o", str(tmp_path / "s")],
-    )  # fmt: skip
+        [
+            "sweep",
+            BASE,
+            "light.intensity=1",
+            "--executor",
+            "dask",
+            "--scheduler",
+            "tcp://127.0.0.1:9",
+            "-o",
+            str(tmp_path / "s"),
+        ],
+    )
     assert r.exit_code == 2 and "cannot reach a Dask scheduler" in r.output
     assert "Traceback" not in r.output
 
@@ -202,10 +211,14 @@ def test_concurrent_runs_into_one_directory_leave_one_complete_run(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "rodsim", "run", "configs/beam_static_elastica.yaml"]
     procs = [
-        subprocess.Popen([*cmd, f"rod.nodes={n}", "-o", str(out)], cwd=ROOT,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        subprocess.Popen(
+            [*cmd, f"rod.nodes={n}", "-o", str(out)],
+            cwd=ROOT,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+        )
         for n in (31, 41, 51, 61)
-    ]  # fmt: skip
+    ]
     codes = [p.wait(timeout=120) for p in procs]
     assert codes == [0, 0, 0, 0], [p.stderr.read() for p in procs]
     assert is_run_dir(out) and sorted(p.name for p in tmp_path.iterdir()) == ["run"]

@@ -1,35 +1,44 @@
 """Scene: the doubly clamped buckled beam (supplement, section A.2).
 
-Constraints: both ends clamped horizontally and ``x_N - x_1 = l_f e1`` with ``l_f < L``.
-The clamps are the second-order ones of :mod:`rodsim.rod` by default (``scheme="seed"`` gives
-the supplement's frozen end segments).
+Constraints: both ends clamped horizontally and ``x_N - x_1 = l_f e1`` with ``l_f < L``.  The
+clamps are the second-order ones of :mod:`rodsim.rod` by default (``scheme="seed"`` gives the
+supplement's frozen end segments).
 
-Initial buckled state by continuation (supplement A.2: "decreasing l_f from 1 to its actual
-value in small steps"): the end shortening ``L - l_f`` is increased in steps, each solve warm
-started from the previous one.  The symmetry between the upward and downward first modes is
-broken by the first guess, ``theta = A sin(2 pi s / L)`` with ``A > 0`` (the clamped first mode
-``y ~ 1 - cos(2 pi s / L)``, arch *up*), with ``A = 2 sqrt(1 - l_f/L)`` from
+The initial buckled state comes from continuation (supplement A.2: "decreasing l_f from 1 to
+its actual value in small steps"): the end shortening ``L - l_f`` is increased in steps, each
+solve warm started from the previous one.  The symmetry between the upward and downward first
+modes is broken by the first guess ``theta = A sin(2 pi s / L)`` with ``A > 0`` (the clamped
+first mode ``y ~ 1 - cos(2 pi s / L)``, arch *up*), ``A = 2 sqrt(1 - l_f/L)`` from
 ``L - l_f ~ int theta^2 / 2``.
+
+Under light (or a prescribed ``kappa0``) the beam follows its equilibrium branch, its
+stability checked at every step, and snaps when the branch ends (:mod:`rodsim.scenes.snap`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from typing import Any
 
 import numpy as np
+import pandas as pd
 
-from rodsim.accuracy import kappa_verdict
 from rodsim.constraints import EndPosition
-from rodsim.dynamics import QuasiStatic, light_target
+from rodsim.dynamics import light_target
+from rodsim.elastica import clamped_first_mode
 from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
-from rodsim.integrators import INTEGRATORS, integrate
 from rodsim.prescribed import discretize
-from rodsim.records import shape_records
-from rodsim.rod import Rod, node_tangents, positions
-from rodsim.rod import energy as rodmod_energy
+from rodsim.records import SHAPE_COLUMNS
+from rodsim.rod import Rod, moments, node_tangents, positions
+from rodsim.scenes import snap
+from rodsim.scenes.base import Scene, TimeSettings
+from rodsim.scenes.snap import ModeCheck, mid_height
 from rodsim.stability import lowest_modes
+from rodsim.status import RunStatus
+from rodsim.steppers import State
+from rodsim.timeloop import BranchEnd, ErrorLog, LoopResult, Resolution
 
-__all__ = ["clamped_problem", "buckled_state", "mid_height"]
+__all__ = ["ClampedScene", "buckled_state", "clamped_problem", "mid_height"]
 
 
 def clamped_problem(
@@ -44,10 +53,6 @@ def clamped_problem(
         raise ValueError(f"end_distance must satisfy 0 < l_f < L, got {end_distance}")
     rod = Rod.clamped(n_nodes, length, stiffness, scheme=scheme)
     return EquilibriumProblem(rod, (EndPosition(rod, (end_distance, 0.0)),))
-
-
-def _free_segment_s(rod: Rod) -> np.ndarray:
-    return rod.segment_s[rod.free_slice]
 
 
 def buckled_state(
@@ -78,73 +83,26 @@ def buckled_state(
     (end,) = problem.constraints
     lf, L = float(end.target[0]), rod.length
     k0 = np.zeros(rod.n_joints) if kappa0 is None else np.asarray(kappa0, dtype=float)
-    s = _free_segment_s(rod) / L
-    theta = None
-    lam = None
-    res = None
+    s = rod.segment_s[rod.free_slice] / L
+    theta, lam, res = None, None, None
     for j in range(1, steps + 1):
         short = (L - lf) * (j / steps) ** 2
-        lf_j = L - short
-        prob_j = EquilibriumProblem(rod, (EndPosition(rod, (lf_j, 0.0)),))
+        prob_j = EquilibriumProblem(rod, (EndPosition(rod, (L - short, 0.0)),))
         if theta is None:
             theta = direction * 2.0 * np.sqrt(short / L) * np.sin(2 * np.pi * s)
         res = solve_equilibrium(prob_j, k0, theta, lam, check_stability=(j == steps))
         if not res.success:
-            res.message = f"continuation step {j}/{steps} (l_f={lf_j:.6g}): {res.message}"
+            res.message = f"continuation step {j}/{steps} (l_f={L - short:.6g}): {res.message}"
             return res
         theta, lam = res.theta, res.multipliers
     return res
 
 
-def mid_height(rod: Rod, theta: np.ndarray) -> float:
-    """Height of the point at arc length ``L/2`` (linear interpolation between nodes)."""
-    x = positions(rod, theta)
-    sm = 0.5 * (rod.n_nodes - 1)
-    i = int(np.floor(sm))
-    f = sm - i
-    if f == 0.0:
-        return float(x[i, 1])
-    return float((1 - f) * x[i, 1] + f * x[i + 1, 1])
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
 
 
-# ---------------------------------------------------------------------------- dynamics
-"""Time stepping with snap-through events (supplement A.2 and B).
-
-Every accepted step checks that
-
-1. the new equilibrium is on the branch being followed (the solve stays within
-   ``max_jump`` of the tangent predictor, :class:`rodsim.dynamics.QuasiStatic`), and
-2. it is stable: the lowest reduced eigenvalue ``mu1 > 0`` (warm-started Rayleigh quotient
-   iteration, :func:`rodsim.stability.lowest_modes`).
-
-When a step fails either test the branch has ended (fold: ``mu1 -> 0`` and the branch
-disappears) or lost stability (bifurcation: ``mu1`` crosses zero).  The snap time is then
-bracketed by bisection on the length ``tau`` of a re-taken step from the last good state, with
-the predicate "one step of ``tau`` lands on the branch with ``mu1 > 0``", to ``snap_xtol``.
-The new state is found by minimising the energy from ``theta +/- eps v`` (``v`` the unstable
-mode) at the natural curvature just past the snap, and must be stable and off the old branch.
-A snap is instantaneous in this quasi-static model: ``kappa0`` is continuous across it.
-"""
-
-
-@dataclass
-class ClampedRun:
-    """Records of one clamped-beam run (plain lists of dicts; the runner makes tables)."""
-
-    timeseries: list = field(default_factory=list)
-    events: list = field(default_factory=list)
-    shapes: list = field(default_factory=list)
-    summary: dict = field(default_factory=dict)
-
-
-def _mode_kind(v: np.ndarray) -> str:
-    """``symmetric`` (theta odd about mid-span: symmetric deflection) or ``antisymmetric``."""
-    odd = np.linalg.norm(v - v[::-1])
-    even = np.linalg.norm(v + v[::-1])
-    return "symmetric" if even < odd else "antisymmetric"
-
-
-def _antisym_amplitude(rod: Rod, theta: np.ndarray) -> float:
+def antisym_amplitude(rod: Rod, theta: np.ndarray) -> float:
     """``(y(L/4) - y(3L/4)) / 2``: amplitude of the antisymmetric part of the deflection."""
     x = positions(rod, theta)
     s = np.arange(rod.n_nodes) * rod.h
@@ -152,426 +110,225 @@ def _antisym_amplitude(rod: Rod, theta: np.ndarray) -> float:
     return float(0.5 * (y[0] - y[1]))
 
 
-def simulate_clamped(
-    problem: EquilibriumProblem,
-    *,
-    drive: str,
-    t_end: float,
-    dt: float,
-    light=None,
-    program=None,
-    integrator: str = "exponential",
-    rtol: float = 1e-5,
-    atol: float = 1e-7,
-    tolerance: float = 0.05,
-    direction: int = +1,
-    continuation_steps: int = 8,
-    shape_every: float = 0.0,
-    snap_xtol: float = 1e-7,
-    max_snaps: float = np.inf,
-    steady_tol: float = 1e-3,
-    max_jump: float | None = None,
-    progress=None,
-) -> ClampedRun:
-    """Simulate the clamped beam under light or a prescribed ``kappa0(s, t)``.
+class ClampedScene(Scene):
+    """The clamped beam under light (``light``) or a prescribed ``kappa0`` (``program``).
 
     Parameters
     ----------
     problem : EquilibriumProblem
         From :func:`clamped_problem`.
-    drive : {"light", "prescribed"}
-    t_end, dt : float
-        End time and step (output interval for ``rk23``), units of tau.
-    light : rodsim.light.Light
-        For ``drive="light"``.
-    program : callable ``kappa0(s, t)``
-        For ``drive="prescribed"`` (:mod:`rodsim.prescribed`).
-    integrator : {"euler", "exponential", "rk23"}
+    light : rodsim.light.Light, optional
+    program : callable ``kappa0(s, t)``, optional
+        A prescribed program (:mod:`rodsim.prescribed`).
     direction : +1 or -1
         Initial arch up or down.
-    shape_every : float
-        Shape output cadence in tau (0: first, last and around snaps only).
+    continuation_steps : int
     snap_xtol : float
         Width of the bracket locating a snap in time (tau).
-    max_snaps : float
-        Stop (status ``other``) after this many snaps (default: no limit; chattering, 20 snaps
-        within 1 tau, always stops the run).
     steady_tol : float
-        The end state counts as steady when ``max |d kappa0/dt| < steady_tol * max(1, |Lambda|)``
-        (for a prescribed drive: the change of kappa0 over the last tau, times max(1, |A|)).
+        The end state counts as steady when ``max |d kappa0/dt| < steady_tol * max(1, |A|)``,
+        ``A`` the light intensity or the program's amplitude (for a program: the change of
+        ``kappa0`` over the last tau).
     max_jump : float, optional
         Branch guard in rad (default ``0.25 * max |theta| + 0.02`` of the initial arch).
-    rtol, atol : float
-        Tolerances of ``rk23``.
-    tolerance : float
-        Largest accepted estimated relative time-step error of kappa0
-        (:func:`rodsim.accuracy.kappa_verdict`); above it the status is
-        ``inaccurate``.
-
-    Returns
-    -------
-    ClampedRun
-        ``summary`` includes ``kappa_error`` (1/L) and ``kappa_rel_error``, the run's
-        a posteriori time-step error estimate.
+    max_snaps : float
+        Stop (status ``other``) after this many snaps (default no limit; chattering, 20 snaps
+        within 1 tau, always stops the run).
     """
-    if drive not in ("light", "prescribed"):
-        raise ValueError(f"drive must be 'light' or 'prescribed', got {drive!r}")
-    if integrator not in INTEGRATORS:
-        raise ValueError(f"unknown integrator {integrator!r}")
-    rod = problem.rod
-    s_j = rod.joint_s
-    out = ClampedRun()
-    if drive == "light" and integrator == "euler" and dt >= 2.0:
-        # the decay term alone has amplification |1 - dt| >= 1: say so instead of letting the
-        # snap bracketing shrink the step behind the user's back
-        out.summary = {
-            "regime": "other",
-            "status": "unstable",
-            "n_snaps": 0,
-            "reason": f"forward Euler is unstable for dt >= 2 tau (dt={dt:g})",
-        }
-        return out
-    k_init = discretize(program, rod, 0.0) if drive == "prescribed" else np.zeros(rod.n_joints)
-    eq = buckled_state(problem, k_init, steps=continuation_steps, direction=direction)
-    if not eq.success:
-        out.summary = {
-            "regime": "other",
-            "reason": f"initial state: {eq.message}",
-            "status": "failed",
-        }
-        return out
-    jump_tol = max_jump if max_jump is not None else 0.25 * float(np.max(np.abs(eq.theta))) + 0.02
-    target = light_target(rod, light) if drive == "light" else None
-    model = QuasiStatic(
+
+    name = "clamped"
+    TIMESERIES_COLUMNS = [
+        "t",
+        "mid_height",
+        "force_x",
+        "force_y",
+        "lowest_eigenvalue",
+        "energy",
+        "antisym_amplitude",
+        "mean_kappa0",
+    ]
+    EVENT_COLUMNS = [
+        "t",
+        "mid_height_before",
+        "mid_height_after",
+        "direction",
+        "energy_released",
+        "lowest_eigenvalue_before",
+        "mode",
+    ]
+    HEADLINES = ("first_snap_time", "period")
+
+    def __init__(
+        self,
         problem,
-        target if target is not None else (lambda t, k, e: k),
-        eq.theta,
-        eq.multipliers,
-        k_init,
-        max_jump=jump_tol,
-        # branch following: plain Newton to the nearby KKT point; stability is monitored
-        # separately (mu1) and jumps by the guard
-        solver_options={"mode": "newton"},
-    )
-    breakpoints = light.breakpoints() if drive == "light" else ()
-    kappa_bound = 1e3 * (1.0 + (abs(light.intensity) if light is not None else 0.0))
+        *,
+        light=None,
+        program=None,
+        direction=+1,
+        continuation_steps=8,
+        snap_xtol=1e-7,
+        steady_tol=1e-3,
+        max_jump=None,
+        max_snaps=math.inf,
+    ) -> None:
+        super().__init__(problem, light, None)
+        self.kappa_program = program
+        if program is not None:
+            self.program = lambda t: discretize(program, problem.rod, t)
+        self.direction, self.continuation_steps = direction, continuation_steps
+        self.snap_xtol, self.steady_tol, self.max_snaps = snap_xtol, steady_tol, max_snaps
+        self.max_jump, self.jump_tol = max_jump, math.inf
 
-    def modes(eq_, v0=None):
-        wd, off, a = problem.lagrangian_hessian(eq_.theta, eq_.multipliers, eq_)
-        return lowest_modes(wd, off, a, n=1, v0=v0)
+    @classmethod
+    def from_config(cls, cfg: dict[str, Any]) -> ClampedScene:
+        from rodsim.light import Light
+        from rodsim.prescribed import program_from_config
 
-    adaptive = INTEGRATORS[integrator].adaptive
-    inner_step = [np.inf]
-
-    def step(t, y, eq_, h, warm=None):
-        """One step of length h from an accepted state: (y, eq, ok, reason, error estimate).
-
-        ``warm``: a nearer on-branch state to warm start the equilibrium from.
-        """
-        if drive == "prescribed":
-            y_new = discretize(program, rod, t + h)
-            model.accept(*(warm if warm is not None else (y, eq_)))
-            e = model.equilibrium(y_new)
-            return y_new, e, e.success, e.message, 0.0
-        res = integrate(
-            model,
-            y,
-            t,
-            t + h,
-            method=integrator,
-            # adaptive: start from the step the controller reached in the last call
-            dt=min(h, inner_step[0]) if adaptive else h,
-            rtol=rtol,
-            atol=atol,
-            adaptive=adaptive,
-            breakpoints=breakpoints,
-            kappa_bound=kappa_bound,
-            eq0=eq_,
-            warm_start=warm,
-            error0=err[0],
-            retry_failures=warm is None,  # bisection probes only ask "on the branch?"
+        r, c = cfg["rod"], cfg["clamped"]
+        problem = clamped_problem(
+            r["nodes"], c["end_distance"], r["length"], r["stiffness"], r["clamp"]
         )
-        if adaptive and np.isfinite(res.next_step):
-            inner_step[0] = res.next_step
-        if res.status != "completed":
-            return res.kappa0, res.eq, False, res.message, res.error_state
-        return res.kappa0, res.eq, True, "", res.error_state
-
-    def record(t, y, eq_, mu1):
-        f = eq_.force
-        out.timeseries.append(
-            {
-                "t": t,
-                "mid_height": mid_height(rod, eq_.theta),
-                "force_x": float(f[0]),
-                "force_y": float(f[1]),
-                "lowest_eigenvalue": mu1,
-                "energy": eq_.energy,
-                "antisym_amplitude": _antisym_amplitude(rod, eq_.theta),
-                "mean_kappa0": float(np.mean(y)),
-            }
-        )
-
-    def shape(t, y, eq_):
-        k_nodes = np.interp(np.arange(rod.n_nodes) * rod.h, s_j, y)
-        out.shapes.extend(
-            shape_records(
-                t, rod.h, positions(rod, eq_.theta), node_tangents(rod, eq_.theta), k_nodes
-            )
-        )
-
-    t, y = 0.0, np.array(k_init, dtype=float)
-    err = [0.0, 0.0]  # global kappa0 error estimate: current, max (see integrators.integrate)
-    kscale = float(np.max(np.abs(y)))
-    md = modes(eq)
-    mu1, v = float(md.values[0]), md.vectors[:, 0]
-    record(t, y, eq, mu1)
-    shape(t, y, eq)
-    next_shape = shape_every if shape_every > 0 else np.inf
-    status, reason = "ok", ""
-    h = dt
-    while t < t_end - 1e-12:
-        h_try = min(h, t_end - t)
-        y_new, eq_new, ok, why, err_new = step(t, y, eq, h_try)
-        mu_new, v_new = mu1, v
-        if ok:
-            md = modes(eq_new, v0=v)
-            mu_new, v_new = float(md.values[0]), md.vectors[:, 0]
-            ok = md.count_below_zero == 0 and mu_new > 0
-        if ok:
-            t, y, eq, mu1, v = t + h_try, y_new, eq_new, mu_new, v_new
-            err[0] = err_new
-            err[1] = max(err[1], err[0])
-            kscale = max(kscale, float(np.max(np.abs(y))))
-            record(t, y, eq, mu1)
-            if progress is not None:
-                progress(t, t_end)
-            if t >= next_shape - 1e-12:
-                shape(t, y, eq)
-                next_shape += shape_every
-            h = dt
-            continue
-        if "exceeded" in why:
-            status, reason = "unstable", why
-            break
-        # bracket the end of the branch: lo is on-branch and stable, hi is not
-        lo, hi = 0.0, h_try
-        lo_state = (y, eq, mu1, v)
-        lo_err = err[0]
-        while hi - lo > snap_xtol:
-            mid = 0.5 * (lo + hi)
-            y_m, eq_m, ok_m, _, err_m = step(t, y, eq, mid, warm=lo_state[:2])
-            if ok_m:
-                md = modes(eq_m, v0=lo_state[3])
-                ok_m = md.count_below_zero == 0 and md.values[0] > 0
-            if ok_m:
-                lo = mid
-                lo_state = (y_m, eq_m, float(md.values[0]), md.vectors[:, 0])
-                lo_err = err_m
-            else:
-                hi = mid
-        y_lo, eq_lo, mu_lo, v_lo = lo_state
-        err[0] = lo_err
-        err[1] = max(err[1], err[0])
-        if mu_lo > 0.25 * mu1 and lo > 0:
-            # mu1 did not go to zero: no snap, the step was too large for the branch guard.
-            # (Near a fold mu1 ~ sqrt(t* - t), near a bifurcation ~ (t* - t): both -> 0.)
-            t, y, eq, mu1, v = t + lo, y_lo, eq_lo, mu_lo, v_lo
-            record(t, y, eq, mu1)
-            h = max(lo, 0.25 * dt)
-            continue
-        t_snap = t + hi
-        if drive == "prescribed":
-            y_hi = discretize(program, rod, t_snap)
-        else:
-            # kappa0 just past the snap from the last good state (exact for the frozen
-            # target over hi - lo <= snap_xtol); independent of the failed solve
-            d_ = hi - lo
-            y_hi = np.exp(-d_) * y_lo + (1.0 - np.exp(-d_)) * model.target(t + lo, y_lo, eq_lo)
-        # did the branch really end?  plain Newton from the nearest on-branch state
-        cont = solve_equilibrium(
+        light = Light.from_config(cfg["light"]) if cfg["drive"] == "light" else None
+        program = program_from_config(cfg) if cfg["drive"] == "prescribed" else None
+        return cls(
             problem,
-            y_hi,
-            eq_lo.theta,
-            eq_lo.multipliers,
-            mode="newton",
-            maxiter=200,
-            check_stability=True,
+            light=light,
+            program=program,
+            direction=+1 if c["direction"] == "up" else -1,
+            continuation_steps=c["continuation_steps"],
+            snap_xtol=c["snap_xtol"],
         )
-        if (
-            cont.success
-            and cont.stable
-            and float(np.max(np.abs(cont.theta - eq_lo.theta))) <= jump_tol
-        ):
-            # Newton's basin had shrunk near a fold but the branch goes on: no snap
-            t, y, eq = t_snap, y_hi, cont
-            model.accept(y, eq)
-            md = modes(eq, v0=v_lo)
-            mu1, v = float(md.values[0]), md.vectors[:, 0]
-            record(t, y, eq, mu1)
-            h = max(0.25 * dt, hi)
-            continue
-        new = _snap(problem, y_hi, eq_lo, v_lo)
-        if new is None:
-            status, reason = "failed", f"no stable state found after the snap at t={t_snap:.6g}"
-            break
-        h_before = mid_height(rod, eq_lo.theta)
-        h_after = mid_height(rod, new.theta)
-        shape(t + lo, y_lo, eq_lo)
-        out.events.append(
+
+    @classmethod
+    def headlines(cls, summary: dict) -> dict[str, float]:
+        """The headline values of a summary: the first snap time and the period, if any."""
+        out = {k: summary.get(k) for k in cls.HEADLINES}
+        return {k: float(v) for k, v in out.items() if _finite(v)}
+
+    @classmethod
+    def measurement_errors(cls, cfg: dict, summary: dict) -> dict[str, float]:
+        """The bisection width of a snap time; for the period, twice that plus the spread of
+        the periods of the last cycles."""
+        xtol = float(cfg["clamped"]["snap_xtol"])
+        std = summary.get("period_std", math.nan)
+        return {"first_snap_time": xtol, "period": 2.0 * xtol + (std if _finite(std) else 0.0)}
+
+    # ------------------------------------------------------------------ the hooks
+    def initial(self) -> tuple[np.ndarray, EquilibriumResult] | str:
+        rod = self.problem.rod
+        k0 = self.program(0.0) if self.program is not None else np.zeros(rod.n_joints)
+        eq = buckled_state(self.problem, k0, self.continuation_steps, self.direction)
+        if not eq.success:
+            return f"initial state: {eq.message}"
+        jump = 0.25 * float(np.max(np.abs(eq.theta))) + 0.02
+        self.jump_tol = self.max_jump if self.max_jump is not None else jump
+        return k0, eq
+
+    def target(self):
+        return light_target(self.problem.rod, self.light) if self.light is not None else None
+
+    def model_options(self, eq) -> dict[str, Any]:
+        # branch following: plain Newton to the nearby KKT point; the stability is checked
+        # separately (mu1) and jumps by the guard
+        return {"max_jump": self.jump_tol, "solver_options": {"mode": "newton"}}
+
+    def kappa_bound(self) -> float:
+        return 1e3 * (1.0 + (abs(self.light.intensity) if self.light is not None else 0.0))
+
+    def max_step(self, settings: TimeSettings) -> float:
+        return settings.dt  # the stability is checked at least every dt
+
+    def modes(self, eq, v0=None) -> tuple[bool, ModeCheck]:
+        wd, off, a = self.problem.lagrangian_hessian(eq.theta, eq.multipliers, eq)
+        md = lowest_modes(wd, off, a, n=1, v0=v0)
+        mu = float(md.values[0])
+        return md.count_below_zero == 0 and mu > 0, ModeCheck(mu, md.vectors[:, 0])
+
+    def check(self, state: State, ref):
+        return self.modes(state.eq, v0=None if ref is None else ref.v)
+
+    def record(self, state: State, check, log: ErrorLog) -> None:
+        eq, rod = state.eq, self.problem.rod
+        self.records.timeseries.append(
             {
-                "t": t_snap,
-                "mid_height_before": h_before,
-                "mid_height_after": h_after,
-                "direction": (
-                    "up-to-down"
-                    if h_before > 0 > h_after
-                    else "down-to-up"
-                    if h_before < 0 < h_after
-                    else "same-side"
-                ),
-                "energy_released": float(eq_lo.energy - new.energy),
-                "lowest_eigenvalue_before": mu_lo,
-                "mode": _mode_kind(v_lo),
+                "t": state.t,
+                "mid_height": mid_height(rod, eq.theta),
+                "force_x": float(eq.force[0]),
+                "force_y": float(eq.force[1]),
+                "lowest_eigenvalue": check.mu,
+                "energy": eq.energy,
+                "antisym_amplitude": antisym_amplitude(rod, eq.theta),
+                "mean_kappa0": float(np.mean(state.y)),
             }
         )
-        if len(out.events) > max_snaps:
-            status, reason = "other", f"more than {max_snaps} snaps"
-            break
-        recent = [e for e in out.events if e["t"] > t_snap - 1.0]
-        if len(recent) > 20:
-            status = "other"
-            reason = f"chattering: {len(recent)} snaps within 1 tau before t={t_snap:.6g}"
-            break
-        t, y, eq = t_snap, y_hi, new
-        model.accept(y, eq)
-        md = modes(eq)
-        mu1, v = float(md.values[0]), md.vectors[:, 0]
-        record(t, y, eq, mu1)
-        shape(t, y, eq)
-    if out.shapes and out.shapes[-1]["t"] != t:
-        shape(t, y, eq)
-    # steadiness of the end state
-    if drive == "light":
-        rate = float(np.max(np.abs(model.target(t, y, eq) - y)))
-    else:
-        rate = float(
-            np.max(
-                np.abs(discretize(program, rod, t) - discretize(program, rod, max(0.0, t - 1.0)))
-            )
+
+    def branch_end(self, ctx: BranchEnd) -> Resolution:
+        return snap.resolve(self, ctx)
+
+    def restart(
+        self, ctx: BranchEnd, state: State, error: float, next_step, check=None, v0=None
+    ) -> Resolution:
+        """Continue from ``state`` (after a snap, on a branch that goes on, or from the last
+        probe on the branch): record it and hand it back to the loop."""
+        if state.rate is None and self.program is None:
+            state = State(state.t, state.y, ctx.stepper.rate(state.t, state.y, state.eq), state.eq)
+        if check is None:
+            _, check = self.modes(state.eq, v0=v0)
+        ctx.log.current = error
+        ctx.log.log(state, scale=False)  # its kappa0 does not count in the scale
+        self.record(state, check, ctx.log)
+        return Resolution("restart", state, error, next_step, check=check)
+
+    def summarise(self, loop: LoopResult) -> dict[str, Any]:
+        state, events = loop.state, self.records.events
+        if self.program is None:
+            change = self.target()(state.t, state.y, state.eq) - state.y
+        else:  # the change of kappa0 over the last tau
+            change = self.program(state.t) - self.program(max(0.0, state.t - 1.0))
+        rate = float(np.max(np.abs(change)))
+        scale = max(1.0, abs(self.light.intensity) if self.light is not None else 0.0)
+        if self.kappa_program is not None and hasattr(self.kappa_program, "amplitude"):
+            scale = max(1.0, abs(self.kappa_program.amplitude))
+        reason = "" if loop.status is RunStatus.OK else loop.message
+        return snap.classify(
+            events, state.t, self.t_end, rate, self.steady_tol * scale, loop.status.value, reason
         )
-    drive_scale = max(1.0, abs(light.intensity) if light is not None else 0.0)
-    if program is not None and hasattr(program, "amplitude"):
-        drive_scale = max(1.0, abs(program.amplitude))
-    out.summary = _classify(out.events, t, t_end, rate, steady_tol * drive_scale, status, reason)
-    rel = err[1] / kscale if kscale > 0 else 0.0
-    verdict = (
-        kappa_verdict(rel, tolerance, {"integrator": integrator, "dt": dt, "rtol": rtol})
-        if drive == "light"
-        else None
-    )
-    if verdict is not None and out.summary["status"] == "ok":
-        out.summary["status"], out.summary["reason"] = verdict
-    out.summary.update(
-        {
-            "kappa_error": err[1],
-            "kappa_rel_error": rel,
-            "solves": model.stats.solves,
-            "newton_iterations": model.stats.newton_iterations,
-            "t_final": t,
+
+    def empty_summary(self) -> dict[str, Any]:
+        return {"regime": "other", "n_snaps": 0}
+
+    # ------------------------------------------------------------------ the static beam
+    def static(self) -> dict[str, Any]:
+        """The buckled state itself (``time.t_end = 0``), beside the exact elastica."""
+        rod, (end,) = self.problem.rod, self.problem.constraints
+        res = buckled_state(self.problem, steps=self.continuation_steps, direction=self.direction)
+        k0 = np.zeros(rod.n_joints)
+        x = positions(rod, res.theta)
+        exact = clamped_first_mode(float(end.target[0]), rod.length, rod.stiffness)
+        summary = {
+            "status": "ok" if res.success else "failed",
+            "reason": "" if res.success else res.message,
+            "mid_height": mid_height(rod, res.theta),
+            "force_x": float(res.force[0]),
+            "force_y": float(res.force[1]),
+            "clamp_moment": float(abs(moments(rod, res.theta, k0)[0])),
+            "energy": res.energy,
+            "stable": bool(res.stable),
+            "newton_iterations": int(res.nit),
+            "exact_mid_height": exact.mid_height * self.direction,
+            "exact_force_x": -exact.force,
+            "exact_energy": exact.energy,
         }
-    )
-    return out
-
-
-def _project(problem, theta, iters=4):
-    """Return ``theta`` moved back onto the constraints by minimum-norm Gauss-Newton steps."""
-    from rodsim.constraints import stack
-
-    for _ in range(iters):
-        c, a, _ = stack(problem.constraints, theta, None)
-        theta = theta - a.T @ np.linalg.solve(a @ a.T, c)
-    return theta
-
-
-SNAP_KICK = 0.01
-"""Kick along the unstable mode, per angle (rad): small, so that the descent from the fold
-stays in the basin the quasi-static dynamics actually reaches."""
-
-
-def _snap(problem, kappa0, eq_lo, v):
-    """New stable state after a snap at natural curvature ``kappa0``.
-
-    The state leaves along the unstable mode ``v`` in the direction in which the energy
-    decreases (compared after projecting ``theta_lo +/- delta v`` back onto the constraints;
-    at a fold the cubic term decides, at a symmetric bifurcation both sides are equivalent),
-    then the energy is minimised with the constraints and the result must be stable with a
-    lower energy.  A larger kick, then the other direction, are tried if that fails.
-    """
-    rod = problem.rod
-    delta = 1e-3 * np.sqrt(v.size)
-    energies = []
-    for sign in (+1.0, -1.0):
-        th = _project(problem, eq_lo.theta + sign * delta * v)
-        energies.append(rodmod_energy(rod, th, kappa0))
-    order = (+1.0, -1.0) if energies[0] <= energies[1] else (-1.0, +1.0)
-    # small kick first (stays in the basin the dynamics reaches); a 10x kick if the descent
-    # from the small one crawls out of the fold's ghost without converging
-    for sign in order:
-        for kick in (SNAP_KICK, 10 * SNAP_KICK):
-            th0 = eq_lo.theta + sign * kick * np.sqrt(v.size) * v
-            res = solve_equilibrium(
-                problem,
-                kappa0,
-                th0,
-                eq_lo.multipliers,
-                check_stability=True,
-                max_escapes=5,
-                maxiter=500,
-            )
-            if res.success and res.stable and res.energy < eq_lo.energy:
-                return res
-    return None
-
-
-def _classify(events, t, t_end, rate, steady_tol, status, reason) -> dict:
-    n = len(events)
-    base = {
-        "n_snaps": n,
-        "first_snap_time": events[0]["t"] if n else float("nan"),
-        "period": float("nan"),
-        "period_std": float("nan"),
-        "cycles": 0,
-        "status": status,
-        "reason": reason,
-        "steady": bool(rate < steady_tol),
-        "final_rate": rate,
-    }
-    if status != "ok":
-        return {**base, "regime": "other"}
-    steady = rate < steady_tol
-    if n == 0:
-        if steady:
-            return {**base, "regime": "static"}
-        return {**base, "regime": "other", "reason": "no snap and no steady state by t_end"}
-    if steady and n == 1:
-        return {**base, "regime": "single-snap"}
-    times = np.array([e["t"] for e in events])
-    dirs = [e["direction"] for e in events]
-    if n >= 4 and all(dirs[i] != dirs[i + 1] for i in range(1, n - 1)):
-        periods = times[3:] - times[1:-2]  # same-direction snaps, first snap dropped
-        periods = periods[-6:]
-        mean = float(np.mean(periods))
-        std = float(np.std(periods))
-        recent = (t - times[-1]) < 2.0 * mean
-        if len(periods) >= 1 and std <= 0.05 * mean and recent:
-            return {
-                **base,
-                "regime": "periodic",
-                "period": mean,
-                "period_std": std,
-                "cycles": int(len(periods)),
-            }
-    if steady:
-        return {**base, "regime": "other", "reason": f"{n} snaps, then steady"}
-    return {**base, "regime": "other", "reason": f"{n} snaps, not periodic by t_end"}
+        shapes = pd.DataFrame(
+            {
+                "t": 0.0,
+                "node": np.arange(rod.n_nodes),
+                "s": np.arange(rod.n_nodes) * rod.h,
+                "x": x[:, 0],
+                "y": x[:, 1],
+                "theta": node_tangents(rod, res.theta),
+                "kappa0": 0.0,
+            },
+            columns=SHAPE_COLUMNS,
+        )
+        return {"summary": summary, "shapes": shapes}

@@ -1,47 +1,11 @@
-"""Scene: the closed ring (supplement, section A.1) -- static part.
+"""Scene: the closed ring rolling on the ground under light (supplement, section A.1).
 
 The ring of ``N - 1`` distinct segments freezes segment 1 at angle 0 and imposes closure
 ``x_N = x_1`` (:meth:`rodsim.rod.Rod.ring`, :func:`rodsim.constraints.closure`).  It is
 initialised as a circle: ``theta^i = (i - 1) h / R`` with ``R = L / (2 pi)``, which closes
 exactly.
-"""
 
-from __future__ import annotations
-
-from dataclasses import dataclass, field
-from functools import lru_cache
-from typing import NamedTuple
-
-import numpy as np
-from scipy.interpolate import CubicSpline
-
-from rodsim import rod as rodmod
-from rodsim.accuracy import kappa_verdict
-from rodsim.constraints import closure
-from rodsim.dynamics import QuasiStatic, light_target
-from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
-from rodsim.integrators import integrate
-from rodsim.records import shape_records
-from rodsim.rod import Rod
-
-__all__ = ["ring_problem", "circle_angles"]
-
-
-def ring_problem(n_nodes: int, length: float = 1.0, stiffness: float = 1.0) -> EquilibriumProblem:
-    """Ring rod with its closure constraint."""
-    rod = Rod.ring(n_nodes, length, stiffness)
-    return EquilibriumProblem(rod, (closure(rod),))
-
-
-def circle_angles(rod: Rod) -> np.ndarray:
-    """Free angles of the circle of perimeter ``L`` (segment 1 horizontal)."""
-    radius = rod.length / (2 * np.pi)
-    i = np.arange(1, rod.n_free + 1)
-    return i * rod.h / radius
-
-
-# ---------------------------------------------------------------------------- rolling
-"""Rolling on flat ground (supplement A.1, with a continuous contact point).
+Rolling on flat ground (supplement A.1, with a continuous contact point).
 
 Pose.  The shape comes from the equilibrium in the material frame (segment 1 at angle 0).  It
 rests on the ground at the point ``p(s_c)`` of the curve that lies directly below the centre of
@@ -59,7 +23,52 @@ Rolling without slip: the distance travelled is the arc length rolled over,
 ``X(t) = s_c(t) - s_c(t_0)`` (unwrapped), from the time ``t_0`` when the ring stops being
 round (before, a circle rests anywhere).  The ring is traversed counter-clockwise, so an
 increasing ``s_c`` rolls it toward ``+e1``.
+
+The :class:`ContactTracker` follows the contact and the distance rolled from step to step;
+:class:`RingScene` records the rolling, detects contact jumps (a finite roll in no time: the
+ring tumbles) and measures the steady velocity.  The small-``Lambda`` linear theory is in
+:mod:`rodsim.theory`.
 """
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any, NamedTuple
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from rodsim import rod as rodmod
+from rodsim.constraints import closure
+from rodsim.dynamics import light_target
+from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.prescribed import discretize
+from rodsim.rod import Rod
+from rodsim.scenes.base import Scene
+from rodsim.status import RingRegime, RunStatus
+from rodsim.timeloop import LoopResult
+
+__all__ = [
+    "ContactTracker",
+    "RingScene",
+    "centre_of_mass",
+    "circle_angles",
+    "find_contact",
+    "ring_problem",
+]
+
+
+def ring_problem(n_nodes: int, length: float = 1.0, stiffness: float = 1.0) -> EquilibriumProblem:
+    """Ring rod with its closure constraint."""
+    rod = Rod.ring(n_nodes, length, stiffness)
+    return EquilibriumProblem(rod, (closure(rod),))
+
+
+def circle_angles(rod: Rod) -> np.ndarray:
+    """Free angles of the circle of perimeter ``L`` (segment 1 horizontal)."""
+    radius = rod.length / (2 * np.pi)
+    i = np.arange(1, rod.n_free + 1)
+    return i * rod.h / radius
 
 
 def centre_of_mass(x: np.ndarray) -> np.ndarray:
@@ -76,6 +85,9 @@ class Contact(NamedTuple):
     ok: bool  # a local minimum of |p(s) - c| was found
     jumped: bool  # the minimum tracked from the guess had vanished: the contact jumped
 
+
+CONTACTS = ("continuous", "node-shift")
+"""The contact schemes (a config's ``ring.contact``)."""
 
 ROUND_TOL = 1e-3
 """Relative spread of the radius below which the ring counts as round (contact neutral)."""
@@ -112,36 +124,40 @@ def find_contact(
         i, walked = _downhill(r2_nodes, int(round(s_guess / rod.h)) % n)
         return Contact(s_nodes[i], x[i], c, True, walked > NODE_SHIFT_JUMP)
     spl = CubicSpline(s_nodes, x, bc_type="periodic")
-    d1, d2 = spl.derivative(1), spl.derivative(2)
+    curve = (spl, spl.derivative(1), spl.derivative(2))
     ref = _circle_spline(rod.n_nodes, L)
-
-    def newton(s):
-        for _ in range(40):
-            p, dp, ddp = spl(s), d1(s), d2(s)
-            # stationarity of |p - c|^2 / 2 minus the same quantity for the spline of the
-            # undeformed polygon: its O(h^4) wiggle between nodes is not a property of the
-            # shape, and on a nearly round ring it would pick the contact (node to node)
-            g0, gp0 = _wiggle(ref, s)
-            g = dp @ (p - c) - g0
-            if abs(g) <= 1e-14 * L * L:
-                return s, True  # stationary (a circle is neutral everywhere: keep the guess)
-            gp = ddp @ (p - c) + dp @ dp - gp0
-            if gp <= 1e-12:
-                return s, False  # not a minimum of the distance here
-            step = float(np.clip(g / gp, -2 * rod.h, 2 * rod.h))
-            s = (s - step) % L
-            if abs(step) < 1e-13 * L:
-                return s, True
-        return s, False
-
-    s, ok = newton(s_guess % L)
+    s, ok = _contact_newton(curve, ref, c, s_guess % L, rod.h, L)
     jumped = False
     if not ok:
         # the tracked minimum vanished: roll downhill (node distances) from the guess
         i, _ = _downhill(r2_nodes, int(round(s_guess / rod.h)) % (rod.n_nodes - 1))
-        s, ok = newton(s_nodes[i])
+        s, ok = _contact_newton(curve, ref, c, s_nodes[i], rod.h, L)
         jumped = True
     return Contact(s, spl(s), c, ok, jumped)
+
+
+def _contact_newton(curve, ref, c: np.ndarray, s: float, h: float, L: float):
+    """Newton on the stationarity of ``|p(s) - c|^2 / 2`` from ``s``: ``(s, found)``.
+
+    The same quantity for the spline of the undeformed polygon is subtracted: its O(h^4)
+    wiggle between nodes is not a property of the shape, and on a nearly round ring it would
+    pick the contact (node to node).  ``found`` is False when ``s`` is not at a minimum.
+    """
+    spl, d1, d2 = curve
+    for _ in range(40):
+        p, dp, ddp = spl(s), d1(s), d2(s)
+        g0, gp0 = _wiggle(ref, s)
+        g = dp @ (p - c) - g0
+        if abs(g) <= 1e-14 * L * L:
+            return s, True  # stationary (a circle is neutral everywhere: keep the guess)
+        gp = ddp @ (p - c) + dp @ dp - gp0
+        if gp <= 1e-12:
+            return s, False  # not a minimum of the distance here
+        step = float(np.clip(g / gp, -2 * h, 2 * h))
+        s = (s - step) % L
+        if abs(step) < 1e-13 * L:
+            return s, True
+    return s, False
 
 
 def _downhill(r2_nodes: np.ndarray, i: int) -> tuple[int, int]:
@@ -195,221 +211,247 @@ def lab_pose(rod: Rod, theta: np.ndarray, s_c: float, p: np.ndarray, c: np.ndarr
     return lab, rodmod.node_tangents(rod, theta) + alpha, alpha
 
 
-@dataclass
-class RingRun:
-    timeseries: list = field(default_factory=list)
-    shapes: list = field(default_factory=list)
-    summary: dict = field(default_factory=dict)
+class ContactTracker:
+    """The contact point and the distance rolled, followed from one accepted state to the next.
 
-
-def simulate_ring(
-    n_nodes: int,
-    light,
-    *,
-    t_end: float,
-    dt: float,
-    integrator: str = "exponential",
-    contact: str = "continuous",
-    program=None,
-    length: float = 1.0,
-    stiffness: float = 1.0,
-    window: float = 5.0,
-    steady_rtol: float = 1e-2,
-    shape_every: float = 0.0,
-    rtol: float = 1e-5,
-    atol: float = 1e-7,
-    tolerance: float = 0.05,
-    max_steps: int = 10_000_000,
-    progress=None,
-) -> RingRun:
-    """Simulate the ring rolling under ``light`` (or a prescribed ``program(s, t)``).
-
-    Steady state: the mean velocity over the last ``window`` tau and over the window before it
-    differ by at most ``steady_rtol`` times the velocity (absolute floor ``1e-9 L/tau``); the
-    steady velocity is the last window's mean and its error estimate the difference.
-    ``summary`` also carries ``kappa_rel_error``, the a posteriori time-step error estimate
-    of kappa0 (:func:`rodsim.integrators.integrate`); above ``tolerance`` the status is
-    ``inaccurate`` (:func:`rodsim.accuracy.kappa_verdict`).  Contact jumps (the tracked
-    resting minimum vanished) are counted; late ones make the regime ``tumbling``.
+    Parameters
+    ----------
+    rod : Rod
+    method : {"continuous", "node-shift"}
+    s_c : float
+        The initial contact arc length.
     """
-    if contact not in ("continuous", "node-shift"):
-        raise ValueError(f"contact must be 'continuous' or 'node-shift', got {contact!r}")
-    prob = ring_problem(n_nodes, length, stiffness)
-    rod = prob.rod
-    k0 = np.zeros(rod.n_joints)
-    if program is not None:
-        from rodsim.prescribed import discretize
 
-        k0 = discretize(program, rod, 0.0)
-    eq = solve_equilibrium(prob, k0, circle_angles(rod))
-    out = RingRun()
-    if not eq.success:
-        out.summary = {"status": "failed", "reason": eq.message, "steady": False}
-        return out
-    state = {"s_c": 0.0, "X": 0.0, "tumbled": False, "settled": False}
-    state["s_c"] = find_contact(rod, eq.theta, 0.0, contact).s
-    jumps: list[float] = []  # times of contact jumps (accepted steps) on a deformed ring
-    round_jumps: list[float] = []  # ... and on a nearly round one
+    def __init__(self, rod: Rod, method: str, s_c: float) -> None:
+        self.rod, self.method = rod, method
+        self.s_c, self.X = s_c, 0.0
+        self.settled = False  # the ring has stopped being round: X counts from then
+        self.tumbled = False  # the resting contact was lost on a deformed ring
+        self.jumps: list[float] = []  # times of contact jumps on a deformed ring
+        self.round_jumps: list[float] = []  # ... and on a nearly round one
 
-    def frame(theta):
-        s, pp, cc, ok, _ = find_contact(rod, theta, state["s_c"], contact)
-        lab, tang, _ = lab_pose(rod, theta, s, pp, cc, state["X"])
+    def frame(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Lab positions and tangents of ``theta`` resting on the tracked contact (the
+        light's frame; nothing is updated)."""
+        s, pp, cc, _, _ = find_contact(self.rod, theta, self.s_c, self.method)
+        lab, tang, _ = lab_pose(self.rod, theta, s, pp, cc, self.X)
         return lab, tang
 
-    target = light_target(rod, light, frame=frame) if light is not None else None
-    model = QuasiStatic(
-        prob,
-        target or (lambda t, k, e: k),
-        eq.theta,
-        eq.multipliers,
-        k0,
-        solver_options={"mode": "newton"},
-    )
-    next_shape = [0.0]
-
-    def on_step(t, k, e):
-        s, pp, cc, ok, jumped = find_contact(rod, e.theta, state["s_c"], contact)
-        round_now = _roundness(rod, e.theta) <= ROUND_TOL
+    def update(self, t: float, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """Move the contact to ``theta``'s; returns the lab positions, tangents and ``s_c``."""
+        rod = self.rod
+        s, pp, cc, ok, jumped = find_contact(rod, theta, self.s_c, self.method)
+        round_now = _roundness(rod, theta) <= ROUND_TOL
         if jumped and t > 0:
             # on a nearly round ring the contact is ill-defined: its jumps are not tumbles
-            (round_jumps if round_now else jumps).append(t)
+            (self.round_jumps if round_now else self.jumps).append(t)
         if not ok and not round_now:
             # a nearly circular ring is nearly neutral: the contact is then ill-defined at the
             # level of the spline's O(h^2) artefacts, which is harmless; a lost minimum on a
             # clearly deformed ring means it tumbles
-            state["tumbled"] = True
+            self.tumbled = True
         # the distance rolled counts from the moment the ring stops being round: before, its
         # rest point is undefined (a circle rests anywhere) and moving it is no rolling
-        state["settled"] = state["settled"] or not round_now
-        if state["settled"]:
-            ds = ((s - state["s_c"] + 0.5 * rod.length) % rod.length) - 0.5 * rod.length
-            state["X"] += ds
-        state["s_c"] = s
-        lab, tang, alpha = lab_pose(rod, e.theta, s, pp, cc, state["X"])
+        self.settled = self.settled or not round_now
+        if self.settled:
+            self.X += ((s - self.s_c + 0.5 * rod.length) % rod.length) - 0.5 * rod.length
+        self.s_c = s
+        lab, tang, _ = lab_pose(rod, theta, s, pp, cc, self.X)
+        return lab, tang, s
+
+
+class RingScene(Scene):
+    """The ring under light (``light``) or a prescribed ``kappa0`` (``program``).
+
+    Steady state: the mean velocity over the last ``window`` tau and over the window before it
+    differ by at most ``steady_rtol`` times the velocity (absolute floor ``1e-9 L/tau``); the
+    steady velocity is the last window's mean.  Contact jumps (the tracked resting minimum
+    vanished) are counted; late ones make the regime ``tumbling``.
+
+    Parameters
+    ----------
+    problem : EquilibriumProblem
+        From :func:`ring_problem`.
+    light : rodsim.light.Light, optional
+    program : callable ``kappa0(s, t)``, optional
+    contact : {"continuous", "node-shift"}
+    window, steady_rtol : float
+    """
+
+    name = "ring"
+    TIMESERIES_COLUMNS = [
+        "t",
+        "contact_s",
+        "distance",
+        "velocity",
+        "com_x",
+        "com_y",
+        "energy",
+        "mean_kappa0",
+    ]
+    EVENT_COLUMNS = [
+        "t",
+        "mid_height_before",
+        "mid_height_after",
+        "direction",
+        "energy_released",
+        "lowest_eigenvalue_before",
+        "mode",
+    ]
+    HEADLINES = ("steady_velocity",)
+
+    def __init__(
+        self,
+        problem,
+        *,
+        light=None,
+        program=None,
+        contact="continuous",
+        window=5.0,
+        steady_rtol=1e-2,
+    ) -> None:
+        if contact not in CONTACTS:
+            raise ValueError(f"contact must be one of {CONTACTS}, got {contact!r}")
+        super().__init__(problem, light, None)
+        if program is not None:
+            self.program = lambda t: discretize(program, problem.rod, t)
+        self.contact, self.window, self.steady_rtol = contact, window, steady_rtol
+        self.tracker = ContactTracker(problem.rod, contact, 0.0)
+
+    @classmethod
+    def from_config(cls, cfg: dict[str, Any]) -> RingScene:
+        from rodsim.light import Light
+        from rodsim.prescribed import program_from_config
+
+        r, g = cfg["rod"], cfg["ring"]
+        light = Light.from_config(cfg["light"]) if cfg["drive"] == "light" else None
+        program = program_from_config(cfg) if cfg["drive"] == "prescribed" else None
+        return cls(
+            ring_problem(r["nodes"], r["length"], r["stiffness"]),
+            light=light,
+            program=program,
+            contact=g["contact"],
+            window=g["window"],
+            steady_rtol=g["steady_rtol"],
+        )
+
+    @classmethod
+    def headlines(cls, summary: dict) -> dict[str, float]:
+        """The steady velocity of a rolling ring (a resting ring's regime is its result)."""
+        v = summary.get("steady_velocity")
+        if summary.get("regime") != RingRegime.ROLLING.value or not isinstance(v, float):
+            return {}
+        return {"steady_velocity": v} if np.isfinite(v) else {}
+
+    @classmethod
+    def measurement_errors(cls, cfg: dict, summary: dict) -> dict[str, float]:
+        """The change of the mean velocity between the last two windows."""
+        return {"steady_velocity": float(summary.get("window_change", 0.0))}
+
+    def initial(self):
+        rod = self.problem.rod
+        k0 = self.program(0.0) if self.program is not None else np.zeros(rod.n_joints)
+        eq = solve_equilibrium(self.problem, k0, circle_angles(rod))
+        if not eq.success:
+            return f"initial state: {eq.message}"
+        s_c = find_contact(rod, eq.theta, 0.0, self.contact).s
+        self.tracker = ContactTracker(rod, self.contact, s_c)
+        return k0, eq
+
+    def target(self):
+        if self.light is None:
+            return None
+        return light_target(self.problem.rod, self.light, frame=self.tracker.frame)
+
+    def model_options(self, eq) -> dict[str, Any]:
+        return {"solver_options": {"mode": "newton"}}
+
+    def lab_shape(self, state):
+        return self._pose
+
+    def record(self, state, check, log) -> str | None:
+        lab, tang, s = self.tracker.update(state.t, state.eq.theta)
+        self._pose = (lab, tang)
         com = centre_of_mass(lab)
-        out.timeseries.append(
+        self.records.timeseries.append(
             {
-                "t": t,
+                "t": state.t,
                 "contact_s": s,
-                "distance": state["X"],
+                "distance": self.tracker.X,
                 "com_x": com[0],
                 "com_y": com[1],
-                "energy": e.energy,
-                "mean_kappa0": float(np.mean(k)),
-                "max_kappa0": float(np.max(np.abs(k))),
-                "kappa_error": model.stats.time_error,
+                "energy": state.eq.energy,
+                "mean_kappa0": float(np.mean(state.y)),
             }
         )
-        if t >= next_shape[0] - 1e-12:
-            kn = np.interp(np.arange(rod.n_nodes) * rod.h, np.r_[0.0, rod.joint_s], np.r_[k[-1], k])
-            out.shapes.extend(shape_records(t, rod.h, lab, tang, kn))
-            next_shape[0] += shape_every if shape_every > 0 else np.inf
-        if progress is not None:
-            progress(t, t_end)
-        recent = [tj for tj in jumps if tj > t - window]
+        recent = [tj for tj in self.tracker.jumps if tj > state.t - self.window]
         if len(recent) >= TUMBLE_JUMPS:
-            return f"stopped at t={t:.4g}: tumbling ({len(recent)} contact jumps in {window:g} tau)"
+            return (
+                f"stopped at t={state.t:.4g}: tumbling ({len(recent)} contact jumps in "
+                f"{self.window:g} tau)"
+            )
         return None
 
-    err_est = {"kappa_error": 0.0, "kappa_rel_error": 0.0}  # prescribed: no time error
-    if program is not None:
-        from rodsim.prescribed import discretize
+    def headline_from(self, t_final: float) -> float:
+        return t_final - 2 * self.window  # the steady velocity's two windows
 
-        t = 0.0
-        on_step(t, k0, eq)
-        nsteps = int(np.ceil(t_end / dt))
-        res_status, msg = "completed", ""
-        for j in range(1, nsteps + 1):
-            t = min(t_end, j * dt)
-            k = discretize(program, rod, t)
-            e = model.equilibrium(k)
-            if not e.success:
-                res_status, msg = "equilibrium-failed", f"t={t:.6g}: {e.message}"
-                break
-            model.accept(k, e)
-            why = on_step(t, k, e)
-            if why:
-                res_status, msg = "stopped", why
-                break
-    else:
-        res = integrate(
-            model,
-            k0,
-            0.0,
-            t_end,
-            method=integrator,
-            dt=dt,
-            rtol=rtol,
-            atol=atol,
-            breakpoints=light.breakpoints(),
-            on_step=on_step,
-            eq0=eq,
-            max_steps=max_steps,
+    def summarise(self, loop: LoopResult) -> dict[str, Any]:
+        status = (
+            "stopped"
+            if loop.stopped
+            else ("completed" if loop.status is RunStatus.OK else loop.status.value)
         )
-        res_status, msg = res.status, res.message
-        # the steady velocity depends on the last two windows: the estimate there (an early
-        # contact jump of the nearly round ring would otherwise dominate the max)
-        t_last = out.timeseries[-1]["t"]
-        late = [r for r in out.timeseries if r["t"] >= t_last - 2 * window] or out.timeseries
-        kerr = max(r["kappa_error"] for r in late)
-        kscale = max(r["max_kappa0"] for r in late)
-        err_est = {
-            "kappa_error": kerr,
-            "kappa_rel_error": kerr / kscale if kscale > 0 else 0.0,
-        }
-    out.summary = _steady_summary(
-        out.timeseries, window, steady_rtol, res_status, msg, state["tumbled"], jumps, round_jumps
-    )
-    out.summary.update(err_est)
-    verdict = (
-        kappa_verdict(
-            err_est["kappa_rel_error"],
-            tolerance,
-            {"integrator": integrator, "dt": dt, "rtol": rtol},
+        return _steady_summary(
+            self.records.timeseries,
+            self.window,
+            self.steady_rtol,
+            status,
+            loop.message,
+            self.tracker,
         )
-        if program is None
-        else None
-    )
-    if (
-        verdict is not None
-        and out.summary["status"] == "ok"
-        and out.summary["regime"] != "tumbling"
-    ):
-        status, reason = verdict
-        t_last = out.timeseries[-1]["t"]
-        late = [tj for tj in round_jumps if tj > t_last - 2 * window]
-        if late:
-            reason += (
-                f"; the contact of the nearly round ring jumped {len(late)} times in the last "
-                f"{2 * window:g} tau: quasi-static rolling may not exist here"
-            )
-        out.summary["status"], out.summary["reason"] = status, reason
-    out.summary.update(
-        {
-            "contact_jumps": len(jumps) + len(round_jumps),
-            "solves": model.stats.solves,
-            "newton_iterations": model.stats.newton_iterations,
-        }
-    )
-    return out
+
+    def empty_summary(self) -> dict[str, Any]:
+        return {"regime": RingRegime.NONE.value, "steady": False, "steady_velocity": float("nan")}
+
+    def summary_extras(self) -> dict[str, Any]:
+        return {"contact_jumps": len(self.tracker.jumps) + len(self.tracker.round_jumps)}
+
+    def verdict_applies(self, summary: dict) -> bool:
+        return summary["regime"] != RingRegime.TUMBLING.value
+
+    def inaccuracy_note(self, summary: dict) -> str:
+        t_last = self.records.timeseries[-1]["t"]
+        late = [tj for tj in self.tracker.round_jumps if tj > t_last - 2 * self.window]
+        if not late:
+            return ""
+        return (
+            f"; the contact of the nearly round ring jumped {len(late)} times in the last "
+            f"{2 * self.window:g} tau: quasi-static rolling may not exist here"
+        )
+
+    def tables(self):
+        ts, ev = super().tables()
+        if len(ts) > 1:
+            ts["velocity"] = np.gradient(ts["distance"].to_numpy(), ts["t"].to_numpy())
+        return ts, ev
 
 
-def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=(), round_jumps=()) -> dict:
-    """Steady-velocity criterion and the ring's regime.
+def _steady_summary(
+    ts, window: float, rtol: float, status: str, msg: str, tracker: ContactTracker
+) -> dict:
+    """The steady-velocity criterion and the ring's regime.
 
     ``regime``: ``rolling`` (steady, moving), ``resting`` (steady, ``|v| <= 1e-9``),
     ``tumbling`` (the resting contact was lost, or it jumped during the last two windows:
     no quasi-static rolling), ``not-steady`` (velocity still changing, or the contact of a
     nearly round ring jumped during the last two windows, so that it is ill-defined) or ``-``
     (the run did not complete).  A contact that jumped while the velocity was measured never
-    gives ``rolling``.
+    gives ``rolling``.  ``status``: the loop's (``completed``, ``stopped`` or a failure).
     """
-    t = np.array([r["t"] for r in ts])
-    X = np.array([r["distance"] for r in ts])
     base = {
         "status": "ok" if status in ("completed", "stopped") else status,
-        "reason": msg,
-        "regime": "-",
+        "reason": "" if status == "completed" else msg,
+        "regime": RingRegime.NONE.value,
         "steady": False,
         "steady_velocity": float("nan"),
         "window_change": float("nan"),
@@ -417,38 +459,42 @@ def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=(), round_jump
         "direction": 0,
     }
     if status == "stopped":
-        return {**base, "regime": "tumbling"}
+        return {**base, "regime": RingRegime.TUMBLING.value}
     if status != "completed":
         return base
-    if tumbled:
-        return {
-            **base,
-            "regime": "tumbling",
-            "reason": "lost the resting contact (the ring tumbles)",
-        }
-    late = [tj for tj in jumps if tj > t[-1] - 2 * window]
+    t = np.array([r["t"] for r in ts])
+    why = _why_not_rolling(t[-1], window, tracker)
+    if why is not None:
+        regime, reason = why
+        return {**base, "regime": regime, "reason": reason}
+    return {**base, **_velocity(t, np.array([r["distance"] for r in ts]), window, rtol)}
+
+
+def _why_not_rolling(t_last: float, window: float, tracker: ContactTracker):
+    """``(regime, reason)`` when the run cannot give a steady velocity, else None."""
+    if tracker.tumbled:
+        return RingRegime.TUMBLING.value, "lost the resting contact (the ring tumbles)"
+    late = [tj for tj in tracker.jumps if tj > t_last - 2 * window]
     if late:
-        return {
-            **base,
-            "regime": "tumbling",
-            "reason": (
-                f"the resting contact jumped {len(late)} times in the last {2 * window:g} tau "
-                f"(first at t={late[0]:.4g}): no quasi-static rolling (it tumbles, or dt is too "
-                "coarse to follow the roll)"
-            ),
-        }
-    if t[-1] < 2 * window:
-        return {**base, "reason": f"t_end < 2 windows ({2 * window:g} tau)"}
-    late_round = [tj for tj in round_jumps if tj > t[-1] - 2 * window]
+        return RingRegime.TUMBLING.value, (
+            f"the resting contact jumped {len(late)} times in the last {2 * window:g} tau "
+            f"(first at t={late[0]:.4g}): no quasi-static rolling (it tumbles, or dt is too "
+            "coarse to follow the roll)"
+        )
+    if t_last < 2 * window:
+        return RingRegime.NONE.value, f"t_end < 2 windows ({2 * window:g} tau)"
+    late_round = [tj for tj in tracker.round_jumps if tj > t_last - 2 * window]
     if late_round:
-        return {
-            **base,
-            "regime": "not-steady",
-            "reason": (
-                f"the contact of the nearly round ring jumped {len(late_round)} times in the "
-                f"last {2 * window:g} tau: its resting point is ill-defined, no steady rolling"
-            ),
-        }
+        return RingRegime.NOT_STEADY.value, (
+            f"the contact of the nearly round ring jumped {len(late_round)} times in the "
+            f"last {2 * window:g} tau: its resting point is ill-defined, no steady rolling"
+        )
+    return None
+
+
+def _velocity(t: np.ndarray, X: np.ndarray, window: float, rtol: float) -> dict:
+    """The mean velocity over the last window, its change from the window before, the regime
+    and the time the running velocity settled."""
 
     def mean_v(a, b):
         return (np.interp(b, t, X) - np.interp(a, t, X)) / (b - a)
@@ -458,79 +504,23 @@ def _steady_summary(ts, window, rtol, status, msg, tumbled, jumps=(), round_jump
     err = abs(v1 - v0)
     steady = err <= max(rtol * abs(v1), 1e-9)
     out = {
-        **base,
         "steady_velocity": float(v1) if steady else float("nan"),
         "window_change": float(err),
         "steady": bool(steady),
         "direction": int(np.sign(v1)) if steady and abs(v1) > 1e-9 else 0,
     }
     if not steady:
-        out["regime"] = "not-steady"
+        out["regime"] = RingRegime.NOT_STEADY.value
         out["reason"] = f"velocity still changing: |dv| = {err:.3g} over {window:g} tau"
         return out
-    out["regime"] = "rolling" if abs(v1) > 1e-9 else "resting"
+    out["regime"] = RingRegime.ROLLING.value if abs(v1) > 1e-9 else RingRegime.RESTING.value
     # time to steady: first time after which the 1-tau running velocity stays within 1%
     w = min(1.0, window)
     tt = t[t >= t[0] + w]
     vr = np.array([mean_v(s - w, s) for s in tt])
     bad = np.nonzero(np.abs(vr - v1) > max(0.01 * abs(v1), 1e-9))[0]
-    out["time_to_steady"] = (
-        float(tt[bad[-1] + 1])
-        if len(bad) and bad[-1] + 1 < len(tt)
-        else (float(tt[0]) if not len(bad) else float("nan"))
-    )
+    if not len(bad):
+        out["time_to_steady"] = float(tt[0])
+    else:
+        out["time_to_steady"] = float(tt[bad[-1] + 1]) if bad[-1] + 1 < len(tt) else float("nan")
     return out
-
-
-# ---------------------------------------------------------------------------- linear theory
-def _light_modes(n: int = 8192):
-    psi = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    return np.fft.fft(np.minimum(0.0, np.cos(psi))) / n
-
-
-def linear_theory_velocity(theta_I: float, length: float = 1.0, modes: int = 400) -> float:
-    """Small-Lambda steady rolling velocity (L/tau) of the ring, outer face, local shadowing.
-
-    Lab angle ``psi`` counter-clockwise from the contact; rolling toward ``+e1`` at angular
-    speed ``omega`` moves material as ``d psi/dt = -omega``, so the lab-steady natural
-    curvature obeys ``-omega kappa0' + kappa0 = Lambda F(psi)``, ``F = min(0, cos(psi -
-    theta_I))``.  An inextensible ring takes the curvature change ``kappa0_m`` for Fourier modes
-    ``m >= 2`` (``m = 0, 1`` leave it circular), i.e. ``w_m = R^2 kappa0_m / (m^2 - 1)``, and
-    rests where ``w'(0) = 0``:
-    ``sum_{m>=2} m/(m^2-1) Im[F0_m e^{-i m theta_I} / (1 - i m omega)] = 0`` (Lambda drops
-    out).  Returns ``omega R`` (0 at ``theta_I = 0``).
-    """
-    from scipy.optimize import brentq
-
-    if theta_I == 0.0:
-        return 0.0
-    f0 = _light_modes()
-    m = np.arange(2, modes)
-
-    def g(om):
-        cm = f0[m] * np.exp(-1j * m * theta_I) / (1 - 1j * m * om)
-        return float(np.sum(m / (m**2 - 1) * cm.imag))
-
-    grid = np.linspace(-5, 5, 1001)
-    vals = np.array([g(o) for o in grid])
-    idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
-    if len(idx) == 0:
-        return float("nan")
-    roots = [brentq(g, grid[i], grid[i + 1]) for i in idx]
-    root = min(roots, key=abs)
-    return root * length / (2 * np.pi)
-
-
-def steady_profile(
-    psi: np.ndarray, theta_I: float, velocity: float, length: float = 1.0, modes: int = 400
-) -> np.ndarray:
-    """Analytic lab-steady ``kappa0 / Lambda`` around a near-circular ring rolling at ``velocity``.
-
-    The periodic solution of ``-omega k' + k = F(psi)``: ``k = sum_m F_m e^{i m psi} / (1 - i m
-    omega)`` with ``omega = 2 pi velocity / L``.
-    """
-    f0 = _light_modes()
-    om = 2 * np.pi * velocity / length
-    m = np.arange(-modes, modes + 1)
-    cm = f0[m % f0.size] * np.exp(-1j * m * theta_I) / (1 - 1j * m * om)
-    return np.real(np.exp(1j * np.outer(np.asarray(psi), m)) @ cm)

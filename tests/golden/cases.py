@@ -14,25 +14,58 @@ ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 
 EXTRA = {
-    "ring-euler": ("ring_rolling", ["rod.nodes=51", "time.integrator=euler", "time.t_end=16",
-                                    "ring.window=4"]),
-    "ring-exponential": ("ring_rolling", ["rod.nodes=51", "time.integrator=exponential",
-                                          "time.t_end=16", "ring.window=4"]),
-    "ring-node-shift": ("ring_rolling", ["rod.nodes=51", "ring.contact=node-shift",
-                                         "time.t_end=16", "ring.window=4"]),
-    "ring-travelling": ("ring_rolling", ["drive=prescribed", "prescribed.program=travelling",
-                                         "prescribed.speed=0.07", "prescribed.amplitude=3",
-                                         "time.t_end=4", "ring.window=1"]),
+    "ring-euler": (
+        "ring_rolling",
+        ["rod.nodes=51", "time.integrator=euler", "time.t_end=16", "ring.window=4"],
+    ),
+    "ring-exponential": (
+        "ring_rolling",
+        ["rod.nodes=51", "time.integrator=exponential", "time.t_end=16", "ring.window=4"],
+    ),
+    "ring-node-shift": (
+        "ring_rolling",
+        ["rod.nodes=51", "ring.contact=node-shift", "time.t_end=16", "ring.window=4"],
+    ),
+    "ring-travelling": (
+        "ring_rolling",
+        [
+            "drive=prescribed",
+            "prescribed.program=travelling",
+            "prescribed.speed=0.07",
+            "prescribed.amplitude=3",
+            "time.t_end=4",
+            "ring.window=1",
+        ],
+    ),
     "beam-euler": ("default", ["rod.nodes=41", "time.integrator=euler", "time.t_end=8"]),
-    "beam-rk23": ("default", ["rod.nodes=41", "time.integrator=rk23", "time.rtol=1e-4",
-                              "time.atol=1e-6", "time.dt=0.05", "time.t_end=8"]),
-    "beam-raycast-schedule": ("default", ["rod.nodes=41", "light.shadowing=raycast",
-                                          "light.profile=gaussian", "light.width=0.5",
-                                          "light.t_off=4", "time.t_end=7"]),
+    "beam-rk23": (
+        "default",
+        [
+            "rod.nodes=41",
+            "time.integrator=rk23",
+            "time.rtol=1e-4",
+            "time.atol=1e-6",
+            "time.dt=0.05",
+            "time.t_end=8",
+        ],
+    ),
+    "beam-raycast-schedule": (
+        "default",
+        [
+            "rod.nodes=41",
+            "light.shadowing=raycast",
+            "light.profile=gaussian",
+            "light.width=0.5",
+            "light.t_off=4",
+            "time.t_end=7",
+        ],
+    ),
     "beam-seed-clamps": ("default", ["rod.nodes=41", "rod.clamp=seed", "time.t_end=6"]),
-    "beam-down-negative": ("default", ["rod.nodes=41", "clamped.direction=down",
-                                       "light.intensity=-10", "time.t_end=6"]),
-}  # fmt: skip
+    "beam-down-negative": (
+        "default",
+        ["rod.nodes=41", "clamped.direction=down", "light.intensity=-10", "time.t_end=6"],
+    ),
+}
 
 
 def cases() -> dict[str, tuple[str, list[str]]]:
