@@ -33,6 +33,7 @@ bench: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check rodsim cli tests benchmarks
 	$(BIN)/ruff format --check rodsim cli tests benchmarks
+	$(BIN)/python tests/test_code_shape.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

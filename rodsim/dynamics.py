@@ -120,7 +120,7 @@ class QuasiStatic:
         self.eq = eq
 
 
-def light_target(rod, light, frame: Callable | None = None, occluders=None) -> Callable:
+def light_target(rod, light, frame: Callable | None = None) -> Callable:
     """Target ``T(t, kappa0, eq)`` of the light at the joints, for a rod.
 
     Parameters
@@ -130,8 +130,6 @@ def light_target(rod, light, frame: Callable | None = None, occluders=None) -> C
     frame : callable ``frame(theta) -> (positions (N, 2), node_tangents (N,))``, optional
         Lab-frame geometry of the rod (default: the rod's own frame, ``x_1 = 0``).  The ring
         scene supplies its rolled pose here.
-    occluders : ndarray, shape (m, 2, 2), optional
-        Walls or clamps that cast shadows (``raycast`` only).
     """
     from rodsim import light as lightmod
 
@@ -150,7 +148,7 @@ def light_target(rod, light, frame: Callable | None = None, occluders=None) -> C
         visible = None
         if light.shadowing == "raycast":
             visible = lightmod.raycast_visible(
-                pts, nodes_idx, x, light.source_direction, occluders, closed=rod.closed
+                pts, nodes_idx, x, light.source_direction, closed=rod.closed
             )
         return lightmod.target(light, t, pts, tang, visible)
 

@@ -81,9 +81,9 @@ class ClampedElastica:
 
     def height(self, s: np.ndarray) -> np.ndarray:
         """Height ``y(s) = 2 k lambda (1 - cn(s / lambda))``."""
-        lam = self.length / (4 * self.K)
-        _, cn, _, _ = ellipj(np.asarray(s, dtype=float) / lam, self.k**2)
-        return 2 * self.k * lam * (1 - cn)
+        ell = self.length / (4 * self.K)  # lambda = sqrt(B/P) in the module docstring
+        _, cn, _, _ = ellipj(np.asarray(s, dtype=float) / ell, self.k**2)
+        return 2 * self.k * ell * (1 - cn)
 
 
 def clamped_first_mode(

@@ -255,9 +255,7 @@ def solve_equilibrium(
     if mode not in ("minimize", "newton"):
         raise ValueError(f"mode must be 'minimize' or 'newton', got {mode!r}")
     rod = problem.rod
-    cons = problem.constraints
     k = problem.n_multipliers
-    h = rod.h
     kappa0 = np.asarray(kappa0, dtype=float)
     if kappa0.shape != (rod.n_joints,):
         raise ValueError(f"kappa0 must have shape ({rod.n_joints},), got {kappa0.shape}")
@@ -265,132 +263,181 @@ def solve_equilibrium(
     if theta.shape != (rod.n_free,):
         raise ValueError(f"theta0 must have shape ({rod.n_free},), got {theta.shape}")
     lam = np.zeros(k) if lam0 is None else np.array(lam0, dtype=float)
-    hdiag0, off = rod.hess_diag, rod.hess_off
-    scale_diag = float(hdiag0.max())
+    nw = _Newton(problem, kappa0, mode, gtol, ctol, theta)
     residuals: list[tuple[float, float]] = []
-    rho = 0.0
-    escapes = 0
-    status = 4
-    nit = 0
-    minimize = mode == "minimize"
-    eta = 1e-8 * scale_diag
-    natural_turning = rod.joint_lengths * kappa0
-    force_unit = rod.stiffness / rod.length**2
-    g_floor = FLOOR_FACTOR * residual_floor(rod, theta, natural_turning)
-    c_tol = ctol * rod.length
-
-    def evaluate(th, lm):
-        e, g = rodmod.energy_and_gradient(rod, th, natural_turning)
-        c, a, hd = stack(cons, th, lm)
-        return e, g, c, a, hd
-
-    def norms(g, c, a, lm):
-        dual = g + lm @ a if k else g
-        return float(np.abs(dual).max()) / h, (float(np.abs(c).max()) if k else 0.0)
-
-    cur = evaluate(theta, lam)
-    cur_norms = None
     history: list[float] = []
+    rho, escapes, nit = 0.0, 0, 0
+    cur, cur_norms = nw.evaluate(theta, lam), None
     while True:
-        e, g, c, a, hd = cur
-        rd, rc = norms(g, c, a, lam) if cur_norms is None else cur_norms
+        rd, rc = nw.norms(cur, lam) if cur_norms is None else cur_norms
         cur_norms = None
         residuals.append((rd, rc))
-        if not (np.isfinite(rd) and np.isfinite(rc) and np.isfinite(e)):
-            status = 7
+        if not (np.isfinite(rd) and np.isfinite(rc) and np.isfinite(cur.energy)):
+            status = SolveStatus.NON_FINITE
             break
-        lam_max = float(np.abs(lam).max()) if k else 0.0
-        if rd <= max(gtol * max(force_unit, lam_max), g_floor) and rc <= c_tol:
-            status = 1
-            if check_stability:
-                wd = hdiag0 + hd
-                try:
-                    nneg = reduced_count(wd, off, a, 0.0)
-                except SingularKKT:
-                    nneg = 0
-                if nneg > 0 and minimize and escapes < max_escapes:
-                    v = lowest_modes(wd, off, a, n=1).vectors[:, 0]
-                    # step along the unstable mode: ~0.1 rad per angle (|v| = 1 over M angles)
-                    theta = theta + 0.1 * np.sqrt(v.size) * v * np.sign(v[np.argmax(np.abs(v))])
-                    escapes += 1
-                    cur = evaluate(theta, lam)
-                    continue
-                status = 0 if nneg == 0 else (3 if minimize else 2)
+        if nw.converged(rd, rc, lam):
+            status, kick = nw.at_solution(cur, check_stability, escapes < max_escapes)
+            if kick is not None:  # a saddle in minimize mode: step off along the unstable mode
+                theta, escapes = theta + kick, escapes + 1
+                cur = nw.evaluate(theta, lam)
+                continue
             break
         if nit >= maxiter:
-            status = 4
+            status = SolveStatus.MAX_ITERATIONS
             break
         nit += 1
-        slack = 1e-13 * (1.0 + abs(e))  # round-off level of the merit function
+        slack = 1e-13 * (1.0 + abs(cur.energy))  # round-off level of the merit function
         step = _newton_step(
-            hdiag0 + hd, off, a, g, lam, c, k, minimize, eta, scale_diag, rho, slack
+            nw.hdiag0 + cur.hd,
+            nw.off,
+            cur.a,
+            cur.grad,
+            lam,
+            cur.c,
+            nw.k,
+            nw.minimize,
+            nw.eta,
+            nw.scale_diag,
+            rho,
+            slack,
         )
         if step is None:
-            status = 6
+            status = SolveStatus.SINGULAR
             break
+        rho = step[2]
+        found = nw.line_search(theta, lam, cur, step, (rd, rc), slack)
+        if found is None:
+            status = SolveStatus.LINE_SEARCH
+            break
+        theta, lam, cur, cur_norms = found
+        if not nw.minimize and _stagnated(history, rd * nw.h + rc):
+            status = SolveStatus.STAGNATED
+            break
+    return nw.result(theta, lam, cur, nit, status, escapes, residuals)
+
+
+def _stagnated(history: list[float], residual: float) -> bool:
+    """Newton mode: no KKT point nearby (e.g. past a fold) when the KKT residual has not
+    halved over :data:`STAGNATION_WINDOW` iterations; say so early instead of spending
+    ``maxiter`` iterations of backtracking."""
+    history.append(residual)
+    window = STAGNATION_WINDOW
+    return len(history) > window and history[-1] > 0.5 * history[-1 - window]
+
+
+@dataclass(frozen=True)
+class _Point:
+    """The energy, its gradient and the constraint blocks at an iterate."""
+
+    energy: float
+    grad: np.ndarray
+    c: np.ndarray
+    a: np.ndarray
+    hd: object  # diagonal of the constraints' Hessian (or 0.0)
+
+
+class _Newton:
+    """The fixed data of one :func:`solve_equilibrium` call, and its stages."""
+
+    def __init__(self, problem, kappa0, mode, gtol, ctol, theta0) -> None:
+        rod = problem.rod
+        self.problem, self.rod, self.cons = problem, rod, problem.constraints
+        self.k, self.h = problem.n_multipliers, rod.h
+        self.hdiag0, self.off = rod.hess_diag, rod.hess_off
+        self.scale_diag = float(self.hdiag0.max())
+        self.minimize = mode == "minimize"
+        self.eta = 1e-8 * self.scale_diag
+        self.natural_turning = rod.joint_lengths * kappa0
+        self.force_unit = rod.stiffness / rod.length**2
+        self.g_floor = FLOOR_FACTOR * residual_floor(rod, theta0, self.natural_turning)
+        self.gtol, self.c_tol = gtol, ctol * rod.length
+
+    def evaluate(self, th: np.ndarray, lm: np.ndarray) -> _Point:
+        e, g = rodmod.energy_and_gradient(self.rod, th, self.natural_turning)
+        c, a, hd = stack(self.cons, th, lm)
+        return _Point(e, g, c, a, hd)
+
+    def norms(self, p: _Point, lm: np.ndarray) -> tuple[float, float]:
+        """``(|grad L|_inf / h, |c|_inf)``."""
+        dual = p.grad + lm @ p.a if self.k else p.grad
+        return float(np.abs(dual).max()) / self.h, (float(np.abs(p.c).max()) if self.k else 0.0)
+
+    def converged(self, rd: float, rc: float, lam: np.ndarray) -> bool:
+        lam_max = float(np.abs(lam).max()) if self.k else 0.0
+        return rd <= max(self.gtol * max(self.force_unit, lam_max), self.g_floor) and (
+            rc <= self.c_tol
+        )
+
+    def at_solution(self, p: _Point, check_stability: bool, may_escape: bool):
+        """``(status, kick)``: the status of a KKT point, and a step off it when it is a saddle
+        that ``minimize`` mode may still leave (else None)."""
+        if not check_stability:
+            return SolveStatus.CONVERGED, None
+        wd = self.hdiag0 + p.hd
+        try:
+            nneg = reduced_count(wd, self.off, p.a, 0.0)
+        except SingularKKT:
+            nneg = 0
+        if nneg > 0 and self.minimize and may_escape:
+            v = lowest_modes(wd, self.off, p.a, n=1).vectors[:, 0]
+            # step along the unstable mode: ~0.1 rad per angle (|v| = 1 over M angles)
+            return None, 0.1 * np.sqrt(v.size) * v * np.sign(v[np.argmax(np.abs(v))])
+        if nneg == 0:
+            return SolveStatus.STABLE, None
+        return (SolveStatus.SADDLE if self.minimize else SolveStatus.SADDLE_NEWTON), None
+
+    def line_search(self, theta, lam, cur: _Point, step, res, slack):
+        """Backtracking on the l1 merit (minimize) or the KKT residual (newton): the accepted
+        ``(theta, lam, point, norms)``, or None."""
         d, lam_new, rho, regularised = step
-        # line search: l1 merit (minimize) or KKT residual norm (newton)
-        csum = float(np.abs(c).sum()) if k else 0.0
-        phi0 = e + rho * csum
-        dphi = float(g @ d) - rho * csum
-        res0 = rd * h + rc
+        k, h = self.k, self.h
+        csum = float(np.abs(cur.c).sum()) if k else 0.0
+        phi0 = cur.energy + rho * csum
+        dphi = float(cur.grad @ d) - rho * csum
+        res0 = res[0] * h + res[1]
         alpha = 1.0
-        trial = None
-        for ls in range(40 if minimize else 20):
+        for ls in range(40 if self.minimize else 20):
             th_t = theta + alpha * d
             lm_t = lam_new if alpha == 1.0 else lam + alpha * (lam_new - lam)
-            trial = evaluate(th_t, lm_t)
+            trial = self.evaluate(th_t, lm_t)
             trial_norms = None
-            if minimize:
-                phi_t = trial[0] + rho * (float(np.abs(trial[2]).sum()) if k else 0.0)
+            if self.minimize:
+                phi_t = trial.energy + rho * (float(np.abs(trial.c).sum()) if k else 0.0)
                 # Armijo, with a round-off slack so that a negligible step is accepted
                 if phi_t <= phi0 + 1e-4 * alpha * dphi + slack:
-                    break
+                    return th_t, lm_t, trial, trial_norms
                 if ls == 0 and not regularised:
                     # full step that halves the KKT residual: accept (Maratos safeguard)
-                    trial_norms = rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
+                    trial_norms = rdt, rct = self.norms(trial, lm_t)
                     if rdt * h + rct <= 0.5 * res0:
-                        break
+                        return th_t, lm_t, trial, trial_norms
             else:
-                trial_norms = rdt, rct = norms(trial[1], trial[2], trial[3], lm_t)
+                trial_norms = rdt, rct = self.norms(trial, lm_t)
                 if rdt * h + rct <= (1 - 1e-4 * alpha) * res0 or rdt * h + rct < 1e-14:
-                    break
+                    return th_t, lm_t, trial, trial_norms
             alpha *= 0.5
-        else:
-            status = 5
-            break
-        theta, lam, cur, cur_norms = th_t, lm_t, trial, trial_norms
-        if not minimize:
-            # no KKT point nearby (e.g. past a fold): Newton crawls; say so early instead of
-            # spending maxiter iterations of backtracking
-            history.append(res0)
-            if (
-                len(history) > STAGNATION_WINDOW
-                and history[-1] > 0.5 * history[-1 - STAGNATION_WINDOW]
-            ):
-                status = 9
-                break
+        return None
 
-    status = SolveStatus(status)
-    stable = None
-    n_negative = None
-    if status in (0, 2, 3):
-        stable = status == 0
-        n_negative = 0 if stable else max(1, int(reduced_count(hdiag0 + cur[4], off, cur[3], 0.0)))
-    reactions = problem.reactions(lam)
-    return EquilibriumResult(
-        theta=theta,
-        multipliers=lam,
-        reactions=reactions,
-        force=problem.force(reactions),
-        energy=float(cur[0]),
-        nit=nit,
-        success=status.success,
-        status=status,
-        message=status.message,
-        stable=stable,
-        n_negative=n_negative,
-        escapes=escapes,
-        residuals=residuals,
-        kkt_blocks=(hdiag0 + cur[4], off, cur[3]),
-    )
+    def result(self, theta, lam, cur: _Point, nit, status, escapes, residuals):
+        wd = self.hdiag0 + cur.hd
+        stable = n_negative = None
+        if status in (SolveStatus.STABLE, SolveStatus.SADDLE_NEWTON, SolveStatus.SADDLE):
+            stable = status == SolveStatus.STABLE
+            n_negative = 0 if stable else max(1, int(reduced_count(wd, self.off, cur.a, 0.0)))
+        reactions = self.problem.reactions(lam)
+        return EquilibriumResult(
+            theta=theta,
+            multipliers=lam,
+            reactions=reactions,
+            force=self.problem.force(reactions),
+            energy=float(cur.energy),
+            nit=nit,
+            success=status.success,
+            status=status,
+            message=status.message,
+            stable=stable,
+            n_negative=n_negative,
+            escapes=escapes,
+            residuals=residuals,
+            kkt_blocks=(wd, self.off, cur.a),
+        )

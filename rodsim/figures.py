@@ -61,9 +61,11 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     plt = _plt()
     res = pd.read_csv(sweep / "results.csv")
     fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=110)
-    for lam, g in res.groupby("light.intensity"):
+    for intensity, g in res.groupby("light.intensity"):
         g = g.sort_values("light.theta_I")
-        ax.plot(g["light.theta_I"], g["steady_velocity"], "o-", ms=3, lw=1, label=f"ΛL = {lam:g}")
+        ax.plot(
+            g["light.theta_I"], g["steady_velocity"], "o-", ms=3, lw=1, label=f"ΛL = {intensity:g}"
+        )
     th = np.linspace(res["light.theta_I"].min(), res["light.theta_I"].max(), 60)
     theory = [linear_theory_velocity(t) for t in th]
     ax.plot(th, theory, "k--", lw=1.5, label="small-Λ theory")

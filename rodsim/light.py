@@ -34,7 +34,7 @@ Shadowing
 ---------
 * ``local``: the back-face cut-off only -- exact self-shadowing for a convex shape (a ring).
 * ``raycast``: in addition, a node is dark when the ray from it toward the source crosses
-  another segment of the rod or an occluder (wall or clamp) given by the scene.  Vectorised
+  another segment of the rod (the rod shadows itself; nothing else does).  Vectorised
   ``O(N^2)`` (fine for ``N <= 500``); identical to ``local`` on convex shapes, because a ray
   leaving a convex polygon outward never re-enters it.
 
@@ -162,7 +162,6 @@ def raycast_visible(
     query_nodes: np.ndarray,
     nodes: np.ndarray,
     direction: np.ndarray,
-    occluders: np.ndarray | None = None,
     closed: bool = False,
 ) -> np.ndarray:
     """Whether the ray ``q + t d`` (``t > 0``) from each query node misses every segment.
@@ -177,8 +176,6 @@ def raycast_visible(
         Rod node positions; segment ``j`` joins nodes ``j`` and ``j + 1``.
     direction : ndarray, shape (2,)
         Unit vector toward the source.
-    occluders : ndarray, shape (m, 2, 2), optional
-        Extra segments (walls, clamps) as ``[[x_a, y_a], [x_b, y_b]]``.
     closed : bool
         Ring: node ``N-1`` is node 0, so segments ``0`` and ``N-2`` both touch node 0.
 
@@ -189,21 +186,16 @@ def raycast_visible(
     a = nodes[:-1]
     b = nodes[1:]
     seg_ids = np.arange(a.shape[0])
-    if occluders is not None and len(occluders):
-        occ = np.asarray(occluders, dtype=float)
-        a = np.vstack((a, occ[:, 0]))
-        b = np.vstack((b, occ[:, 1]))
-        seg_ids = np.r_[seg_ids, np.full(occ.shape[0], -10)]
-    e = b - a  # (S, 2)
+    edge = b - a  # (S, 2)
     d = direction
-    denom = d[0] * e[:, 1] - d[1] * e[:, 0]  # cross(d, e), (S,)
+    denom = d[0] * edge[:, 1] - d[1] * edge[:, 0]  # cross(d, edge), (S,)
     aq = a[None, :, :] - query[:, None, :]  # (n, S, 2)
-    cross_aq_e = aq[..., 0] * e[None, :, 1] - aq[..., 1] * e[None, :, 0]
+    cross_aq_e = aq[..., 0] * edge[None, :, 1] - aq[..., 1] * edge[None, :, 0]
     cross_aq_d = aq[..., 0] * d[1] - aq[..., 1] * d[0]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = cross_aq_e / denom[None, :]
         s = cross_aq_d / denom[None, :]
-    scale = float(np.max(np.linalg.norm(e, axis=1), initial=1.0))
+    scale = float(np.max(np.linalg.norm(edge, axis=1), initial=1.0))
     hit = (np.abs(denom)[None, :] > 1e-14 * scale) & (t > 1e-9 * scale)
     hit &= (s >= -1e-12) & (s <= 1 + 1e-12)
     # ignore the segments that touch the query node

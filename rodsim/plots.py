@@ -117,9 +117,9 @@ def run_config(run_dir: Path) -> dict:
 
 def snap_lines(ax, events: pd.DataFrame) -> None:
     """Vertical lines at the snaps: red up-to-down, green down-to-up."""
-    for _, e in events.iterrows():
-        colour = "#D55E00" if e["direction"] == "up-to-down" else "#009E73"
-        ax.axvline(e["t"], color=colour, lw=0.8, alpha=0.8)
+    for _, ev in events.iterrows():
+        colour = "#D55E00" if ev["direction"] == "up-to-down" else "#009E73"
+        ax.axvline(ev["t"], color=colour, lw=0.8, alpha=0.8)
 
 
 def _note(ax, text: str) -> None:

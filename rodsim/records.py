@@ -4,9 +4,21 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["SHAPE_COLUMNS", "shape_records"]
+__all__ = ["EVENT_COLUMNS", "SHAPE_COLUMNS", "shape_records"]
 
 SHAPE_COLUMNS = ["t", "node", "s", "x", "y", "theta", "kappa0"]
+"""The columns of ``shapes.csv``."""
+
+EVENT_COLUMNS = [
+    "t",
+    "mid_height_before",
+    "mid_height_after",
+    "direction",
+    "energy_released",
+    "lowest_eigenvalue_before",
+    "mode",
+]
+"""The columns of ``events.csv`` (a snap: :func:`rodsim.scenes.snap.event_row`)."""
 
 
 def shape_records(

@@ -7,12 +7,12 @@ returns a :class:`Step`: its status, the end state, a **dense output** of ``kapp
 step, and the step's **local error** estimate, taken from quantities the step computed anyway.
 It never changes the state it was given (the loop in :mod:`rodsim.timeloop` accepts steps).
 
-* ``euler`` -- forward Euler, the supplement's scheme, order 1, ``k <- k + h (T - k)``.  Its
-  amplification is ``|1 - h|``: unstable for ``h >= 2`` (:attr:`Stepper.max_stable_step`).
-  Local error ``h/2 |f_{n+1} - f_n|`` (the Heun correction).
+* ``euler`` -- forward Euler, the supplement's scheme, order 1, ``k <- k + dt (T - k)``.  Its
+  amplification is ``|1 - dt|``: unstable for ``dt >= 2`` (:attr:`Stepper.max_stable_step`).
+  Local error ``dt/2 |f_{n+1} - f_n|`` (the Heun correction).
 * ``exponential`` -- exponential Euler, exact for a target frozen over the step, order 1,
-  stable for any step: ``k <- e^{-h} k + (1 - e^{-h}) T``.  Local error
-  ``phi(h) |T_{n+1} - T_n|`` with ``phi(h) = (h - 1 + e^{-h}) / h``, the first neglected term
+  stable for any step: ``k <- e^{-dt} k + (1 - e^{-dt}) T``.  Local error
+  ``phi(dt) |T_{n+1} - T_n|`` with ``phi(dt) = (dt - 1 + e^{-dt}) / dt``, the first neglected term
   for a target varying linearly over the step (Hochbruck & Ostermann, Acta Numerica 19, 2010).
 * ``rk23`` -- Bogacki-Shampine 3(2) (Appl. Math. Lett. 2, 1989), FSAL: three solves per step,
   error control on ``|err_i| / (atol + rtol max(|k_i|, |k_i^new|))`` (RMS norm, as scipy's
@@ -50,12 +50,12 @@ class State:
 
 @dataclass
 class Step:
-    """The outcome of one attempted step of length ``h`` from a state."""
+    """The outcome of one attempted step of length ``dt`` from a state."""
 
     status: StepStatus
-    h: float
-    end: State | None = None  # the state at t + h (None if the step did not get there)
-    dense: Callable[[float], np.ndarray] | None = None  # kappa0 at t + tau, 0 <= tau <= h
+    dt: float
+    end: State | None = None  # the state at t + dt (None if the step did not get there)
+    dense: Callable[[float], np.ndarray] | None = None  # kappa0 at t + tau, 0 <= tau <= dt
     local_error: float = 0.0  # estimate of the step's local error (max norm, 1/L)
     err_norm: float = 0.0  # adaptive: the scaled error (the step is kept when <= 1)
     message: str = ""
@@ -114,17 +114,30 @@ class Stepper:
     def diverged(self, y: np.ndarray) -> bool:
         return not np.all(np.isfinite(y)) or float(np.max(np.abs(y))) > self.kappa_bound
 
-    def _diverged_step(self, h: float) -> Step:
-        return Step(StepStatus.DIVERGED, h, message=f"max |kappa0| exceeded {self.kappa_bound:g}")
+    def _diverged_step(self, dt: float) -> Step:
+        return Step(StepStatus.DIVERGED, dt, message=f"max |kappa0| exceeded {self.kappa_bound:g}")
 
     def _end(self, t, y, rate, eq, left_limit) -> State:
         if left_limit:  # the rate from here on is the one after the breakpoint
             rate = self.rate(t, y, eq)
         return State(t, y, rate, eq)
 
+    def _one_stage(self, state: State, dt: float, dense, left_limit: bool) -> Step:
+        """A one-stage scheme's step: ``kappa0`` from its dense output, one solve at the end."""
+        y1 = dense(dt)
+        if self.diverged(y1):
+            return self._diverged_step(dt)
+        f1, eq1 = self._solve(state.t + dt, y1, left_limit)
+        if f1 is None:
+            return Step(StepStatus.SOLVE_FAILED, dt, dense=dense, message=eq1.message)
+        local = self.local_error(state, dt, State(state.t + dt, y1, f1, eq1), None)
+        return Step(
+            StepStatus.OK, dt, self._end(state.t + dt, y1, f1, eq1, left_limit), dense, local
+        )
+
     # ----------------------------------------------------------------- the scheme
-    def attempt(self, state: State, h: float, left_limit: bool = False) -> Step:
-        """One step of length ``h`` from ``state`` (the state is not changed)."""
+    def attempt(self, state: State, dt: float, left_limit: bool = False) -> Step:
+        """One step of length ``dt`` from ``state`` (the state is not changed)."""
         raise NotImplementedError
 
     def extrapolate(self, state: State, d: float) -> np.ndarray:
@@ -142,7 +155,7 @@ class Stepper:
         end = State(state.t + tau, y, rate, eq)
         return end, self.local_error(state, tau, end, full)
 
-    def local_error(self, state: State, h: float, end: State, full: Step | None) -> float:
+    def local_error(self, state: State, dt: float, end: State, full: Step | None) -> float:
         raise NotImplementedError
 
 
@@ -151,52 +164,33 @@ class ForwardEuler(Stepper):
     max_stable_step = 2.0
     description = "explicit forward Euler (the supplement's scheme)"
 
-    def attempt(self, state: State, h: float, left_limit: bool = False) -> Step:
+    def attempt(self, state: State, dt: float, left_limit: bool = False) -> Step:
         y0, f0 = state.y, state.rate
+        return self._one_stage(state, dt, lambda tau: y0 + tau * f0, left_limit)
 
-        def dense(tau: float) -> np.ndarray:
-            return y0 + tau * f0
-
-        y1 = dense(h)
-        if self.diverged(y1):
-            return self._diverged_step(h)
-        f1, eq1 = self._solve(state.t + h, y1, left_limit)
-        if f1 is None:
-            return Step(StepStatus.SOLVE_FAILED, h, dense=dense, message=eq1.message)
-        end = State(state.t + h, y1, f1, eq1)
-        local = self.local_error(state, h, end, None)
-        return Step(StepStatus.OK, h, self._end(state.t + h, y1, f1, eq1, left_limit), dense, local)
-
-    def local_error(self, state, h, end, full) -> float:
-        return 0.5 * h * float(np.max(np.abs(end.rate - state.rate)))
+    def local_error(self, state, dt, end, full) -> float:
+        return 0.5 * dt * float(np.max(np.abs(end.rate - state.rate)))
 
 
 class ExponentialEuler(Stepper):
     name = "exponential"
     description = "exponential Euler, exact for a frozen target, any dt"
 
-    def attempt(self, state: State, h: float, left_limit: bool = False) -> Step:
+    def attempt(self, state: State, dt: float, left_limit: bool = False) -> Step:
         y0, target = state.y, state.rate + state.y
 
         def dense(tau: float) -> np.ndarray:
-            e = np.exp(-tau)
-            return e * y0 + (1.0 - e) * target
+            decay = np.exp(-tau)
+            return decay * y0 + (1.0 - decay) * target
 
-        y1 = dense(h)
-        if self.diverged(y1):
-            return self._diverged_step(h)
-        f1, eq1 = self._solve(state.t + h, y1, left_limit)
-        if f1 is None:
-            return Step(StepStatus.SOLVE_FAILED, h, dense=dense, message=eq1.message)
-        local = self.local_error(state, h, State(state.t + h, y1, f1, eq1), None)
-        return Step(StepStatus.OK, h, self._end(state.t + h, y1, f1, eq1, left_limit), dense, local)
+        return self._one_stage(state, dt, dense, left_limit)
 
     def extrapolate(self, state: State, d: float) -> np.ndarray:
-        e = np.exp(-d)
-        return e * state.y + (1.0 - e) * self.model.target(state.t, state.y, state.eq)
+        decay = np.exp(-d)
+        return decay * state.y + (1.0 - decay) * self.model.target(state.t, state.y, state.eq)
 
-    def local_error(self, state, h, end, full) -> float:
-        phi = (h - 1.0 + np.exp(-h)) / h
+    def local_error(self, state, dt, end, full) -> float:
+        phi = (dt - 1.0 + np.exp(-dt)) / dt
         return phi * float(np.max(np.abs((end.rate + end.y) - (state.rate + state.y))))
 
 
@@ -210,41 +204,41 @@ class BogackiShampine(Stepper):
     C = (0.5, 0.75)
     B = (2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0)
     E = (-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0)
-    # dense output: y(t + theta h) = y + h K^T P [theta, theta^2, theta^3] (scipy's RK23)
+    # dense output: y(t + theta dt) = y + dt K^T P [theta, theta^2, theta^3] (scipy's RK23)
     P = np.array([[1, -4 / 3, 5 / 9], [0, 1, -2 / 3], [0, 4 / 3, -8 / 9], [0, -1, 1]])
 
-    def attempt(self, state: State, h: float, left_limit: bool = False) -> Step:
+    def attempt(self, state: State, dt: float, left_limit: bool = False) -> Step:
         t, y0, k1 = state.t, state.y, state.rate
-        k2, eq2 = self.model.rhs(t + self.C[0] * h, y0 + self.C[0] * h * k1)
+        k2, eq2 = self.model.rhs(t + self.C[0] * dt, y0 + self.C[0] * dt * k1)
         if k2 is None:
-            return Step(StepStatus.SOLVE_FAILED, h, message=eq2.message)
-        k3, eq3 = self.model.rhs(t + self.C[1] * h, y0 + self.C[1] * h * k2)
+            return Step(StepStatus.SOLVE_FAILED, dt, message=eq2.message)
+        k3, eq3 = self.model.rhs(t + self.C[1] * dt, y0 + self.C[1] * dt * k2)
         if k3 is None:
-            return Step(StepStatus.SOLVE_FAILED, h, message=eq3.message)
+            return Step(StepStatus.SOLVE_FAILED, dt, message=eq3.message)
         b1, b2, b3 = self.B
-        y1 = y0 + h * (b1 * k1 + b2 * k2 + b3 * k3)
+        y1 = y0 + dt * (b1 * k1 + b2 * k2 + b3 * k3)
         if self.diverged(y1):
-            return self._diverged_step(h)
-        k4, eq1 = self._solve(t + h, y1, left_limit)
+            return self._diverged_step(dt)
+        k4, eq1 = self._solve(t + dt, y1, left_limit)
         if k4 is None:
-            return Step(StepStatus.SOLVE_FAILED, h, message=eq1.message)
+            return Step(StepStatus.SOLVE_FAILED, dt, message=eq1.message)
         e1, e2, e3, e4 = self.E
-        err = h * (e1 * k1 + e2 * k2 + e3 * k3 + e4 * k4)
+        err = dt * (e1 * k1 + e2 * k2 + e3 * k3 + e4 * k4)
         scale = self.atol + self.rtol * np.maximum(np.abs(y0), np.abs(y1))
         q = np.stack((k1, k2, k3, k4)).T @ self.P
 
         def dense(tau: float) -> np.ndarray:
-            th = tau / h
-            return y0 + h * (q @ np.array([th, th * th, th**3]))
+            th = tau / dt
+            return y0 + dt * (q @ np.array([th, th * th, th**3]))
 
         status = StepStatus.OK if _rms(err / scale) <= 1.0 else StepStatus.REJECTED
-        end = self._end(t + h, y1, k4, eq1, left_limit)
-        return Step(status, h, end, dense, float(np.max(np.abs(err))), _rms(err / scale))
+        end = self._end(t + dt, y1, k4, eq1, left_limit)
+        return Step(status, dt, end, dense, float(np.max(np.abs(err))), _rms(err / scale))
 
-    def local_error(self, state, h, end, full) -> float:
-        # a step truncated at h on the dense output of ``full``: the error of an order-3
-        # local step scales like h^3
-        return full.local_error * (h / full.h) ** 3
+    def local_error(self, state, dt, end, full) -> float:
+        # a step truncated at dt on the dense output of ``full``: the error of an order-3
+        # local step scales like dt^3
+        return full.local_error * (dt / full.dt) ** 3
 
 
 class Program(Stepper):
@@ -255,17 +249,17 @@ class Program(Stepper):
     def rate(self, t, y, eq):
         return None
 
-    def attempt(self, state: State, h: float, left_limit: bool = False) -> Step:
+    def attempt(self, state: State, dt: float, left_limit: bool = False) -> Step:
         t = state.t
 
         def dense(tau: float) -> np.ndarray:
             return self.program(t + tau)
 
-        y1 = dense(h)
+        y1 = dense(dt)
         eq1 = self.model.equilibrium(y1)
         if not eq1.success:
-            return Step(StepStatus.SOLVE_FAILED, h, dense=dense, message=eq1.message)
-        return Step(StepStatus.OK, h, State(t + h, y1, None, eq1), dense, 0.0)
+            return Step(StepStatus.SOLVE_FAILED, dt, dense=dense, message=eq1.message)
+        return Step(StepStatus.OK, dt, State(t + dt, y1, None, eq1), dense, 0.0)
 
     def extrapolate(self, state: State, d: float) -> np.ndarray:
         return self.program(state.t + d)
@@ -275,7 +269,7 @@ class Program(Stepper):
         eq = self.model.equilibrium(y)
         return (State(state.t + tau, y, None, eq), 0.0) if eq.success else (None, 0.0)
 
-    def local_error(self, state, h, end, full) -> float:
+    def local_error(self, state, dt, end, full) -> float:
         return 0.0
 
 
@@ -302,19 +296,19 @@ class Controller:
     control does not grow the step straight back into the failure.
     """
 
-    def __init__(self, h0: float, h_max: float = np.inf, h_min: float = 1e-10):
-        self.h = min(h0, h_max)
-        self.h_max, self.h_min = h_max, h_min
-        self.h_limit = np.inf
+    def __init__(self, dt0: float, dt_max: float = np.inf, dt_min: float = 1e-10):
+        self.dt = min(dt0, dt_max)
+        self.dt_max, self.dt_min = dt_max, dt_min
+        self.dt_limit = np.inf
 
-    def rejected(self, h: float, err: float) -> None:
-        self.h = max(self.h_min, h * max(0.2, 0.9 * err ** (-1.0 / 3.0)))
+    def rejected(self, dt: float, err: float) -> None:
+        self.dt = max(self.dt_min, dt * max(0.2, 0.9 * err ** (-1.0 / 3.0)))
 
-    def solve_failed(self, h: float) -> None:
-        self.h = 0.25 * h
-        self.h_limit = 0.5 * h
+    def solve_failed(self, dt: float) -> None:
+        self.dt = 0.25 * dt
+        self.dt_limit = 0.5 * dt
 
-    def accepted(self, h: float, err: float, on_break: bool) -> None:
+    def accepted(self, dt: float, err: float, on_break: bool) -> None:
         grow = 5.0 if err == 0 else min(5.0, max(0.2, 0.9 * err ** (-1.0 / 3.0)))
-        self.h = min(self.h_max, h * grow, self.h_limit) if not on_break else max(self.h, h)
-        self.h_limit *= 1.25
+        self.dt = min(self.dt_max, dt * grow, self.dt_limit) if not on_break else max(self.dt, dt)
+        self.dt_limit *= 1.25

@@ -18,7 +18,7 @@ each attempted step:
    dense output.
 
 The global error estimate of ``kappa0`` is propagated by the relaxation,
-``E_{n+1} = e^{-h} E_n + l_n`` with ``l_n`` each accepted step's local error estimate
+``E_{n+1} = e^{-dt} E_n + l_n`` with ``l_n`` each accepted step's local error estimate
 (:mod:`rodsim.steppers`), and logged with ``max |kappa0|`` at every accepted state.
 """
 
@@ -71,9 +71,9 @@ class ErrorLog:
     error: list = field(default_factory=list)
     kappa_max: list = field(default_factory=list)
 
-    def advance(self, h: float, local: float) -> float:
-        """The estimate after a step of length ``h`` with local error ``local``."""
-        return float(np.exp(-h) * self.current + local)
+    def advance(self, dt: float, local: float) -> float:
+        """The estimate after a step of length ``dt`` with local error ``local``."""
+        return float(np.exp(-dt) * self.current + local)
 
     def log(self, state: State, scale: bool = True) -> None:
         """Log the estimate at ``state``; ``scale``: let its ``|kappa0|`` count in the scale."""
@@ -131,10 +131,10 @@ class Hooks:
 
     def branch_end(self, ctx: BranchEnd) -> Resolution:
         """A step failed (a solve, or :meth:`check`): retry smaller if adaptive, else stop."""
-        if ctx.adaptive and ctx.h > ctx.h_min:
+        if ctx.adaptive and ctx.dt > ctx.dt_min:
             return Resolution("retry")
         return Resolution(
-            "stop", status=RunStatus.FAILED, message=f"t={ctx.state.t + ctx.h:.6g}: {ctx.why}"
+            "stop", status=RunStatus.FAILED, message=f"t={ctx.state.t + ctx.dt:.6g}: {ctx.why}"
         )
 
 
@@ -144,12 +144,12 @@ class BranchEnd:
 
     state: State  # the last accepted state
     step: Step  # the failed step
-    h: float
+    dt: float
     check: object  # the scene's check of ``state``
     stepper: Stepper
     log: ErrorLog
     adaptive: bool
-    h_min: float
+    dt_min: float
 
     @property
     def why(self) -> str:
@@ -180,7 +180,7 @@ def bracket(ctx: BranchEnd, hooks: Hooks, xtol: float) -> Bracket:
     scene's :meth:`Hooks.check`.  Ends when ``hi - lo <= xtol``.
     """
     stepper, model = ctx.stepper, ctx.stepper.model
-    lo = Bracket(0.0, ctx.h, ctx.state, ctx.check, ctx.log.current)
+    lo = Bracket(0.0, ctx.dt, ctx.state, ctx.check, ctx.log.current)
     t = ctx.state.t
     while lo.hi - lo.lo > xtol:
         mid = 0.5 * (lo.lo + lo.hi)
@@ -214,7 +214,7 @@ def _locate_events(events, values, state, step, t_new, y_new):
         def g(tau, ev=ev, a=a):
             return ev.fun(state.t + tau, step.dense(tau)) if tau > 0 else a
 
-        tau = brentq(g, 0.0, step.h, xtol=1e-12, rtol=4 * np.finfo(float).eps)
+        tau = brentq(g, 0.0, step.dt, xtol=1e-12, rtol=4 * np.finfo(float).eps)
         if hit is None or tau < hit[0]:
             hit = (tau, i)
     return hit, new_values
@@ -236,9 +236,9 @@ class _Loop:
 
     def step_size(self) -> float:
         if self.next_step is not None:
-            h, self.next_step = self.next_step, None
-            return h
-        return self.ctrl.h if self.ctrl is not None else self.dt
+            dt, self.next_step = self.next_step, None
+            return dt
+        return self.ctrl.dt if self.ctrl is not None else self.dt
 
 
 def integrate(
@@ -252,7 +252,7 @@ def integrate(
     breakpoints: Sequence[float] = (),
     events: Sequence[Event] = (),
     max_steps: int = 10_000_000,
-    h_min: float = 1e-10,
+    dt_min: float = 1e-10,
     error0: float = 0.0,
     adaptive: bool = True,
 ) -> LoopResult:
@@ -277,7 +277,7 @@ def integrate(
         A terminal event stops the run where it is located.
     max_steps : int
         The run stops with status ``max-steps`` after this many accepted steps.
-    h_min : float
+    dt_min : float
         Smallest step of an adaptive scheme.
     error0 : float
         The error estimate at the initial state.
@@ -288,7 +288,7 @@ def integrate(
     -------
     LoopResult
     """
-    ctrl = Controller(dt, max_step, h_min) if stepper.adaptive and adaptive else None
+    ctrl = Controller(dt, max_step, dt_min) if stepper.adaptive and adaptive else None
     ok, data = hooks.check(state, None)
     loop = _Loop(state, data, ErrorLog(current=error0), ctrl, dt)
     bps = sorted(b for b in breakpoints if state.t < b < t_end)
@@ -303,7 +303,7 @@ def integrate(
                 RunStatus.MAX_STEPS,
                 f"stopped after {loop.steps} steps at t={loop.state.t:.6g} (time.max_steps)",
             )
-        outcome = _one_step(loop, stepper, hooks, t_end, bps, h_min, events, ev_values)
+        outcome = _one_step(loop, stepper, hooks, t_end, bps, dt_min, events, ev_values)
         if isinstance(outcome, LoopResult):
             return outcome
         why = outcome
@@ -326,35 +326,35 @@ def _finish(loop: _Loop, status: RunStatus, message: str, stopped: bool = False)
     )
 
 
-def _one_step(loop, stepper, hooks, t_end, bps, h_min, events, ev_values):
+def _one_step(loop, stepper, hooks, t_end, bps, dt_min, events, ev_values):
     """Attempt one step; returns a stop message, a LoopResult (the run ended) or None."""
     state = loop.state
     next_stop = bps[0] if bps else t_end
     nominal = min(loop.step_size(), next_stop - state.t)
     on_break = nominal >= next_stop - state.t - 1e-14 * max(1.0, abs(state.t))
     if on_break:  # land exactly on the breakpoint (or t_end)
-        h = next_stop - state.t
+        dt = next_stop - state.t
     elif loop.ctrl is None:  # a fixed step lands exactly on the time t + dt
-        h = (state.t + nominal) - state.t
+        dt = (state.t + nominal) - state.t
     else:
-        h = nominal
-    step = stepper.attempt(state, h, left_limit=on_break and next_stop != t_end)
+        dt = nominal
+    step = stepper.attempt(state, dt, left_limit=on_break and next_stop != t_end)
     if step.status is StepStatus.DIVERGED:
-        why = f"{step.message} at t={state.t + h:.6g}"
+        why = f"{step.message} at t={state.t + dt:.6g}"
         return _finish(loop, RunStatus.UNSTABLE, why)
     if step.status is StepStatus.REJECTED and loop.ctrl is None:
         step.status = StepStatus.OK  # a fixed step is not controlled
     if step.status is StepStatus.REJECTED:
         loop.rejected += 1
-        if h <= h_min:
-            return _finish(loop, RunStatus.FAILED, f"step below {h_min:g} at t={state.t:.6g}")
-        loop.ctrl.rejected(h, step.err_norm)
+        if dt <= dt_min:
+            return _finish(loop, RunStatus.FAILED, f"step below {dt_min:g} at t={state.t:.6g}")
+        loop.ctrl.rejected(dt, step.err_norm)
         return None
     if step.status is StepStatus.OK:
         ok, data = hooks.check(step.end, loop.check)
         if ok:
             return _accept(loop, stepper, hooks, step, data, on_break, bps, events, ev_values)
-    return _branch_end(loop, stepper, hooks, step, nominal if not on_break else h, h_min)
+    return _branch_end(loop, stepper, hooks, step, nominal if not on_break else dt, dt_min)
 
 
 def _accept(loop, stepper, hooks, step, data, on_break, bps, events, ev_values):
@@ -365,9 +365,9 @@ def _accept(loop, stepper, hooks, step, data, on_break, bps, events, ev_values):
         if step is None:
             return terminal
     loop.steps += 1
-    loop.log.current = loop.log.advance(step.h, step.local_error)
+    loop.log.current = loop.log.advance(step.dt, step.local_error)
     if loop.ctrl is not None:
-        loop.ctrl.accepted(step.h, step.err_norm, on_break)
+        loop.ctrl.accepted(step.dt, step.err_norm, on_break)
     end = step.end
     if bps and on_break and end.t >= bps[0] - 1e-14 * max(1.0, abs(state.t)):
         bps.pop(0)
@@ -399,14 +399,14 @@ def _events_in(loop, stepper, step, events, ev_values):
     return Step(StepStatus.OK, tau, end, step.dense, local), message
 
 
-def _branch_end(loop, stepper, hooks, step, h, h_min):
+def _branch_end(loop, stepper, hooks, step, dt, dt_min):
     ctx = BranchEnd(
-        loop.state, step, h, loop.check, stepper, loop.log, loop.ctrl is not None, h_min
+        loop.state, step, dt, loop.check, stepper, loop.log, loop.ctrl is not None, dt_min
     )
     res = hooks.branch_end(ctx)
     if res.action == "retry":
         loop.rejected += 1
-        loop.ctrl.solve_failed(h)
+        loop.ctrl.solve_failed(dt)
         return None
     if res.action == "stop":
         return _finish(loop, res.status, res.message)

@@ -105,6 +105,3 @@ def test_raycast_darkens_a_node_under_an_overhang():
     assert local[j] == pytest.approx(1.0) and ray[j] == 0.0
     assert not vis[j]
     assert vis[50]  # the returning (upper) branch itself sees the sky
-    # a wall above the free part darkens it too
-    wall = np.array([[[-1.0, 1.0], [2.0, 1.0]]])
-    assert not raycast_visible(nodes[[2]], [2], nodes, light.source_direction, wall)[0]

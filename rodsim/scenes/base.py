@@ -119,6 +119,16 @@ class Scene(Hooks):
         self.settings = TimeSettings(0.0, 1.0)  # set by run_scene
         self.t_end = 0.0
 
+    @staticmethod
+    def drive_from_config(cfg: dict[str, Any]):
+        """``(light, program)`` of a config: one of them, as its ``drive`` says."""
+        from rodsim.light import Light
+        from rodsim.prescribed import program_from_config
+
+        if cfg["drive"] == "light":
+            return Light.from_config(cfg["light"]), None
+        return None, program_from_config(cfg)
+
     # ------------------------------------------------------------- what a scene says
     def initial(self) -> tuple[np.ndarray, Any] | str:
         """``(kappa0, equilibrium)`` at ``t = 0``, or the reason there is none."""

@@ -28,7 +28,7 @@ from rodsim.dynamics import light_target
 from rodsim.elastica import clamped_first_mode
 from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
 from rodsim.prescribed import discretize
-from rodsim.records import SHAPE_COLUMNS
+from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS
 from rodsim.rod import Rod, moments, node_tangents, positions
 from rodsim.scenes import snap
 from rodsim.scenes.base import Scene, TimeSettings
@@ -147,15 +147,7 @@ class ClampedScene(Scene):
         "antisym_amplitude",
         "mean_kappa0",
     ]
-    EVENT_COLUMNS = [
-        "t",
-        "mid_height_before",
-        "mid_height_after",
-        "direction",
-        "energy_released",
-        "lowest_eigenvalue_before",
-        "mode",
-    ]
+    EVENT_COLUMNS = EVENT_COLUMNS
     HEADLINES = ("first_snap_time", "period")
 
     def __init__(
@@ -181,15 +173,11 @@ class ClampedScene(Scene):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any]) -> ClampedScene:
-        from rodsim.light import Light
-        from rodsim.prescribed import program_from_config
-
         r, c = cfg["rod"], cfg["clamped"]
         problem = clamped_problem(
             r["nodes"], c["end_distance"], r["length"], r["stiffness"], r["clamp"]
         )
-        light = Light.from_config(cfg["light"]) if cfg["drive"] == "light" else None
-        program = program_from_config(cfg) if cfg["drive"] == "prescribed" else None
+        light, program = cls.drive_from_config(cfg)
         return cls(
             problem,
             light=light,

@@ -43,6 +43,7 @@ from rodsim.constraints import closure
 from rodsim.dynamics import light_target
 from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
 from rodsim.prescribed import discretize
+from rodsim.records import EVENT_COLUMNS
 from rodsim.rod import Rod
 from rodsim.scenes.base import Scene
 from rodsim.status import RingRegime, RunStatus
@@ -289,15 +290,7 @@ class RingScene(Scene):
         "energy",
         "mean_kappa0",
     ]
-    EVENT_COLUMNS = [
-        "t",
-        "mid_height_before",
-        "mid_height_after",
-        "direction",
-        "energy_released",
-        "lowest_eigenvalue_before",
-        "mode",
-    ]
+    EVENT_COLUMNS = EVENT_COLUMNS
     HEADLINES = ("steady_velocity",)
 
     def __init__(
@@ -320,12 +313,8 @@ class RingScene(Scene):
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any]) -> RingScene:
-        from rodsim.light import Light
-        from rodsim.prescribed import program_from_config
-
         r, g = cfg["rod"], cfg["ring"]
-        light = Light.from_config(cfg["light"]) if cfg["drive"] == "light" else None
-        program = program_from_config(cfg) if cfg["drive"] == "prescribed" else None
+        light, program = cls.drive_from_config(cfg)
         return cls(
             ring_problem(r["nodes"], r["length"], r["stiffness"]),
             light=light,

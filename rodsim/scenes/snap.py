@@ -181,7 +181,7 @@ def resolve(scene, ctx: BranchEnd) -> Resolution:
     if why is not None:
         return Resolution("stop", status=RunStatus.OTHER, message=why)
     # go on with the step that was being tried
-    res = scene.restart(ctx, State(t_snap, y_hi, None, new), b.error, ctx.h)
+    res = scene.restart(ctx, State(t_snap, y_hi, None, new), b.error, ctx.dt)
     scene.shape(res.state)
     return res
 
