@@ -26,6 +26,7 @@ import numpy as np
 import yaml
 
 from rodsim import safeyaml
+from rodsim.backend import BACKENDS
 from rodsim.light import FACES, PROFILES, SHADOWING
 from rodsim.prescribed import PATCH_SHAPES, PROGRAMS
 from rodsim.rod import CLAMP_SCHEMES
@@ -102,6 +103,7 @@ DEFAULTS: dict[str, Any] = {
         "max_steps": 500_000,
     },
     "output": {"shape_every": 0.0},
+    "solver": {"backend": "compiled"},
 }
 
 SCENE_DEFAULTS: dict[str, dict[str, Any]] = {
@@ -240,6 +242,12 @@ RULES: dict[str, Rule] = {
         **POS,
     ),
     "time.max_steps": _r("int", "refuse runs of more steps than this", lo=1, hi=10**9),
+    "solver.backend": _r(
+        "choice",
+        "where the hot path runs: compiled kernels or the numpy reference ($RODSIM_BACKEND "
+        "overrides)",
+        choices=BACKENDS,
+    ),
     "output.shape_every": _r(
         "float", "shape output cadence (0: first, last and snaps)", "tau", lo=0.0
     ),

@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rodsim import backend
 from rodsim import rod as rodmod
-from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
-from rodsim.linalg import SingularKKT, solve_kkt
+from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult
 from rodsim.status import SolveStatus
 
 __all__ = ["QuasiStatic", "SolverStats"]
@@ -59,6 +59,8 @@ class QuasiStatic:
     max_jump : float or None
         Branch guard: a solve that lands farther than this (rad, max norm) from the accepted
         state is reported as failed ("left the equilibrium branch").
+    backend : {"numpy", "compiled"}
+        Where the solve and the predictor run (:mod:`rodsim.backend`).
     """
 
     problem: EquilibriumProblem
@@ -71,39 +73,59 @@ class QuasiStatic:
     stats: SolverStats = field(default_factory=SolverStats)
     max_jump: float | None = None
     eq: EquilibriumResult | None = None  # the accepted equilibrium (its KKT blocks are reused)
+    backend: str = "numpy"  # "compiled": the solve and the predictor by rodsim.kernels
+    _solver: object = field(default=None, repr=False)
 
     def equilibrium(self, kappa0: np.ndarray) -> EquilibriumResult:
-        """Equilibrium for ``kappa0``, warm started from the accepted state."""
-        theta0, lam0 = self.theta, self.lam
-        if self.predictor:
-            dk = kappa0 - self.kappa0
-            if np.any(dk):
-                rod = self.problem.rod
-                wd, off, a = self.problem.lagrangian_hessian(self.theta, self.lam, self.eq)
-                rhs = rodmod.joint_divergence(rod, rod.stiffness * dk)
-                try:
-                    sol = solve_kkt(wd, off, a, rhs, np.zeros(a.shape[0]))
-                    cap = 0.5 if self.max_jump is None else 0.5 * self.max_jump
-                    # near a fold W is nearly singular along the branch and the linear
-                    # predictor overshoots: fall back to the plain warm start
-                    if np.all(np.isfinite(sol.x)) and np.max(np.abs(sol.x)) < cap:
-                        theta0, lam0 = self.theta + sol.x, self.lam + sol.y
-                except SingularKKT:
-                    pass
+        """Equilibrium for ``kappa0``, warm started from the accepted state (and, with
+        ``predictor``, the tangent predictor from it)."""
         opts = {"check_stability": False, **self.solver_options}
-        res = solve_equilibrium(self.problem, kappa0, theta0, lam0, **opts)
+        cap = 0.5 if self.max_jump is None else 0.5 * self.max_jump
+        solver = self._compiled_solver() if not opts["check_stability"] else None
+        if solver is not None:
+            accepted = None
+            if self.predictor:
+                blocks = self.problem.lagrangian_hessian(self.theta, self.lam, self.eq)
+                accepted = (self.kappa0, blocks)
+            res, jump = solver.solve(
+                kappa0, self.theta, self.lam, accepted=accepted, cap=cap, **opts
+            )
+        else:
+            theta0, lam0 = self._predicted(kappa0, cap)
+            res = backend.solve(self.problem, kappa0, theta0, lam0, **opts)
+            jump = float(np.max(np.abs(res.theta - self.theta))) if res.success else 0.0
         self.stats.solves += 1
         self.stats.newton_iterations += res.nit
-        if res.success and self.max_jump is not None:
-            jump = float(np.max(np.abs(res.theta - self.theta)))
-            if jump > self.max_jump:
-                # Newton left the branch it was following (a snap, or a step far too large)
-                res.success = False
-                res.status = SolveStatus.LEFT_BRANCH
-                res.message = f"{res.status.message} (max |d theta| = {jump:.3g} rad)"
+        if res.success and self.max_jump is not None and jump > self.max_jump:
+            # Newton left the branch it was following (a snap, or a step far too large)
+            res.success = False
+            res.status = SolveStatus.LEFT_BRANCH
+            res.message = f"{res.status.message} (max |d theta| = {jump:.3g} rad)"
         if not res.success:
             self.stats.failed_solves += 1
         return res
+
+    def _predicted(self, kappa0: np.ndarray, cap: float):
+        """The warm start: the accepted state moved by the tangent predictor, unless it
+        overshoots (near a fold W is nearly singular along the branch)."""
+        if not self.predictor:
+            return self.theta, self.lam
+        dk = kappa0 - self.kappa0
+        if not np.any(dk):
+            return self.theta, self.lam
+        wd, off, a = self.problem.lagrangian_hessian(self.theta, self.lam, self.eq)
+        pred = backend.predict(self.problem, wd, off, a, dk, "numpy")
+        if pred is None or not np.all(np.isfinite(pred[0])) or np.max(np.abs(pred[0])) >= cap:
+            return self.theta, self.lam
+        return self.theta + pred[0], self.lam + pred[1]
+
+    def _compiled_solver(self):
+        """The problem's :class:`rodsim.backend.CompiledSolver` (None: solve with numpy)."""
+        if self.backend != "compiled":
+            return None
+        if self._solver is None:
+            self._solver = backend.CompiledSolver.for_problem(self.problem) or False
+        return self._solver or None
 
     def rhs(self, t: float, kappa0: np.ndarray):
         """``(d kappa0/dt, equilibrium)``; the rate is None when the solve failed."""

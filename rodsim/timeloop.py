@@ -34,6 +34,7 @@ from rodsim.status import RunStatus, StepStatus
 from rodsim.steppers import Controller, State, Step, Stepper
 
 __all__ = [
+    "Block",
     "Bracket",
     "ErrorLog",
     "Event",
@@ -117,8 +118,23 @@ class Bracket:
     error: float  # the error estimate there
 
 
+@dataclass
+class Block:
+    """Steps a scene accepted at once (:meth:`Hooks.fast_steps`): how many, and where to."""
+
+    steps: int
+    state: State
+    check: object
+
+
 class Hooks:
     """What the loop asks of a scene; the defaults suit a scene without a branch to follow."""
+
+    def fast_steps(self, state, check, log, stepper, next_stop, max_steps) -> Block | None:
+        """Accept a run of ordinary fixed steps at once (a compiled backend's block of the
+        same steps), logging each in ``log``; None when the scene has no such path.  The loop
+        takes the first step the block did not: a breakpoint, a failure, a shape."""
+        return None
 
     def check(self, state: State, ref):
         """``(ok, data)``: whether ``state`` is on the branch followed (and stable); ``ref``
@@ -229,6 +245,7 @@ class _Loop:
     log: ErrorLog
     ctrl: Controller | None
     dt: float
+    max_steps: int = 10_000_000
     next_step: float | None = None
     steps: int = 0
     rejected: int = 0
@@ -290,7 +307,7 @@ def integrate(
     """
     ctrl = Controller(dt, max_step, dt_min) if stepper.adaptive and adaptive else None
     ok, data = hooks.check(state, None)
-    loop = _Loop(state, data, ErrorLog(current=error0), ctrl, dt)
+    loop = _Loop(state, data, ErrorLog(current=error0), ctrl, dt, max_steps)
     bps = sorted(b for b in breakpoints if state.t < b < t_end)
     stepper.model.accept(state.y, state.eq)
     loop.log.log(state)
@@ -330,6 +347,14 @@ def _one_step(loop, stepper, hooks, t_end, bps, dt_min, events, ev_values):
     """Attempt one step; returns a stop message, a LoopResult (the run ended) or None."""
     state = loop.state
     next_stop = bps[0] if bps else t_end
+    if loop.ctrl is None and loop.next_step is None and not events:
+        block = hooks.fast_steps(
+            state, loop.check, loop.log, stepper, next_stop, loop.max_steps - loop.steps
+        )
+        if block is not None:
+            loop.steps += block.steps
+            loop.state, loop.check = block.state, block.check
+            return None
     nominal = min(loop.step_size(), next_stop - state.t)
     on_break = nominal >= next_stop - state.t - 1e-14 * max(1.0, abs(state.t))
     if on_break:  # land exactly on the breakpoint (or t_end)

@@ -15,7 +15,7 @@ from click.testing import CliRunner
 from rodsim.cli.main import main
 
 BASE = "configs/beam_static.yaml"
-SLOW = ["time.t_end=400", "light.intensity=10", "rod.nodes=31", "time.dt=0.05"]
+SLOW = ["time.t_end=20000", "light.intensity=10", "rod.nodes=31", "time.dt=0.05"]
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -184,7 +184,7 @@ def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(tmp_path):
     master, slave = pty.openpty()
     cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "rod.nodes=31"]
     proc = subprocess.Popen(
-        [*cmd, "time.t_end=400", "time.dt=0.05", "-o", str(out)],
+        [*cmd, "time.t_end=20000", "time.dt=0.05", "-o", str(out)],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=slave,

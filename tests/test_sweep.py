@@ -116,6 +116,11 @@ def test_bad_sweep_input_exit_2(tmp_path):
         assert not out.exists()
 
 
+# a run long enough to be still running when three short ones have finished, and short enough
+# to be recomputed by the rerun (the compiled backend is about 20x faster per step)
+LONG = 1000 if os.environ.get("RODSIM_BACKEND") == "numpy" else 5000
+
+
 def _children(pid: int) -> list[int]:
     kids = []
     for d in Path("/proc").iterdir():
@@ -141,7 +146,7 @@ def test_sigkill_costs_only_that_run(tmp_path):
         BASE,
         "--zip",
         "time.t_end,light.intensity",
-        "time.t_end=1000,0.2,0.2,0.2",
+        f"time.t_end={LONG},0.2,0.2,0.2",
         "light.intensity=5,1,2,3",
         "rod.nodes=31",
         "time.dt=0.05",
@@ -202,7 +207,7 @@ def test_ctrl_c_leaves_a_consistent_resumable_state(tmp_path):
         BASE,
         "--zip",
         "time.t_end,light.intensity",
-        "time.t_end=0.2,400",
+        "time.t_end=0.2,20000",
         "light.intensity=1,10",
         "rod.nodes=31",
         "time.dt=0.05",

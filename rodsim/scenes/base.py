@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from rodsim.accuracy import kappa_verdict
+from rodsim.backend import choose
 from rodsim.dynamics import QuasiStatic
 from rodsim.records import SHAPE_COLUMNS, shape_records
 from rodsim.status import RunStatus
@@ -104,16 +105,19 @@ class Scene(Hooks):
     problem : EquilibriumProblem
     light : Light or None
     program : callable ``program(t) -> kappa0`` (prescribed drive) or None
+    backend : {"compiled", "numpy"}
+        Where the hot path runs (:mod:`rodsim.backend`; ``$RODSIM_BACKEND`` overrides).
     """
 
     name = "scene"
     TIMESERIES_COLUMNS: list[str] = ["t"]
     EVENT_COLUMNS: list[str] = ["t"]
 
-    def __init__(self, problem, light=None, program=None) -> None:
+    def __init__(self, problem, light=None, program=None, backend: str | None = None) -> None:
         self.problem = problem
         self.light = light
         self.program = program
+        self.backend = choose(backend)
         self.records = Records()
         self.progress: Callable[[float, float], None] | None = None
         self.settings = TimeSettings(0.0, 1.0)  # set by run_scene
@@ -267,6 +271,7 @@ def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = 
         eq.theta,
         eq.multipliers,
         k0,
+        backend=scene.backend,
         **scene.model_options(eq),
     )
     stepper = _stepper_for(scene, settings, model)

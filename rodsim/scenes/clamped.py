@@ -23,20 +23,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from rodsim import backend
 from rodsim.constraints import EndPosition
-from rodsim.dynamics import light_target
 from rodsim.elastica import clamped_first_mode
-from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult, solve_equilibrium
+from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult
 from rodsim.prescribed import discretize
 from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS
 from rodsim.rod import Rod, moments, node_tangents, positions
 from rodsim.scenes import snap
 from rodsim.scenes.base import Scene, TimeSettings
 from rodsim.scenes.snap import ModeCheck, mid_height
-from rodsim.stability import lowest_modes
 from rodsim.status import RunStatus
 from rodsim.steppers import State
-from rodsim.timeloop import BranchEnd, ErrorLog, LoopResult, Resolution
+from rodsim.timeloop import Block, BranchEnd, ErrorLog, LoopResult, Resolution
 
 __all__ = ["ClampedScene", "buckled_state", "clamped_problem", "mid_height"]
 
@@ -60,6 +59,7 @@ def buckled_state(
     kappa0: np.ndarray | None = None,
     steps: int = 8,
     direction: int = +1,
+    backend_name: str = "numpy",
 ) -> EquilibriumResult:
     """First-mode buckled equilibrium by continuation in the end shortening.
 
@@ -73,6 +73,7 @@ def buckled_state(
         Continuation steps, uniform in ``sqrt(L - l_f)`` (the amplitude).
     direction : {+1, -1}
         Arch up (+1) or down (-1).
+    backend_name : {"numpy", "compiled"}
 
     Returns
     -------
@@ -90,7 +91,9 @@ def buckled_state(
         prob_j = EquilibriumProblem(rod, (EndPosition(rod, (L - short, 0.0)),))
         if theta is None:
             theta = direction * 2.0 * np.sqrt(short / L) * np.sin(2 * np.pi * s)
-        res = solve_equilibrium(prob_j, k0, theta, lam, check_stability=(j == steps))
+        res = backend.solve(
+            prob_j, k0, theta, lam, backend=backend_name, check_stability=(j == steps)
+        )
         if not res.success:
             res.message = f"continuation step {j}/{steps} (l_f={L - short:.6g}): {res.message}"
             return res
@@ -162,8 +165,9 @@ class ClampedScene(Scene):
         steady_tol=1e-3,
         max_jump=None,
         max_snaps=math.inf,
+        backend=None,
     ) -> None:
-        super().__init__(problem, light, None)
+        super().__init__(problem, light, None, backend)
         self.kappa_program = program
         if program is not None:
             self.program = lambda t: discretize(program, problem.rod, t)
@@ -185,6 +189,7 @@ class ClampedScene(Scene):
             direction=+1 if c["direction"] == "up" else -1,
             continuation_steps=c["continuation_steps"],
             snap_xtol=c["snap_xtol"],
+            backend=cfg["solver"]["backend"],
         )
 
     @classmethod
@@ -205,7 +210,7 @@ class ClampedScene(Scene):
     def initial(self) -> tuple[np.ndarray, EquilibriumResult] | str:
         rod = self.problem.rod
         k0 = self.program(0.0) if self.program is not None else np.zeros(rod.n_joints)
-        eq = buckled_state(self.problem, k0, self.continuation_steps, self.direction)
+        eq = buckled_state(self.problem, k0, self.continuation_steps, self.direction, self.backend)
         if not eq.success:
             return f"initial state: {eq.message}"
         jump = 0.25 * float(np.max(np.abs(eq.theta))) + 0.02
@@ -213,7 +218,9 @@ class ClampedScene(Scene):
         return k0, eq
 
     def target(self):
-        return light_target(self.problem.rod, self.light) if self.light is not None else None
+        if self.light is None:
+            return None
+        return backend.light_target(self.problem.rod, self.light, backend=self.backend)
 
     def model_options(self, eq) -> dict[str, Any]:
         # branch following: plain Newton to the nearby KKT point; the stability is checked
@@ -228,27 +235,123 @@ class ClampedScene(Scene):
 
     def modes(self, eq, v0=None) -> tuple[bool, ModeCheck]:
         wd, off, a = self.problem.lagrangian_hessian(eq.theta, eq.multipliers, eq)
-        md = lowest_modes(wd, off, a, n=1, v0=v0)
-        mu = float(md.values[0])
-        return md.count_below_zero == 0 and mu > 0, ModeCheck(mu, md.vectors[:, 0])
+        mu, v, below = backend.lowest_mode(wd, off, a, v0, self.backend)
+        return below == 0 and mu > 0, ModeCheck(mu, v)
 
     def check(self, state: State, ref):
         return self.modes(state.eq, v0=None if ref is None else ref.v)
 
+    def observables(self, theta: np.ndarray) -> tuple[float, float]:
+        """``(mid-height, antisymmetric amplitude)``."""
+        rod = self.problem.rod
+        if self.backend == "compiled":
+            ra = backend.rod_arrays(rod)
+            kernels = backend.kernels()
+            return kernels.beam_observables(theta, ra["ends"], ra["frozen"], rod.h, rod.length)
+        return mid_height(rod, theta), antisym_amplitude(rod, theta)
+
     def record(self, state: State, check, log: ErrorLog) -> None:
-        eq, rod = state.eq, self.problem.rod
+        eq = state.eq
+        mid, antisym = self.observables(eq.theta)
         self.records.timeseries.append(
             {
                 "t": state.t,
-                "mid_height": mid_height(rod, eq.theta),
+                "mid_height": mid,
                 "force_x": float(eq.force[0]),
                 "force_y": float(eq.force[1]),
                 "lowest_eigenvalue": check.mu,
                 "energy": eq.energy,
-                "antisym_amplitude": antisym_amplitude(rod, eq.theta),
+                "antisym_amplitude": antisym,
                 "mean_kappa0": float(np.mean(state.y)),
             }
         )
+
+    FAST_ROWS = 4096
+    """Steps a compiled block accepts at most before it returns to the loop."""
+
+    def _fast_solver(self, stepper):
+        """The compiled solver when a block of steps can run compiled, else None: the
+        compiled backend, a fixed one-stage scheme, local shadowing and the predictor."""
+        light, model = self.light, stepper.model
+        if self.backend != "compiled" or light is None or light.shadowing != "local":
+            return None
+        if stepper.name not in ("exponential", "euler") or not model.predictor:
+            return None
+        if model.solver_options.get("mode") != "newton" or model.max_jump is None:
+            return None
+        return model._compiled_solver()
+
+    def fast_steps(self, state, check, log, stepper, next_stop, max_steps) -> Block | None:
+        solver = self._fast_solver(stepper)
+        if solver is None or max_steps <= 0:
+            return None
+        model, rod, ra, light = stepper.model, self.problem.rod, solver.ra, self.light
+        on = light.is_on(state.t + 0.5 * (next_stop - state.t))
+        lights = (
+            on,
+            light.intensity,
+            light.theta_I,
+            backend.FACE_CODES[light.faces],
+            light.profile == "gaussian",
+            light.center,
+            light.width,
+        )
+        wd, off, a = self.problem.lagrangian_hessian(state.eq.theta, state.eq.multipliers, state.eq)
+        from rodsim.equilibrium import FLOOR_FACTOR, STAGNATION_WINDOW
+
+        n, stop, rows, logs, end, nit_total = backend.kernels().beam_block(
+            stepper.name == "exponential",
+            state.t,
+            self.settings.dt,
+            (next_stop, self.records.next_shape),
+            min(self.FAST_ROWS, max_steps),
+            (
+                state.y,
+                state.rate,
+                state.eq.theta,
+                state.eq.multipliers,
+                (wd, off, np.ascontiguousarray(a)),
+                check.v,
+            ),
+            log.current,
+            (stepper.kappa_bound, model.max_jump, 0.5 * model.max_jump),
+            lights,
+            (rod.stiffness, ra["frozen"], rod.joint_nodes, rod.length),
+            solver.rodt,
+            solver.cont,
+            (
+                False,
+                1e-9,
+                1e-12 * rod.length,
+                100,
+                solver.force_unit,
+                FLOOR_FACTOR,
+                STAGNATION_WINDOW,
+            ),
+        )
+        if n == 0:
+            return None
+        return self._block(n, stop, rows, logs, end, nit_total, solver, model, log)
+
+    def _block(self, n, stop, rows, logs, end, nit_total, solver, model, log) -> Block:
+        """Take a compiled block's steps into the records, the log and the model."""
+        t, y, rate, theta, lam, wd, a, v, energy, err, nit = end
+        eq = solver._result((theta, lam, energy, nit, 1, wd, a, np.zeros((0, 2))))
+        state = State(t, y, rate, eq)
+        cols = self.TIMESERIES_COLUMNS
+        self.records.timeseries.extend(dict(zip(cols, row, strict=True)) for row in rows.tolist())
+        log.t.extend(rows[:, 0].tolist())
+        log.error.extend(logs[:, 0].tolist())
+        log.kappa_max.extend(logs[:, 1].tolist())
+        log.current = float(err)
+        model.stats.solves += n
+        model.stats.newton_iterations += int(nit_total)
+        model.accept(y, eq)
+        if stop == 3:
+            self.shape_if_due(state)
+        if self.progress is not None:
+            self.progress(t, self.t_end)
+        return Block(n, state, ModeCheck(float(rows[-1, 4]), v))
 
     def branch_end(self, ctx: BranchEnd) -> Resolution:
         return snap.resolve(self, ctx)
@@ -289,7 +392,12 @@ class ClampedScene(Scene):
     def static(self) -> dict[str, Any]:
         """The buckled state itself (``time.t_end = 0``), beside the exact elastica."""
         rod, (end,) = self.problem.rod, self.problem.constraints
-        res = buckled_state(self.problem, steps=self.continuation_steps, direction=self.direction)
+        res = buckled_state(
+            self.problem,
+            steps=self.continuation_steps,
+            direction=self.direction,
+            backend_name=self.backend,
+        )
         k0 = np.zeros(rod.n_joints)
         x = positions(rod, res.theta)
         exact = clamped_first_mode(float(end.target[0]), rod.length, rod.stiffness)

@@ -39,9 +39,10 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from rodsim import rod as rodmod
+from rodsim.backend import light_target
+from rodsim.backend import solve as backend_solve
 from rodsim.constraints import closure
-from rodsim.dynamics import light_target
-from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.equilibrium import EquilibriumProblem
 from rodsim.prescribed import discretize
 from rodsim.records import EVENT_COLUMNS
 from rodsim.rod import Rod
@@ -221,19 +222,43 @@ class ContactTracker:
     method : {"continuous", "node-shift"}
     s_c : float
         The initial contact arc length.
+    backend : {"numpy", "compiled"}
     """
 
-    def __init__(self, rod: Rod, method: str, s_c: float) -> None:
-        self.rod, self.method = rod, method
+    def __init__(self, rod: Rod, method: str, s_c: float, backend: str = "numpy") -> None:
+        self.rod, self.method, self.backend = rod, method, backend
         self.s_c, self.X = s_c, 0.0
         self.settled = False  # the ring has stopped being round: X counts from then
         self.tumbled = False  # the resting contact was lost on a deformed ring
         self.jumps: list[float] = []  # times of contact jumps on a deformed ring
         self.round_jumps: list[float] = []  # ... and on a nearly round one
 
+    def _compiled(self, theta: np.ndarray, dist: float):
+        """``(lab, tangents, s, ok, jumped, roundness)`` from the kernel."""
+        from rodsim.backend import circle_reference, kernels, rod_arrays
+
+        rod, ra = self.rod, rod_arrays(self.rod)
+        ref = circle_reference(rod.n_nodes, rod.length)
+        return kernels().ring_frame(
+            theta,
+            ra["ends"],
+            ra["frozen"],
+            rod.h,
+            rod.length,
+            self.s_c,
+            self.method == "node-shift",
+            ref[0],
+            ref[1],
+            ref[2],
+            dist,
+            NODE_SHIFT_JUMP,
+        )
+
     def frame(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Lab positions and tangents of ``theta`` resting on the tracked contact (the
         light's frame; nothing is updated)."""
+        if self.backend == "compiled":
+            return self._compiled(theta, self.X)[:2]
         s, pp, cc, _, _ = find_contact(self.rod, theta, self.s_c, self.method)
         lab, tang, _ = lab_pose(self.rod, theta, s, pp, cc, self.X)
         return lab, tang
@@ -241,8 +266,12 @@ class ContactTracker:
     def update(self, t: float, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """Move the contact to ``theta``'s; returns the lab positions, tangents and ``s_c``."""
         rod = self.rod
-        s, pp, cc, ok, jumped = find_contact(rod, theta, self.s_c, self.method)
-        round_now = _roundness(rod, theta) <= ROUND_TOL
+        if self.backend == "compiled":
+            lab, tang, s, ok, jumped, roundness = self._compiled(theta, 0.0)
+        else:
+            s, pp, cc, ok, jumped = find_contact(rod, theta, self.s_c, self.method)
+            roundness = _roundness(rod, theta)
+        round_now = roundness <= ROUND_TOL
         if jumped and t > 0:
             # on a nearly round ring the contact is ill-defined: its jumps are not tumbles
             (self.round_jumps if round_now else self.jumps).append(t)
@@ -257,7 +286,10 @@ class ContactTracker:
         if self.settled:
             self.X += ((s - self.s_c + 0.5 * rod.length) % rod.length) - 0.5 * rod.length
         self.s_c = s
-        lab, tang, _ = lab_pose(rod, theta, s, pp, cc, self.X)
+        if self.backend == "compiled":
+            lab[:, 0] += self.X
+        else:
+            lab, tang, _ = lab_pose(rod, theta, s, pp, cc, self.X)
         return lab, tang, s
 
 
@@ -302,14 +334,15 @@ class RingScene(Scene):
         contact="continuous",
         window=5.0,
         steady_rtol=1e-2,
+        backend=None,
     ) -> None:
         if contact not in CONTACTS:
             raise ValueError(f"contact must be one of {CONTACTS}, got {contact!r}")
-        super().__init__(problem, light, None)
+        super().__init__(problem, light, None, backend)
         if program is not None:
             self.program = lambda t: discretize(program, problem.rod, t)
         self.contact, self.window, self.steady_rtol = contact, window, steady_rtol
-        self.tracker = ContactTracker(problem.rod, contact, 0.0)
+        self.tracker = ContactTracker(problem.rod, contact, 0.0, self.backend)
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any]) -> RingScene:
@@ -322,6 +355,7 @@ class RingScene(Scene):
             contact=g["contact"],
             window=g["window"],
             steady_rtol=g["steady_rtol"],
+            backend=cfg["solver"]["backend"],
         )
 
     @classmethod
@@ -340,17 +374,17 @@ class RingScene(Scene):
     def initial(self):
         rod = self.problem.rod
         k0 = self.program(0.0) if self.program is not None else np.zeros(rod.n_joints)
-        eq = solve_equilibrium(self.problem, k0, circle_angles(rod))
+        eq = backend_solve(self.problem, k0, circle_angles(rod), backend=self.backend)
         if not eq.success:
             return f"initial state: {eq.message}"
         s_c = find_contact(rod, eq.theta, 0.0, self.contact).s
-        self.tracker = ContactTracker(rod, self.contact, s_c)
+        self.tracker = ContactTracker(rod, self.contact, s_c, self.backend)
         return k0, eq
 
     def target(self):
         if self.light is None:
             return None
-        return light_target(self.problem.rod, self.light, frame=self.tracker.frame)
+        return light_target(self.problem.rod, self.light, self.tracker.frame, self.backend)
 
     def model_options(self, eq) -> dict[str, Any]:
         return {"solver_options": {"mode": "newton"}}

@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rodsim import backend
 from rodsim.constraints import stack
-from rodsim.equilibrium import solve_equilibrium
 from rodsim.rod import energy, positions
 from rodsim.status import BeamRegime, RunStatus
 from rodsim.steppers import State
@@ -78,7 +78,7 @@ def _project(problem, theta: np.ndarray, iters: int = 4) -> np.ndarray:
     return theta
 
 
-def new_state(problem, kappa0: np.ndarray, eq_lo, v: np.ndarray):
+def new_state(problem, kappa0: np.ndarray, eq_lo, v: np.ndarray, backend_name: str = "numpy"):
     """New stable state after a snap at natural curvature ``kappa0``, or None.
 
     The state leaves along the unstable mode ``v`` in the direction in which the energy
@@ -97,11 +97,12 @@ def new_state(problem, kappa0: np.ndarray, eq_lo, v: np.ndarray):
     for sign in order:
         for kick in (SNAP_KICK, 10 * SNAP_KICK):
             th0 = eq_lo.theta + sign * kick * np.sqrt(v.size) * v
-            res = solve_equilibrium(
+            res = backend.solve(
                 problem,
                 kappa0,
                 th0,
                 eq_lo.multipliers,
+                backend=backend_name,
                 check_stability=True,
                 max_escapes=5,
                 maxiter=500,
@@ -111,14 +112,17 @@ def new_state(problem, kappa0: np.ndarray, eq_lo, v: np.ndarray):
     return None
 
 
-def branch_continues(problem, kappa0: np.ndarray, eq_lo, jump_tol: float):
+def branch_continues(
+    problem, kappa0: np.ndarray, eq_lo, jump_tol: float, backend_name: str = "numpy"
+):
     """The equilibrium at ``kappa0`` on the branch of ``eq_lo``, if plain Newton finds one
     (stable, within the branch guard), else None."""
-    cont = solve_equilibrium(
+    cont = backend.solve(
         problem,
         kappa0,
         eq_lo.theta,
         eq_lo.multipliers,
+        backend=backend_name,
         mode="newton",
         maxiter=200,
         check_stability=True,
@@ -166,12 +170,12 @@ def resolve(scene, ctx: BranchEnd) -> Resolution:
         return scene.restart(ctx, b.state, b.error, max(b.lo, 0.25 * dt), check=b.check)
     t_snap = t + b.hi
     y_hi = ctx.stepper.extrapolate(b.state, b.hi - b.lo)
-    cont = branch_continues(problem, y_hi, b.state.eq, scene.jump_tol)
+    cont = branch_continues(problem, y_hi, b.state.eq, scene.jump_tol, scene.backend)
     if cont is not None:  # stage 3: Newton's basin had shrunk near a fold; no snap
         return scene.restart(
             ctx, State(t_snap, y_hi, None, cont), b.error, max(0.25 * dt, b.hi), v0=b.check.v
         )
-    new = new_state(problem, y_hi, b.state.eq, b.check.v)  # stage 4
+    new = new_state(problem, y_hi, b.state.eq, b.check.v, scene.backend)  # stage 4
     if new is None:
         why = f"no stable state found after the snap at t={t_snap:.6g}"
         return Resolution("stop", status=RunStatus.FAILED, message=why)

@@ -73,12 +73,15 @@ def cases() -> dict[str, tuple[str, list[str]]]:
     return {**shipped, **EXTRA}
 
 
-def run_case(name: str):
+def run_case(name: str, backend: str = "numpy"):
+    """Run a case on a backend (the golden tables are the numpy reference's)."""
     from rodsim.config import load_config
     from rodsim.runner import run
 
     stem, overrides = cases()[name]
-    return run(load_config(ROOT / "configs" / f"{stem}.yaml", overrides))
+    return run(
+        load_config(ROOT / "configs" / f"{stem}.yaml", [*overrides, f"solver.backend={backend}"])
+    )
 
 
 def capture(names: list[str]) -> None:
