@@ -57,11 +57,22 @@ def load(config: str, overrides: list[str]) -> tuple[dict, str]:
         fail(err.problems)
 
 
+RECEIVED: list[int] = []
+"""Signals received inside :func:`signals_as_interrupts` (compiled code turns the exception
+its handler raises into an error of its own: this says what it really was)."""
+
+
+def interrupted_by() -> Interrupted | None:
+    """The interruption behind an error raised inside compiled code, if there was one."""
+    return Interrupted(RECEIVED[-1]) if RECEIVED else None
+
+
 @contextlib.contextmanager
 def signals_as_interrupts() -> Iterator[None]:
     """Turn SIGTERM (and SIGHUP) into :class:`Interrupted`, like Ctrl-C, inside the block."""
 
     def handler(signum, _frame):
+        RECEIVED.append(signum)
         raise Interrupted(signum)
 
     names = ("SIGINT", "SIGTERM", "SIGHUP")

@@ -22,6 +22,7 @@ from rodsim.cli.common import (  # noqa: E402
     OVERRIDES_HELP,
     exit_code_of,
     fail,
+    interrupted_by,
     load,
     note,
     progress_bar,
@@ -120,6 +121,10 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None) -> None:
     except (OutputError, OSError) as exc:
         fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
     except Exception as exc:  # a failed run writes nothing and says why, without a traceback
+        stop = interrupted_by()
+        if stop is not None:  # a signal that arrived inside compiled code
+            note(f"interrupted: nothing written to {out}")
+            sys.exit(stop.exit_code)
         fail(f"run failed: {type(exc).__name__}: {exc}", code=1)
     finally:
         if bar is not None:

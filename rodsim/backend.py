@@ -363,3 +363,27 @@ def circle_reference(n_nodes: int, length: float):
     x = rodmod.positions(rod, circle_angles(rod))
     x[-1] = x[0]
     return x, kernels().periodic_spline(x, rod.h), centre_of_mass(x)
+
+
+def warm() -> None:
+    """Compile (or load from numba's cache) every kernel the runs use: a short beam run with
+    a snap and a short ring run on the compiled backend.  ``make install`` calls this once, and
+    a sweep's worker server before it forks its workers."""
+    from rodsim.config import validate
+    from rodsim.runner import simulate
+
+    beam = {
+        "rod": {"nodes": 21},
+        "light": {"theta_I": 0.8, "intensity": 10.0},
+        "time": {"t_end": 1.2, "dt": 0.05},
+        "solver": {"backend": "compiled"},
+    }
+    ring = {
+        "scene": "ring",
+        "rod": {"nodes": 21},
+        "light": {"theta_I": 0.3, "intensity": 1.0},
+        "time": {"t_end": 0.3, "dt": 0.05},
+        "solver": {"backend": "compiled"},
+    }
+    for raw in (beam, ring):
+        simulate(validate(raw))

@@ -13,9 +13,11 @@ finished run is recognised by its ``meta.json`` and skipped by a later sweep.
 
 Local execution runs each simulation in its own process (at most ``workers`` at a time, BLAS
 threads pinned to 1), so a run that raises, diverges, or whose process is killed outright costs
-only that run: it is recorded with a status and the others finish.  A worker dies with the
-sweep (``PR_SET_PDEATHSIG`` on Linux, and a check of its parent elsewhere), ignores the
-terminal's Ctrl-C (the sweep stops it), and leaves no half-written run when it is stopped.
+only that run: it is recorded with a status and the others finish.  The processes are forked
+from a worker server that has rodsim imported and its kernels loaded (:mod:`rodsim.worker`),
+so each starts in milliseconds.  A worker dies with the sweep (``PR_SET_PDEATHSIG`` on Linux,
+and a watchdog elsewhere), ignores the terminal's Ctrl-C (the sweep stops it), and leaves no
+half-written run when it is stopped.
 
 State files (``failed.json``) are written atomically; one that cannot be read (a full disk
 left it empty) counts as "not run", with a warning.  :data:`MAX_RUNS` bounds what a sweep may
@@ -30,6 +32,7 @@ import itertools
 import json
 import math
 import multiprocessing as mp
+import multiprocessing.connection
 import os
 import re
 import signal
@@ -223,6 +226,15 @@ def _record_failure(outdir: str, exc: BaseException) -> None:
     write_file_atomically(Path(outdir) / "failed.json", lambda p: p.write_text(text))
 
 
+_STOPPED = []
+"""Set in a worker when the sweep stops it (SIGTERM): what it raises then is no failure."""
+
+
+def _stop(signum, _frame):  # pragma: no cover - runs in a child process
+    _STOPPED.append(signum)
+    sys.exit(128 + signum)  # unwind: temporary files are removed, nothing is recorded
+
+
 def _attempt(cfg: dict, outdir: str) -> bool:
     """Run ``cfg`` into ``outdir``; on an exception record it and return False."""
     from rodsim.outputs import write_run
@@ -230,6 +242,8 @@ def _attempt(cfg: dict, outdir: str) -> bool:
     try:
         write_run(Path(outdir), cfg)
     except Exception as exc:  # the run's own failure, recorded for the parent
+        if _STOPPED:  # stopped inside compiled code, which turns the exit into an error
+            raise SystemExit(128 + _STOPPED[0]) from None
         try:
             _record_failure(outdir, exc)
         except OSError:
@@ -238,21 +252,38 @@ def _attempt(cfg: dict, outdir: str) -> bool:
     return True
 
 
-def _die_with_parent(parent: int) -> None:  # pragma: no cover - runs in a child process
-    """Make this worker die when the sweep process does (even by SIGKILL)."""
+def _die_with_parent(sweep: int) -> None:  # pragma: no cover - runs in a child process
+    """Make this worker die when the sweep process does (even by SIGKILL).
+
+    The worker's parent is the worker server, which exits when the sweep does: the kernel
+    kills the worker then (``PR_SET_PDEATHSIG``).  A watchdog thread also checks the sweep
+    itself, wherever the death signal is not available.
+    """
+    import threading
+
+    parent = os.getppid()
     try:
         libc = ctypes.CDLL(None, use_errno=True)
         libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG
     except (OSError, AttributeError):
-        import threading
+        pass
 
-        def watch() -> None:
-            while os.getppid() == parent:
-                time.sleep(0.5)
-            os._exit(1)
+    def alive(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
 
-        threading.Thread(target=watch, daemon=True).start()
-    if os.getppid() != parent:  # the parent died before the death signal was armed
+    def watch() -> None:
+        while alive(sweep) and os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+    if not alive(sweep) or os.getppid() != parent:  # gone before the watch was armed
         os._exit(1)
 
 
@@ -261,10 +292,20 @@ def _child(cfg: dict, outdir: str, parent: int) -> None:  # pragma: no cover - c
         os.environ[var] = "1"
     _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep handles Ctrl-C and stops us
-    # stopped by the sweep: unwind (temporary files are removed), record nothing
-    signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
+    signal.signal(signal.SIGTERM, _stop)
     if not _attempt(cfg, outdir):
         raise SystemExit(1)
+
+
+def _context():
+    """A worker server with rodsim preloaded (forkserver), or plain spawned processes where
+    the platform has none."""
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        # the CLI too: a child re-imports the main script (the rodsim command), which imports it
+        ctx.set_forkserver_preload(["rodsim.worker", "rodsim.cli.main"])
+        return ctx
+    return mp.get_context("spawn")
 
 
 def execute(
@@ -272,7 +313,7 @@ def execute(
     out: Path,
     workers: int = 2,
     on_done: Callable[[Task, str, str], None] | None = None,
-    poll: float = 0.05,
+    poll: float = 0.5,
 ) -> dict[int, tuple[str, str]]:
     """Run tasks in separate processes, at most ``workers`` at a time.
 
@@ -280,7 +321,7 @@ def execute(
     non-ok status), ``error`` (it raised) or ``killed`` (its process died, e.g. SIGKILL).
     ``KeyboardInterrupt`` terminates the running children and propagates.
     """
-    ctx = mp.get_context("spawn")
+    ctx = _context()
     pending = list(tasks)
     running: dict[int, tuple[Task, Any]] = {}
     results: dict[int, tuple[str, str]] = {}
@@ -295,9 +336,10 @@ def execute(
                 )
                 p.start()
                 running[task.run_id] = (task, p)
+            # wake as soon as a worker exits (its sentinel), or every ``poll`` seconds
+            mp.connection.wait([p.sentinel for _, p in running.values()], timeout=poll)
             done = [rid for rid, (_, p) in running.items() if not p.is_alive()]
             if not done:
-                time.sleep(poll)
                 continue
             for rid in done:
                 task, p = running.pop(rid)

@@ -82,3 +82,31 @@ def _records(scene, res):
         shapes=scene.records.shapes,
         tables=res,
     )
+
+
+def _proc_children(pid: int) -> list[tuple[int, bytes]]:
+    from pathlib import Path
+
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text().rsplit(")", 1)[1].split()
+                cmd = (d / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if int(stat[1]) == pid:
+                out.append((int(d.name), cmd))
+    return out
+
+
+def sweep_workers(pid: int) -> list[int]:
+    """The run processes of the sweep ``pid``: the children of its worker server (forkserver),
+    or its own multiprocessing children where runs are spawned."""
+    workers = []
+    for child, cmd in _proc_children(pid):
+        if b"forkserver" in cmd:
+            workers += [w for w, _ in _proc_children(child)]
+        elif b"multiprocessing" in cmd and b"resource_tracker" not in cmd:
+            workers.append(child)
+    return workers

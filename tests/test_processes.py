@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from conftest import sweep_workers
 
 from rodsim.cli.main import main
 
@@ -24,17 +25,7 @@ def sweep_cmd(out, *axes):
 
 
 def workers_of(pid: int) -> list[int]:
-    kids = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                stat = (d / "stat").read_text().rsplit(")", 1)[1].split()
-                cmd = (d / "cmdline").read_bytes()
-            except OSError:
-                continue
-            if int(stat[1]) == pid and b"multiprocessing" in cmd and b"resource_tracker" not in cmd:
-                kids.append(int(d.name))
-    return kids
+    return sweep_workers(pid)
 
 
 def alive(pid: int) -> bool:
@@ -75,7 +66,7 @@ def test_workers_die_with_the_sweep(sig, tmp_path):
     if sig == signal.SIGTERM:  # handled like Ctrl-C: tables written, runs marked not-run
         assert proc.returncode == 128 + signal.SIGTERM
         res = pd.read_csv(out / "results.csv")
-        assert list(res["status"]) == ["not-run", "not-run"]
+        assert list(res["status"]) == ["not-run", "not-run"], res.to_dict("records")
     assert not list((out / "runs").glob(".*")) or sig == signal.SIGKILL
 
 
@@ -177,7 +168,8 @@ def test_a_figure_of_the_wrong_scene(tmp_path):
     assert not (tmp_path / "f.png").exists()
 
 
-def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(sig, tmp_path):
     import pty
 
     out = tmp_path / "run"
@@ -197,11 +189,12 @@ def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(tmp_path):
             seen += os.read(master, 4096)
         except OSError:  # the run ended and closed the terminal
             break
-    proc.send_signal(signal.SIGINT)
+    time.sleep(0.3)
+    proc.send_signal(sig)
     proc.wait(timeout=60)
     os.close(master)
     assert b"%|" in seen  # a tqdm bar on the terminal
-    assert proc.returncode == 130
+    assert proc.returncode == 128 + sig
     assert not out.exists() and not list(tmp_path.glob(".*"))  # nothing half-written
 
 

@@ -10,6 +10,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from click.testing import CliRunner
+from conftest import sweep_workers
 
 from rodsim.cli.main import main
 from rodsim.sweep import SweepError, expand, parse_axis
@@ -121,19 +122,6 @@ def test_bad_sweep_input_exit_2(tmp_path):
 LONG = 1000 if os.environ.get("RODSIM_BACKEND") == "numpy" else 5000
 
 
-def _children(pid: int) -> list[int]:
-    kids = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                stat = (d / "stat").read_text().split()
-            except OSError:
-                continue
-            if int(stat[3]) == pid:
-                kids.append(int(d.name))
-    return kids
-
-
 @pytest.mark.skipif(not Path("/proc").exists(), reason="needs /proc")
 def test_sigkill_costs_only_that_run(tmp_path):
     out = tmp_path / "sw"
@@ -161,14 +149,9 @@ def test_sigkill_costs_only_that_run(tmp_path):
     while time.time() < deadline and proc.poll() is None:
         done = len(list((out / "runs").glob("*/meta.json"))) if (out / "runs").exists() else 0
         if done >= 3:
-            for pid in _children(proc.pid):
-                try:
-                    cmdline = Path(f"/proc/{pid}/cmdline").read_text()
-                except OSError:
-                    continue
-                if "multiprocessing" in cmdline and "resource_tracker" not in cmdline:
-                    os.kill(pid, signal.SIGKILL)
-                    killed = True
+            for pid in sweep_workers(proc.pid):
+                os.kill(pid, signal.SIGKILL)
+                killed = True
             if killed:
                 break
         time.sleep(0.2)
