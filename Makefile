@@ -4,12 +4,14 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run test bench lint clean beam-map ring-map figures docs-figures
+.PHONY: install run test test-numpy bench lint clean beam-map ring-map figures docs-figures
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@echo "compiling the kernels (once; numba caches them)"
+	$(BIN)/python -W ignore -c "from rodsim.backend import warm; warm()"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -20,14 +22,18 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
+# the same suite on the numpy reference backend
+test-numpy: $(STAMP)
+	RODSIM_BACKEND=numpy $(BIN)/python -m pytest
+
 # each benchmark writes docs/bench/*.csv; report.py renders them into the docs
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cli.py
-	$(BIN)/python benchmarks/bench_resolve.py
+	$(BIN)/python benchmarks/bench_compile.py
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_precision.py
-	$(BIN)/python benchmarks/bench_numba.py
 	$(BIN)/python benchmarks/bench_hard.py
+	$(BIN)/python benchmarks/bench_figures.py
 	$(BIN)/python benchmarks/report.py
 
 lint: $(STAMP)

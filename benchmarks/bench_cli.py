@@ -40,20 +40,41 @@ def main() -> None:
         rows.append({"figure": "rodsim --help", "value": t, "unit": "s", "repeats": 5})
         for cfg in ("default", "ring_rolling"):
             out = str(Path(tmp) / cfg)
-            t, _ = timed(lambda cfg=cfg, out=out: sh(["run", f"configs/{cfg}.yaml", "-o", out]),
-                         reps)  # fmt: skip
-            rows.append({"figure": f"rodsim run configs/{cfg}.yaml", "value": t, "unit": "s",
-                         "repeats": reps})  # fmt: skip
+            t, _ = timed(
+                lambda cfg=cfg, out=out: sh(["run", f"configs/{cfg}.yaml", "-o", out]), reps
+            )
+            rows.append(
+                {
+                    "figure": f"rodsim run configs/{cfg}.yaml",
+                    "value": t,
+                    "unit": "s",
+                    "repeats": reps,
+                }
+            )
         n = 8
 
         def sweep() -> None:
             out = str(Path(tmp) / "sweep")
-            sh(["sweep", "configs/beam_static_elastica.yaml", f"rod.nodes=range(31,{31 + n})",
-                "--force", "-o", out])  # fmt: skip
+            sh(
+                [
+                    "sweep",
+                    "configs/beam_static_elastica.yaml",
+                    f"rod.nodes=range(31,{31 + n})",
+                    "--force",
+                    "-o",
+                    out,
+                ]
+            )
 
         t, _ = timed(sweep, reps)
-        rows.append({"figure": "sweep wall time per static run (2 workers)", "value": t / n,
-                     "unit": "s", "repeats": reps})  # fmt: skip
+        rows.append(
+            {
+                "figure": "sweep wall time per static run (2 workers)",
+                "value": t / n,
+                "unit": "s",
+                "repeats": reps,
+            }
+        )
         said = sh(["run", "configs/default.yaml", "-o", str(Path(tmp) / "said")])
     for r in rows:
         print(f"{r['figure']:55s} {r['value']:8.3f} {r['unit']}")

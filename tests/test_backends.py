@@ -95,8 +95,9 @@ def test_newton_agrees(mode, scene, rng):
         prob, theta0, lam0 = EquilibriumProblem(rod), np.zeros(rod.n_free), np.zeros(0)
     kappa0 = 0.5 * rng.normal(size=prob.rod.n_joints)
     ref = solve_equilibrium(prob, kappa0, theta0, lam0, mode=mode, check_stability=True)
-    got = backend.solve(prob, kappa0, theta0, lam0, backend="compiled", mode=mode,
-                        check_stability=True)  # fmt: skip
+    got = backend.solve(
+        prob, kappa0, theta0, lam0, backend="compiled", mode=mode, check_stability=True
+    )
     assert ref.success and got.success and got.status == ref.status and got.stable == ref.stable
     np.testing.assert_allclose(got.theta, ref.theta, rtol=1e-10, atol=1e-11)
     np.testing.assert_allclose(got.multipliers, ref.multipliers, rtol=1e-9, atol=1e-10)
@@ -134,9 +135,20 @@ def test_ring_contact_and_pose_agree(method, rng):
     lab_ref, tang_ref, _ = lab_pose(rod, eq.theta, ref.s, ref.point, ref.com, 0.7)
     ra = backend.rod_arrays(rod)
     y, m2, c0 = backend.circle_reference(rod.n_nodes, rod.length)
-    lab, tang, s, ok, jumped, _ = kernels.ring_frame(eq.theta, ra["ends"], ra["frozen"], rod.h,
-                                                     rod.length, 0.3, method == "node-shift",
-                                                     y, m2, c0, 0.7, 3)  # fmt: skip
+    lab, tang, s, ok, jumped, _ = kernels.ring_frame(
+        eq.theta,
+        ra["ends"],
+        ra["frozen"],
+        rod.h,
+        rod.length,
+        0.3,
+        method == "node-shift",
+        y,
+        m2,
+        c0,
+        0.7,
+        3,
+    )
     assert ok == ref.ok and jumped == ref.jumped
     assert s == pytest.approx(ref.s, abs=1e-12)
     np.testing.assert_allclose(lab, lab_ref, atol=1e-12)
@@ -167,8 +179,10 @@ SMOOTH = ["t", "mid_height", "force_x", "energy", "mean_kappa0", "contact_s", "d
 def test_whole_runs_agree(case):
     stem, overrides = cases()[case]
     root = Path(__file__).resolve().parents[1] / "configs"
-    out = {b: simulate(load_config(root / f"{stem}.yaml", [*overrides, f"solver.backend={b}"]))
-           for b in ("numpy", "compiled")}  # fmt: skip
+    out = {
+        b: simulate(load_config(root / f"{stem}.yaml", [*overrides, f"solver.backend={b}"]))
+        for b in ("numpy", "compiled")
+    }
     a, b = out["numpy"], out["compiled"]
     sa, sb = a["summary"], b["summary"]
     for k, v in sa.items():
