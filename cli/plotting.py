@@ -50,6 +50,11 @@ def _run_dir(path: Path, run_id: int | None) -> Path:
 )
 @click.option("--gif", is_flag=True, help="Animated GIF of a run's shapes.")
 @click.option(
+    "--branches",
+    is_flag=True,
+    help="ring.method steady: v(theta_I) of the branches, stable and unstable.",
+)
+@click.option(
     "--run",
     "run_id",
     type=int,
@@ -65,13 +70,19 @@ def _run_dir(path: Path, run_id: int | None) -> Path:
     help="Output file (default: inside PATH). An existing file is replaced only if rodsim "
     "wrote it.",
 )
-def plot(path: Path, map_keys, gif: bool, run_id: int | None, out: Path | None) -> None:
-    """Figures from a run directory (time series, --gif) or a sweep directory (--map X Y)."""
+def plot(path: Path, map_keys, gif: bool, branches: bool, run_id, out: Path | None) -> None:
+    """Figures from a run directory (time series, --gif), a sweep directory (--map X Y) or
+    either of steady rings (--branches)."""
     from rodsim import plots
 
     path = _run_dir(path, run_id)
+    if sum([bool(map_keys), gif, branches]) > 1:
+        fail("--map, --gif and --branches: choose one")
     try:
-        if map_keys:
+        if branches:
+            target = _target(out, path / "branches.png")
+            plots.plot_branches(path, target)
+        elif map_keys:
             if not (path / "results.csv").exists():
                 fail(f"{path}: no results.csv (not a sweep directory)")
             target = _target(out, path / "map.png")

@@ -38,7 +38,8 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int):
     tasks, problems = [], []
     for i, point in enumerate(points):
         try:
-            cfg = resolve(raw, None, config, Path(config).parent, values=point)
+            values = {**_sweep_defaults(raw, point), **point}
+            cfg = resolve(raw, None, config, Path(config).parent, values=values)
         except ConfigError as err:
             problems += [f"run {i} ({_fmt(point)}): {p}" for p in err.problems]
             if len(problems) > 20:
@@ -49,6 +50,20 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int):
     if problems:
         fail(problems)
     return tasks, keys
+
+
+SWEEP_DEFAULTS = {"clamped.stop_when_converged": True}
+"""What a sweep sets where its config does not: a beam stops once its answer converged."""
+
+
+def _sweep_defaults(raw: dict, point: dict) -> dict:
+    from rodsim.config import flatten
+
+    scene = point.get("scene", raw.get("scene", "clamped") if isinstance(raw, dict) else None)
+    if scene != "clamped":
+        return {}
+    given = flatten(raw) if isinstance(raw, dict) else {}
+    return {k: v for k, v in SWEEP_DEFAULTS.items() if k not in given and k not in point}
 
 
 def _workers(requested: int | None) -> int:

@@ -31,7 +31,7 @@ from rodsim.light import FACES, PROFILES, SHADOWING
 from rodsim.prescribed import PATCH_SHAPES, PROGRAMS
 from rodsim.rod import CLAMP_SCHEMES
 from rodsim.runner import SCENES
-from rodsim.scenes.ring import CONTACTS
+from rodsim.scenes.ring import CONTACTS, RING_METHODS
 from rodsim.steppers import STEPPERS
 
 __all__ = [
@@ -67,8 +67,10 @@ DEFAULTS: dict[str, Any] = {
         "continuation_steps": 8,
         "direction": "up",
         "snap_xtol": 1e-7,
+        "stop_when_converged": False,  # rodsim sweep turns it on unless the config says
+        "period_rtol": 1e-4,
     },
-    "ring": {"contact": "continuous", "window": 5.0, "steady_rtol": 1e-2},
+    "ring": {"method": "time", "contact": "continuous", "window": 5.0, "steady_rtol": 1e-2},
     "drive": "light",
     "light": {
         "theta_I": 0.0,
@@ -165,6 +167,20 @@ RULES: dict[str, Rule] = {
     ),
     "clamped.direction": _r("choice", "initial arch", choices=("up", "down")),
     "clamped.snap_xtol": _r("float", "width of the bracket locating a snap in time", "tau", **POS),
+    "clamped.stop_when_converged": _r(
+        "bool",
+        "stop before t_end once the period (or the relaxed, stable static state) has "
+        "converged; rodsim sweep turns it on unless the config sets it",
+    ),
+    "clamped.period_rtol": _r(
+        "float", "the periods that must agree to stop a periodic run (relative)", **POS
+    ),
+    "ring.method": _r(
+        "choice",
+        "time: step the rolling in time; steady: solve for the steady rolling wave directly "
+        "(Newton, continuation in theta_I from 0; uniform light, always on)",
+        choices=RING_METHODS,
+    ),
     "ring.contact": _r(
         "choice",
         "contact point: continuous (between nodes) or node-shift (the supplement's)",
@@ -385,9 +401,28 @@ def _cross_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
                 "'outer' (the default) or light.shadowing: raycast"
             )
     problems += _table_problems(resolved, bad_keys)
+    problems += _steady_problems(resolved, bad_keys)
     if not bad_keys & {"time.t_end", "time.dt", "time.max_steps", "output.shape_every"}:
         problems += _budget_problems(resolved)
     return problems
+
+
+def _steady_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
+    """What ``ring.method: steady`` models: a ring under uniform light that stays on."""
+    if resolved["scene"] != "ring" or resolved["ring"]["method"] != "steady":
+        return []
+    lt, why = resolved["light"], "ring.method: steady"
+    checks = [
+        ("drive", resolved["drive"] == "light", "needs drive: light (a steady rolling wave)"),
+        ("light.profile", lt["profile"] == "uniform", "needs light.profile: uniform"),
+        (
+            "light.shadowing",
+            lt["shadowing"] == "local",
+            "needs light.shadowing: local (exact for the convex ring)",
+        ),
+        ("light.t_off", lt["t_off"] == float("inf"), "needs the light on for ever (light.t_off)"),
+    ]
+    return [f"{key}: {why} {msg}" for key, ok, msg in checks if key not in bad_keys and not ok]
 
 
 def _table_problems(resolved: dict, bad_keys: set[str]) -> list[str]:

@@ -3,7 +3,9 @@ exactly what it plots (same name, ``.csv``).
 
 * ``ring-distance`` -- distance rolled vs time for every run of a ring sweep.
 * ``ring-velocity`` -- steady velocity vs theta_I, one curve per Lambda, with the small-Lambda
-  linear theory (:func:`rodsim.theory.linear_theory_velocity`) overlaid.
+  linear theory (:func:`rodsim.theory.linear_theory_velocity`) overlaid; for
+  ``ring.method: steady`` sweeps, the branches of steady waves through the points, stable and
+  unstable, and where steady rolling ends.
 * ``ring-profile`` -- the final natural curvature ``kappa0 / Lambda`` vs lab angle around the
   ring (from the contact, counter-clockwise), one curve per Lambda, with the analytic steady
   profile (:func:`rodsim.theory.steady_profile`) at the measured velocity.
@@ -19,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rodsim.plots import _plt, _save, label, plot_map, snap_lines
+from rodsim.plots import _plt, _save, branch_tables, draw_branches, label, plot_map, snap_lines
 from rodsim.scenes.ring import centre_of_mass
 from rodsim.theory import linear_theory_velocity, steady_profile
 
@@ -61,14 +63,17 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     plt = _plt()
     res = pd.read_csv(sweep / "results.csv")
     fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=110)
-    for intensity, g in res.groupby("light.intensity"):
+    steady = "wave_velocity" in res
+    if steady:  # ring.method steady: the branches through the points
+        draw_branches(ax, branch_tables(sweep))
+    for i, (intensity, g) in enumerate(res.groupby("light.intensity")):
         g = g.sort_values("light.theta_I")
-        ax.plot(
-            g["light.theta_I"], g["steady_velocity"], "o-", ms=3, lw=1, label=f"ΛL = {intensity:g}"
-        )
+        style = dict(ls="none", color=f"C{i % 10}") if steady else dict(ls="-", lw=1)
+        lab = None if steady else f"ΛL = {intensity:g}"
+        ax.plot(g["light.theta_I"], g["steady_velocity"], marker="o", ms=3, label=lab, **style)
     th = np.linspace(res["light.theta_I"].min(), res["light.theta_I"].max(), 60)
     theory = [linear_theory_velocity(t) for t in th]
-    ax.plot(th, theory, "k--", lw=1.5, label="small-Λ theory")
+    ax.plot(th, theory, "k:", lw=1.8, label="small-Λ theory")
     ax.set_xlabel(label("light.theta_I"))
     ax.set_ylabel("steady velocity vτ/L (> 0: away from the source)")
     ax.legend(fontsize=7)

@@ -369,9 +369,11 @@ def run_files(cfg: dict[str, Any], result: dict[str, Any], wall: float) -> dict[
             for k in ("solves", "newton_iterations")
             if k in result["summary"]
         },
-        "files": list(RUN_FILES),
+        "files": list(RUN_FILES) + (["branch.csv"] if "branch" in result else []),
     }
+    extra = {"branch.csv": result["branch"].to_csv(index=False)} if "branch" in result else {}
     return {
+        **extra,
         "summary.csv": summary.to_csv(index=False),
         "timeseries.csv": result["timeseries"].to_csv(index=False),
         "events.csv": result["events"].to_csv(index=False),
@@ -379,6 +381,20 @@ def run_files(cfg: dict[str, Any], result: dict[str, Any], wall: float) -> dict[
         "config.yaml": yaml.safe_dump(cfg, sort_keys=True),
         "meta.json": json.dumps(meta, indent=2) + "\n",
     }
+
+
+def write_steady_runs(outs: list[Path], cfgs: list[dict[str, Any]]) -> None:
+    """Solve steady rings of one branch together (:func:`rodsim.steady.solve_branch`) and
+    write each run atomically; a run's ``wall_time_s`` is its share of the branch's."""
+    import time
+
+    from rodsim.steady import solve_branch
+
+    t0 = time.perf_counter()
+    results = solve_branch(cfgs)
+    wall = (time.perf_counter() - t0) / len(cfgs)
+    for out, cfg, result in zip(outs, cfgs, results, strict=True):
+        write_atomically(out, run_files(cfg, result, wall))
 
 
 def write_run(out: Path, cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]:

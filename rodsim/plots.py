@@ -8,6 +8,9 @@
   (categories with a legend, the period in each periodic cell) or the steady velocity of the
   ring.  Each sampled point gets one cell on an axis labelled by the sampled values, so no
   cell claims ground that was not sampled.
+* :func:`plot_branches` -- the branches of steady waves of ``ring.method: steady`` runs:
+  ``v(theta_I)`` per ``Lambda``, stable (solid) and unstable (dashed), with the end of steady
+  rolling marked.
 
 Every figure is stamped with :data:`SOFTWARE` and written atomically.
 """
@@ -25,6 +28,7 @@ __all__ = [
     "animate_shapes",
     "is_rodsim_figure",
     "label",
+    "plot_branches",
     "plot_map",
     "plot_timeseries",
 ]
@@ -54,6 +58,8 @@ REGIME_COLOURS = {  # colour-blind safe (Okabe & Ito)
     "resting": "#0072B2",
     "tumbling": "#D55E00",
     "not-steady": "#CC79A7",
+    "unstable-wave": "#F0E442",
+    "no-wave": "#999999",
     "not ok": "#BBBBBB",
 }
 
@@ -257,13 +263,14 @@ def _fixed_parameters(sweep_dir: Path, res: pd.DataFrame, swept: set[str]) -> st
         return ""
     t = cfg["time"]
     items = {"rod.nodes": ("N", cfg["rod"]["nodes"])}
+    steady = cfg["scene"] == "ring" and cfg["ring"].get("method") == "steady"
     if cfg["scene"] == "clamped":
         items["clamped.end_distance"] = (r"$l_f/L$", cfg["clamped"]["end_distance"])
     items["light.theta_I"] = (r"$\theta_I$", round(cfg["light"]["theta_I"], 4))
     items["light.intensity"] = (r"$\Lambda L$", cfg["light"]["intensity"])
     step = f"rtol {t['rtol']:g}" if t["integrator"] == "rk23" else rf"$\Delta t$ = {t['dt']:g}"
     parts = [f"{sym} = {val:g}" for key, (sym, val) in items.items() if key not in swept]
-    return ", ".join([*parts, f"{t['integrator']} {step}"])
+    return ", ".join([*parts, "steady wave (Newton)" if steady else f"{t['integrator']} {step}"])
 
 
 def _cells(res: pd.DataFrame, x: str, y: str):
@@ -367,4 +374,68 @@ def plot_map(sweep_dir: Path, x: str, y: str, out: Path) -> Path:
         ax.set_title(rf"clamped beam: regime (numbers: period / $\tau$)" f"\n{fixed}", fontsize=9)
     else:
         raise ValueError(f"{sweep_dir}: its results.csv has neither regimes nor velocities")
+    return _save(fig, out)
+
+
+def branch_tables(path: Path) -> list[pd.DataFrame]:
+    """The distinct branches (``branch.csv``) of a steady run directory or of the ok runs of a
+    sweep directory, each once."""
+    if (path / "branch.csv").exists():
+        files = [path / "branch.csv"]
+    elif (path / "results.csv").exists():
+        res = pd.read_csv(path / "results.csv")
+        ok = res[res["status"] == "ok"] if "status" in res else res.iloc[0:0]
+        files = [path / "runs" / str(k) / "branch.csv" for k in ok["key"]]
+    else:
+        raise ValueError(f"{path}: neither a run nor a sweep directory")
+    tables, seen = [], set()
+    for f in files:
+        if not f.exists():
+            continue
+        text = f.read_text()
+        if text not in seen and text.count("\n") > 1:
+            seen.add(text)
+            tables.append(pd.read_csv(f))
+    if not tables:
+        raise ValueError(f"{path}: no branch.csv (branches come from ring.method: steady runs)")
+    return tables
+
+
+def draw_branches(ax, tables: list[pd.DataFrame]) -> None:
+    """``v(theta_I)`` of each branch: solid where stable and resting on its contact, dashed
+    where unstable (or tumbling); a cross where steady rolling ends."""
+    colours = {}
+    for tb in sorted(tables, key=lambda t: float(t["intensity"].iloc[0])):
+        lam = float(tb["intensity"].iloc[0])
+        good = (tb["stable"].astype(str) == "True") & (tb["rest_margin"] > 0)
+        colour = colours.setdefault(lam, f"C{len(colours) % 10}")
+        th, v = tb["theta_I"].to_numpy(float), tb["wave_velocity"].to_numpy(float)
+        for mask, style in ((good.to_numpy(), "-"), (~good.to_numpy(), "--")):
+            ax.plot(th, np.where(_widen(mask), v, np.nan), style, color=colour, lw=1.2)
+        ends = tb[tb["event"].isin(["fold", "hopf", "unstable", "tumbling"])].head(1)
+        ax.plot(ends["theta_I"], ends["wave_velocity"], "x", color=colour, ms=7, mew=1.6)
+        ax.plot([], [], "-", color=colour, label=rf"$\Lambda L$ = {lam:g}")
+    ax.plot([], [], "k--", lw=1, label="unstable / tumbling")
+    ax.plot([], [], "kx", label="steady rolling ends")
+
+
+def _widen(mask: np.ndarray) -> np.ndarray:
+    """``mask`` grown by one point each way, so that solid and dashed pieces meet."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    return out
+
+
+def plot_branches(path: Path, out: Path) -> Path:
+    """The branches of steady waves of a run or sweep directory (:func:`draw_branches`)."""
+    plt = _plt()
+    tables = branch_tables(path)
+    fig, ax = plt.subplots(figsize=(6.5, 4.0), dpi=110)
+    draw_branches(ax, tables)
+    ax.axhline(0.0, color="0.7", lw=0.6)
+    ax.set_xlabel(label("light.theta_I"))
+    ax.set_ylabel(r"wave velocity $v\,\tau / L$ (> 0: toward +x)")
+    ax.legend(fontsize=7)
+    ax.set_title("rolling ring: branches of steady waves", fontsize=9)
     return _save(fig, out)

@@ -14,7 +14,7 @@ from typing import Any
 
 import pandas as pd
 
-from rodsim import accuracy
+from rodsim import accuracy, steady
 from rodsim.scenes.base import TimeSettings, run_scene
 from rodsim.scenes.clamped import ClampedScene
 from rodsim.scenes.ring import RingScene
@@ -39,6 +39,8 @@ def simulate(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str,
         ``summary`` (dict), ``timeseries``, ``events``, ``shapes`` (DataFrames with stable
         columns) and ``ok`` (bool).
     """
+    if steady.is_steady(cfg):  # the steady rolling wave, solved directly
+        return steady.solve_branch([cfg])[0]
     cls = SCENES[cfg["scene"]]
     scene = cls.from_config(cfg)
     if cfg["time"]["t_end"] == 0 and hasattr(scene, "static"):
@@ -119,7 +121,7 @@ def run(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]
     """
     t_end = float(cfg["time"]["t_end"])
     result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3))
-    if t_end > 0:
+    if t_end > 0 and not steady.is_steady(cfg):  # a steady wave carries Newton's estimate
         _estimate_headline_errors(cfg, result, progress)
     if progress is not None:
         progress(1.0)

@@ -90,4 +90,6 @@ class RingRegime(str, Enum):
     RESTING = "resting"
     TUMBLING = "tumbling"
     NOT_STEADY = "not-steady"
+    UNSTABLE_WAVE = "unstable-wave"  # ring.method steady: the wave exists, but is unstable
+    NO_WAVE = "no-wave"  # ring.method steady: the branch of steady waves ended before
     NONE = "-"  # the run did not complete

@@ -12,8 +12,9 @@ Each run has a *key*: the first 16 hex digits of the SHA-256 of its canonical re
 finished run is recognised by its ``meta.json`` and skipped by a later sweep.
 
 Local execution runs each simulation in its own process (at most ``workers`` at a time, BLAS
-threads pinned to 1), so a run that raises, diverges, or whose process is killed outright costs
-only that run: it is recorded with a status and the others finish.  The processes are forked
+threads pinned to 1; the steady rings of one branch share one, :func:`jobs`), so a run that
+raises, diverges, or whose process is killed outright costs only that run: it is recorded
+with a status and the others finish.  The processes are forked
 from a worker server that has rodsim imported and its kernels loaded (:mod:`rodsim.worker`),
 so each starts in milliseconds.  A worker dies with the sweep (``PR_SET_PDEATHSIG`` on Linux,
 and a watchdog elsewhere), ignores the terminal's Ctrl-C (the sweep stops it), and leaves no
@@ -52,6 +53,7 @@ __all__ = [
     "SweepError",
     "Task",
     "expand",
+    "jobs",
     "parse_axis",
     "run_key",
     "execute",
@@ -242,14 +244,58 @@ def _attempt(cfg: dict, outdir: str) -> bool:
     try:
         write_run(Path(outdir), cfg)
     except Exception as exc:  # the run's own failure, recorded for the parent
-        if _STOPPED:  # stopped inside compiled code, which turns the exit into an error
-            raise SystemExit(128 + _STOPPED[0]) from None
+        _failed(exc, [outdir])
+        return False
+    return True
+
+
+def _failed(exc: BaseException, outdirs: list[str]) -> None:
+    """Record a failure in each of ``outdirs`` (or exit, if the sweep is stopping us)."""
+    if _STOPPED:  # stopped inside compiled code, which turns the exit into an error
+        raise SystemExit(128 + _STOPPED[0]) from None
+    for outdir in outdirs:
         try:
             _record_failure(outdir, exc)
         except OSError:
             pass  # cannot even write the record (full disk): the parent reports "no output"
+
+
+def _attempt_branch(cfgs: list[dict], outdirs: list[str]) -> bool:
+    """Solve steady rings of one branch together (:func:`rodsim.steady.solve_branch`) and
+    write each run; on an exception record it in every run and return False."""
+    from rodsim.outputs import write_steady_runs
+
+    try:
+        write_steady_runs([Path(o) for o in outdirs], cfgs)
+    except Exception as exc:
+        _failed(exc, outdirs)
         return False
     return True
+
+
+def _attempt_job(job: list[tuple[dict, str]]) -> bool:
+    if len(job) == 1:
+        return _attempt(*job[0])
+    return _attempt_branch([c for c, _ in job], [o for _, o in job])
+
+
+def jobs(tasks: list[Task]) -> list[list[Task]]:
+    """Tasks grouped into jobs, each run by one process: the steady rings of one branch
+    together (:func:`rodsim.steady.branch_key`), every other run alone."""
+    from rodsim.steady import branch_key
+
+    out: list[list[Task]] = []
+    groups: dict[str, list[Task]] = {}
+    for t in tasks:
+        key = branch_key(t.cfg)
+        if key is None:
+            out.append([t])
+            continue
+        if key not in groups:
+            groups[key] = []
+            out.append(groups[key])
+        groups[key].append(t)
+    return out
 
 
 def _die_with_parent(sweep: int) -> None:  # pragma: no cover - runs in a child process
@@ -287,13 +333,13 @@ def _die_with_parent(sweep: int) -> None:  # pragma: no cover - runs in a child 
         os._exit(1)
 
 
-def _child(cfg: dict, outdir: str, parent: int) -> None:  # pragma: no cover - child process
+def _child(job: list[tuple[dict, str]], parent: int) -> None:  # pragma: no cover - child
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
     _die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the sweep handles Ctrl-C and stops us
     signal.signal(signal.SIGTERM, _stop)
-    if not _attempt(cfg, outdir):
+    if not _attempt_job(job):
         raise SystemExit(1)
 
 
@@ -322,32 +368,31 @@ def execute(
     ``KeyboardInterrupt`` terminates the running children and propagates.
     """
     ctx = _context()
-    pending = list(tasks)
-    running: dict[int, tuple[Task, Any]] = {}
+    pending = jobs(tasks)
+    running: dict[int, tuple[list[Task], Any]] = {}
     results: dict[int, tuple[str, str]] = {}
     try:
         while pending or running:
             while pending and len(running) < max(1, workers):
-                task = pending.pop(0)
-                rundir = out / "runs" / task.key
-                (rundir / "failed.json").unlink(missing_ok=True)
-                p = ctx.Process(
-                    target=_child, args=(task.cfg, str(rundir), os.getpid()), daemon=True
-                )
+                job = pending.pop(0)
+                dirs = [out / "runs" / t.key for t in job]
+                for rundir in dirs:
+                    (rundir / "failed.json").unlink(missing_ok=True)
+                work = [(t.cfg, str(d)) for t, d in zip(job, dirs, strict=True)]
+                p = ctx.Process(target=_child, args=(work, os.getpid()), daemon=True)
                 p.start()
-                running[task.run_id] = (task, p)
+                running[job[0].run_id] = (job, p)
             # wake as soon as a worker exits (its sentinel), or every ``poll`` seconds
             mp.connection.wait([p.sentinel for _, p in running.values()], timeout=poll)
             done = [rid for rid, (_, p) in running.items() if not p.is_alive()]
-            if not done:
-                continue
             for rid in done:
-                task, p = running.pop(rid)
+                job, p = running.pop(rid)
                 p.join()
-                status, error = _status_of(out / "runs" / task.key, p.exitcode)
-                results[rid] = (status, error)
-                if on_done is not None:
-                    on_done(task, status, error)
+                for task in job:
+                    status, error = _status_of(out / "runs" / task.key, p.exitcode)
+                    results[task.run_id] = (status, error)
+                    if on_done is not None:
+                        on_done(task, status, error)
     except BaseException:
         for _, p in running.values():
             p.terminate()
@@ -388,9 +433,9 @@ def cached_status(rundir: Path) -> tuple[str, str] | None:
     return _status_of(rundir, 0)
 
 
-def _dask_task(cfg: dict, outdir: str) -> str:  # pragma: no cover - runs on a Dask worker
-    _attempt(cfg, outdir)
-    return outdir
+def _dask_task(job: list[tuple[dict, str]]) -> int:  # pragma: no cover - on a Dask worker
+    _attempt_job(job)
+    return len(job)
 
 
 DASK_CONNECT_TIMEOUT = 10.0
@@ -440,24 +485,25 @@ def execute_dask(
         futs = {
             client.submit(
                 _dask_task,
-                t.cfg,
-                str(out / "runs" / t.key),
-                key=f"rodsim-{t.key}",
+                [(t.cfg, str(out / "runs" / t.key)) for t in job],
+                key=f"rodsim-{job[0].key}",
                 pure=False,
                 retries=0,
-            ): t
-            for t in tasks
+            ): job
+            for job in jobs(tasks)
         }
         for fut in as_completed(futs):
-            t = futs[fut]
+            job = futs[fut]
             try:
                 fut.result()
-                status = _status_of(out / "runs" / t.key, 0)
+                lost = None
             except Exception as exc:  # KilledWorker and friends
-                status = ("killed", f"{type(exc).__name__}: {exc}")
-            results[t.run_id] = status
-            if on_done is not None:
-                on_done(t, *status)
+                lost = ("killed", f"{type(exc).__name__}: {exc}")
+            for t in job:
+                status = lost or _status_of(out / "runs" / t.key, 0)
+                results[t.run_id] = status
+                if on_done is not None:
+                    on_done(t, *status)
     finally:
         client.close()
         if cluster is not None:

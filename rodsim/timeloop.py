@@ -136,6 +136,10 @@ class Hooks:
         takes the first step the block did not: a breakpoint, a failure, a shape."""
         return None
 
+    def after_block(self, state: State, check) -> str | None:
+        """Called after a block of :meth:`fast_steps`; a returned string stops the run."""
+        return None
+
     def check(self, state: State, ref):
         """``(ok, data)``: whether ``state`` is on the branch followed (and stable); ``ref``
         is the data of the nearest accepted state (None at the start)."""
@@ -354,7 +358,7 @@ def _one_step(loop, stepper, hooks, t_end, bps, dt_min, events, ev_values):
         if block is not None:
             loop.steps += block.steps
             loop.state, loop.check = block.state, block.check
-            return None
+            return hooks.after_block(block.state, block.check)
     nominal = min(loop.step_size(), next_stop - state.t)
     on_break = nominal >= next_stop - state.t - 1e-14 * max(1.0, abs(state.t))
     if on_break:  # land exactly on the breakpoint (or t_end)

@@ -134,3 +134,51 @@ def test_light_regimes_at_paper_compression(lam):
     if regime == "periodic":
         dirs = [e["direction"] for e in run.events]
         assert all(a != b for a, b in zip(dirs, dirs[1:], strict=False))
+
+
+# ------------------------------------------------------------------ stop when converged
+
+
+def _summary(cfg_path, *overrides):
+    from rodsim.config import load_config
+    from rodsim.runner import simulate
+
+    return simulate(load_config(cfg_path, list(overrides)))["summary"]
+
+
+def test_a_periodic_run_stops_once_its_period_has_converged():
+    """The default config: the same period to 1e-4 with at least 2x fewer solves, and the
+    estimated change of the period bounds the true one."""
+    full = _summary("configs/default.yaml")
+    short = _summary("configs/default.yaml", "clamped.stop_when_converged=true")
+    assert full["regime"] == short["regime"] == "periodic"
+    assert full["solves"] >= 2 * short["solves"]
+    assert short["t_stop"] < 0.6 * full["t_final"] and np.isnan(full["t_stop"])
+    assert "period has converged" in short["stop_reason"]
+    change = abs(short["period"] - full["period"])
+    assert change <= 1e-4 * full["period"]
+    assert change <= 3 * short["period_std"] + 1e-6
+    assert short["first_snap_time"] == pytest.approx(full["first_snap_time"], rel=1e-12)
+
+
+def test_a_static_run_stops_once_relaxed_and_stable():
+    full = _summary("configs/beam_static.yaml")
+    short = _summary("configs/beam_static.yaml", "clamped.stop_when_converged=true")
+    assert full["regime"] == short["regime"] == "static" and short["n_snaps"] == 0
+    assert short["t_stop"] < full["t_final"] and "relaxed" in short["stop_reason"]
+    assert short["steady"] and short["solves"] < full["solves"]
+
+
+def test_sweeps_stop_beams_when_converged_unless_told_otherwise(tmp_path):
+    import yaml
+    from click.testing import CliRunner
+
+    from rodsim.cli.main import main
+
+    for extra, expected in (([], True), (["clamped.stop_when_converged=false"], False)):
+        out = tmp_path / f"sw{expected}"
+        args = ["sweep", "configs/beam_static.yaml", "rod.nodes=31", "time.t_end=0.2", *extra]
+        r = CliRunner().invoke(main, [*args, "light.intensity=1", "-o", str(out)])
+        assert r.exit_code == 0, r.output
+        (cfg,) = [yaml.safe_load(p.read_text()) for p in out.glob("runs/*/config.yaml")]
+        assert cfg["clamped"]["stop_when_converged"] is expected

@@ -46,8 +46,9 @@ FINE = {  # the reference of each moved case
     "beam-euler": ["time.dt=0.001"],
     "beam-raycast-schedule": ["time.dt=0.001"],
 }
-ADDED = {"t_final"}
-"""Columns the redesign added (the ring's summary now ends with t_final, as the beam's)."""
+ADDED = {"t_final", "t_stop", "stop_reason"}
+"""Columns added since capture: t_final (the ring ends with it, as the beam); the beam's t_stop
+and stop_reason (clamped.stop_when_converged)."""
 
 
 def _same(new, old, scale: float) -> bool:

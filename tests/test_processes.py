@@ -16,7 +16,13 @@ from conftest import sweep_workers
 from rodsim.cli.main import main
 
 BASE = "configs/beam_static.yaml"
-SLOW = ["time.t_end=20000", "light.intensity=10", "rod.nodes=31", "time.dt=0.05"]
+SLOW = [
+    "time.t_end=20000",
+    "light.intensity=10",
+    "rod.nodes=31",
+    "time.dt=0.05",
+    "clamped.stop_when_converged=false",  # a sweep would stop it once its period converged
+]
 ROOT = Path(__file__).resolve().parents[1]
 
 

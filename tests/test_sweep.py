@@ -138,6 +138,7 @@ def test_sigkill_costs_only_that_run(tmp_path):
         "light.intensity=5,1,2,3",
         "rod.nodes=31",
         "time.dt=0.05",
+        "clamped.stop_when_converged=false",  # keep the long run long
         "--workers",
         "2",
         "-o",
@@ -194,6 +195,7 @@ def test_ctrl_c_leaves_a_consistent_resumable_state(tmp_path):
         "light.intensity=1,10",
         "rod.nodes=31",
         "time.dt=0.05",
+        "clamped.stop_when_converged=false",  # keep the long run long
         "--workers",
         "1",
         "-o",

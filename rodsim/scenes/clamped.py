@@ -137,7 +137,17 @@ class ClampedScene(Scene):
     max_snaps : float
         Stop (status ``other``) after this many snaps (default no limit; chattering, 20 snaps
         within 1 tau, always stops the run).
+    stop_when_converged : bool
+        Stop before ``t_end`` once the answer has converged: a periodic run when its last
+        :data:`rodsim.scenes.snap.CONVERGED_CYCLES` same-direction periods agree to
+        ``period_rtol``; a light-driven run without snaps to come when ``kappa0`` has relaxed
+        (the ``steady_tol`` test) and the state is stable with margin (the lowest eigenvalue at
+        least :data:`STATIC_MARGIN` of the initial one).
+    period_rtol : float
     """
+
+    STATIC_MARGIN = 0.1
+    """The stable margin of a converged static state (fraction of the initial ``mu1``)."""
 
     name = "clamped"
     TIMESERIES_COLUMNS = [
@@ -165,9 +175,14 @@ class ClampedScene(Scene):
         steady_tol=1e-3,
         max_jump=None,
         max_snaps=math.inf,
+        stop_when_converged=False,
+        period_rtol=1e-4,
         backend=None,
     ) -> None:
         super().__init__(problem, light, None, backend)
+        self.stop_when_converged, self.period_rtol = stop_when_converged, period_rtol
+        self.mu0: float | None = None
+        self.converged: tuple[str, float, float] | None = None  # (why, period, its error)
         self.kappa_program = program
         if program is not None:
             self.program = lambda t: discretize(program, problem.rod, t)
@@ -189,6 +204,8 @@ class ClampedScene(Scene):
             direction=+1 if c["direction"] == "up" else -1,
             continuation_steps=c["continuation_steps"],
             snap_xtol=c["snap_xtol"],
+            stop_when_converged=bool(c["stop_when_converged"]),
+            period_rtol=c["period_rtol"],
             backend=cfg["solver"]["backend"],
         )
 
@@ -250,8 +267,10 @@ class ClampedScene(Scene):
             return kernels.beam_observables(theta, ra["ends"], ra["frozen"], rod.h, rod.length)
         return mid_height(rod, theta), antisym_amplitude(rod, theta)
 
-    def record(self, state: State, check, log: ErrorLog) -> None:
+    def record(self, state: State, check, log: ErrorLog) -> str | None:
         eq = state.eq
+        if self.mu0 is None:
+            self.mu0 = float(check.mu)
         mid, antisym = self.observables(eq.theta)
         self.records.timeseries.append(
             {
@@ -265,6 +284,40 @@ class ClampedScene(Scene):
                 "mean_kappa0": float(np.mean(state.y)),
             }
         )
+        return self._converged(state, check)
+
+    def after_block(self, state: State, check) -> str | None:
+        return self._converged(state, check)
+
+    def _converged(self, state: State, check) -> str | None:
+        """Why the run may stop now (``stop_when_converged``), or None."""
+        if not self.stop_when_converged:
+            return None
+        conv = snap.converged_period(self.records.events, self.period_rtol)
+        if conv is not None:
+            why = (
+                f"the period has converged to {self.period_rtol:g} (estimated change "
+                f"{conv[1]:.2g} tau over the cycles to come)"
+            )
+            self.converged = (why, *conv)
+            return f"stopped at t={state.t:.6g}: {why}"
+        if self._relaxed(state) and check.mu >= self.STATIC_MARGIN * (self.mu0 or 0.0) > 0:
+            why = f"kappa0 relaxed and stable with margin (mu1 = {check.mu:.4g})"
+            self.converged = (why, math.nan, math.nan)
+            return f"stopped at t={state.t:.6g}: {why}"
+        return None
+
+    def _change_scale(self) -> float:
+        if self.kappa_program is not None and hasattr(self.kappa_program, "amplitude"):
+            return max(1.0, abs(self.kappa_program.amplitude))
+        return max(1.0, abs(self.light.intensity) if self.light is not None else 0.0)
+
+    def _relaxed(self, state: State) -> bool:
+        """``kappa0`` at its target (the light's steady state; never for a program)."""
+        if self.light is None:
+            return False
+        change = self.target()(state.t, state.y, state.eq) - state.y
+        return float(np.max(np.abs(change))) < self.steady_tol * self._change_scale()
 
     FAST_ROWS = 4096
     """Steps a compiled block accepts at most before it returns to the loop."""
@@ -285,6 +338,8 @@ class ClampedScene(Scene):
         solver = self._fast_solver(stepper)
         if solver is None or max_steps <= 0:
             return None
+        if self.stop_when_converged:  # look at least every tau
+            next_stop = min(next_stop, state.t + 1.0)
         model, rod, ra, light = stepper.model, self.problem.rod, solver.ra, self.light
         on = light.is_on(state.t + 0.5 * (next_stop - state.t))
         lights = (
@@ -377,13 +432,26 @@ class ClampedScene(Scene):
         else:  # the change of kappa0 over the last tau
             change = self.program(state.t) - self.program(max(0.0, state.t - 1.0))
         rate = float(np.max(np.abs(change)))
-        scale = max(1.0, abs(self.light.intensity) if self.light is not None else 0.0)
-        if self.kappa_program is not None and hasattr(self.kappa_program, "amplitude"):
-            scale = max(1.0, abs(self.kappa_program.amplitude))
         reason = "" if loop.status is RunStatus.OK else loop.message
-        return snap.classify(
-            events, state.t, self.t_end, rate, self.steady_tol * scale, loop.status.value, reason
+        out = snap.classify(
+            events,
+            state.t,
+            self.t_end,
+            rate,
+            self.steady_tol * self._change_scale(),
+            loop.status.value,
+            reason,
         )
+        stopped = loop.stopped and self.converged is not None
+        out.update(t_stop=state.t if stopped else math.nan, stop_reason="")
+        if stopped:
+            why, period, change = self.converged
+            out["stop_reason"] = why
+            if math.isfinite(period) and out["regime"] == "periodic":
+                # the last period, and its change to come as its spread (the first cycles
+                # are still transient)
+                out.update(period=period, period_std=change)
+        return out
 
     def empty_summary(self) -> dict[str, Any]:
         return {"regime": "other", "n_snaps": 0}

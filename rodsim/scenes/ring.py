@@ -91,6 +91,10 @@ class Contact(NamedTuple):
 CONTACTS = ("continuous", "node-shift")
 """The contact schemes (a config's ``ring.contact``)."""
 
+RING_METHODS = ("time", "steady")
+"""How the steady velocity is found (a config's ``ring.method``): time stepping, or the
+travelling wave directly (:mod:`rodsim.steady`)."""
+
 ROUND_TOL = 1e-3
 """Relative spread of the radius below which the ring counts as round (contact neutral)."""
 

@@ -232,6 +232,34 @@ def classify(
     return {**base, "regime": BeamRegime.OTHER.value, "reason": f"{n} snaps, not periodic by t_end"}
 
 
+CONVERGED_CYCLES = 3
+"""Same-direction periods whose differences judge whether the period has converged."""
+
+
+def converged_period(events, rtol: float) -> tuple[float, float] | None:
+    """``(period, estimated error)`` once the period has converged to ``rtol``, else None.
+
+    From the last :data:`CONVERGED_CYCLES` same-direction periods ``P`` (the first snap
+    dropped, directions alternating), with differences ``d1, d2`` contracting at the ratio
+    ``r = |d2 / d1| < 1``, the last period is within ``|d2| r / (1 - r)`` of the limit (a
+    geometric tail; ``r`` taken at least 0.1).  Converged when that is at most ``rtol P``.
+    """
+    n = len(events)
+    if n < CONVERGED_CYCLES + 3:
+        return None
+    dirs = [e["direction"] for e in events[1:]]
+    if any(a == b for a, b in zip(dirs[:-1], dirs[1:], strict=True)):
+        return None
+    times = np.array([e["t"] for e in events])
+    p = (times[3:] - times[1:-2])[-CONVERGED_CYCLES:]
+    d1, d2 = p[-2] - p[-3], p[-1] - p[-2]
+    r = abs(d2 / d1) if d1 != 0 else 0.0
+    if r >= 0.9:
+        return None
+    err = abs(d2) * max(r, 0.1) / (1.0 - max(r, 0.1))
+    return (float(p[-1]), float(err)) if err <= rtol * p[-1] else None
+
+
 def _periodic(events, t: float) -> dict | None:
     n = len(events)
     times = np.array([e["t"] for e in events])

@@ -1,0 +1,218 @@
+"""The ring's steady method (``ring.method: steady``): configs -> a branch of travelling waves
+-> run results.
+
+A run follows the branch of steady waves (:mod:`rodsim.travelling`) at its ``Lambda`` in
+``theta_I``, from the symmetric resting ring at ``theta_I = 0``
+(:func:`rodsim.continuation.start_wave`) through its own ``theta_I`` and on to where steady
+rolling ends (:func:`rodsim.continuation.follow` with ``to_end``): a fold, a Hopf
+bifurcation, a real instability, or the contact ceasing to be a resting minimum.  So a run's
+answer, its ``end_theta_I`` included, does not depend on the other runs of a sweep; a sweep
+solves the runs that differ only in ``theta_I`` along one branch (:func:`branch_key`).
+
+Each result has the form of :func:`rodsim.runner.simulate`'s.  Its headline error is the
+Newton correction that remains on ``v`` (``error_companion = newton``): the error of the
+discrete travelling wave, as the time method's is the error of its time stepping.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from rodsim.continuation import Branch, BranchPoint, follow, start_wave
+from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_records
+from rodsim.status import RingRegime
+from rodsim.travelling import DENSE_STABILITY_MAX, WaveModel
+
+__all__ = ["BRANCH_COLUMNS", "branch_key", "branch_table", "is_steady", "solve_branch"]
+
+RESTING_V = 1e-9
+"""``|v|`` (L/tau) below which a stable wave is ``resting``."""
+
+
+def is_steady(cfg: dict[str, Any]) -> bool:
+    return cfg.get("scene") == "ring" and cfg["ring"]["method"] == "steady"
+
+
+def branch_key(cfg: dict[str, Any]) -> str | None:
+    """Configs with the same key lie on one branch (they differ at most in ``theta_I``, on
+    the same side of 0); None if ``cfg`` is not a steady ring."""
+    if not is_steady(cfg):
+        return None
+    c = copy.deepcopy(cfg)
+    c["light"]["theta_I"] = "negative" if cfg["light"]["theta_I"] < 0 else "positive"
+    return json.dumps(c, sort_keys=True, default=str)
+
+
+def _model(cfg: dict[str, Any]) -> WaveModel:
+    from rodsim.backend import choose
+    from rodsim.scenes.ring import ring_problem
+
+    r = cfg["rod"]
+    problem = ring_problem(r["nodes"], r["length"], r["stiffness"])
+    return WaveModel(problem, cfg["light"]["faces"], choose(cfg["solver"]["backend"]))
+
+
+def solve_branch(cfgs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The results of steady ring configs that share a :func:`branch_key`, in order."""
+    keys = {branch_key(c) for c in cfgs}
+    if len(keys) != 1 or None in keys:
+        raise ValueError("solve_branch: the configs must be steady rings on one branch")
+    model = _model(cfgs[0])
+    lam = float(cfgs[0]["light"]["intensity"])
+    thetas = [float(c["light"]["theta_I"]) for c in cfgs]
+    if lam == 0.0:
+        return [_result(c, model, None, None, "no light") for c in cfgs]
+    start = start_wave(model, 0.0, lam)
+    if not start.success:
+        msg = f"no steady wave at theta_I = 0 to start the branch from: {start.message}"
+        return [_result(c, model, None, None, msg) for c in cfgs]
+    branch = follow(model, "theta_I", start, [0.0, *thetas], to_end=True)
+    out = []
+    for c, th in zip(cfgs, thetas, strict=True):
+        bp = branch.at.get(th) or branch.beyond.get(th)
+        out.append(_result(c, model, branch, bp, branch.message))
+    return out
+
+
+def _classify(bp: BranchPoint) -> tuple[str, str]:
+    """``(regime, reason)`` of a wave."""
+    w = bp.wave
+    if w.margin <= 0:
+        return RingRegime.TUMBLING.value, (
+            f"the steady wave's contact is not a resting minimum (margin {w.margin:.3g}): "
+            "the ring tips over"
+        )
+    if bp.stable is False:
+        kind = "oscillatory" if abs(bp.rightmost.imag) > 1e-9 else "monotonic"
+        return RingRegime.UNSTABLE_WAVE.value, (
+            f"the steady wave is unstable ({kind}: growth rate {bp.rightmost.real:.3g}/tau, "
+            f"frequency {abs(bp.rightmost.imag):.3g} rad/tau); the ring does not roll steadily"
+        )
+    why = "" if bp.stable else f"stability not checked (N - 1 > {DENSE_STABILITY_MAX})"
+    if abs(w.v) <= RESTING_V:
+        return RingRegime.RESTING.value, why
+    return RingRegime.ROLLING.value, why
+
+
+def _base(cfg: dict[str, Any], branch: Branch | None, model: WaveModel) -> dict[str, Any]:
+    """The columns every steady result has, with the branch's end and its work."""
+    end = branch.end if branch is not None else None
+    return {
+        "status": "ok",
+        "reason": "",
+        "regime": RingRegime.NONE.value,
+        "steady": False,
+        "steady_velocity": math.nan,
+        "window_change": math.nan,
+        "time_to_steady": math.nan,
+        "direction": 0,
+        "wave_velocity": math.nan,
+        "stable": pd.NA,
+        "growth_rate": math.nan,
+        "frequency": math.nan,
+        "rest_margin": math.nan,
+        "branch": pd.NA,
+        "end_theta_I": end.param if end is not None else math.nan,
+        "end_reason": end.kind if end is not None else "",
+        "continuation_steps": branch.steps if branch is not None else 0,
+        "jacobian_products": model.jvps,
+        "solves": model.solves,
+        "steady_velocity_error": math.nan,
+        "headline_rel_error": math.nan,
+        "error_companion": "newton",
+    }
+
+
+def _result(cfg, model: WaveModel, branch: Branch | None, bp: BranchPoint | None, msg: str):
+    """One run's result from its branch point (None: no wave there)."""
+    s = _base(cfg, branch, model)
+    shapes = pd.DataFrame(columns=SHAPE_COLUMNS)
+    if bp is None and msg == "no light":
+        s.update(regime=RingRegime.RESTING.value, steady=True, steady_velocity=0.0)
+        s.update(wave_velocity=0.0, stable=True, steady_velocity_error=0.0)
+        s.update(headline_rel_error=0.0, reason="no light (intensity 0): the ring rests")
+    elif bp is None:
+        ended = branch is not None and ("|v| >" in msg or "fold" in msg)
+        s.update(status="ok" if ended else "failed", regime=RingRegime.NO_WAVE.value)
+        s["reason"] = f"no steady wave at theta_I = {cfg['light']['theta_I']:.6g}: {msg}"
+    else:
+        _fill(s, cfg, bp)
+        shapes = _shape(model, bp)
+    return {
+        "summary": s,
+        "timeseries": pd.DataFrame(columns=_timeseries_columns()),
+        "events": pd.DataFrame(columns=EVENT_COLUMNS),
+        "shapes": shapes,
+        "branch": branch_table(branch, float(cfg["light"]["intensity"])),
+        "ok": s["status"] == "ok",
+    }
+
+
+BRANCH_COLUMNS = [
+    "theta_I",
+    "intensity",
+    "wave_velocity",
+    "stable",
+    "branch",
+    "rest_margin",
+    "growth_rate",
+    "frequency",
+    "event",
+]
+"""The columns of a steady run's ``branch.csv``: the points of its branch in path order."""
+
+
+def branch_table(branch: Branch | None, intensity: float) -> pd.DataFrame:
+    """The path of ``branch`` as a table (:data:`BRANCH_COLUMNS`)."""
+    rows = [
+        {
+            "theta_I": p.param,
+            "intensity": intensity,
+            "wave_velocity": p.wave.v,
+            "stable": pd.NA if p.stable is None else bool(p.stable),
+            "branch": p.branch,
+            "rest_margin": p.wave.margin,
+            "growth_rate": p.rightmost.real,
+            "frequency": abs(p.rightmost.imag),
+            "event": p.event,
+        }
+        for p in (branch.path if branch is not None else [])
+    ]
+    return pd.DataFrame(rows, columns=BRANCH_COLUMNS)
+
+
+def _fill(s: dict, cfg: dict, bp: BranchPoint) -> None:
+    w = bp.wave
+    regime, why = _classify(bp)
+    steady = regime in (RingRegime.ROLLING.value, RingRegime.RESTING.value)
+    err = float(w.v_error)
+    rel = err / abs(w.v) if abs(w.v) > RESTING_V else err
+    s.update(regime=regime, reason=why, steady=steady, wave_velocity=float(w.v))
+    s.update(stable=pd.NA if bp.stable is None else bool(bp.stable), branch=bp.branch)
+    s.update(growth_rate=bp.rightmost.real, frequency=abs(bp.rightmost.imag))
+    s.update(rest_margin=float(w.margin))
+    if steady:
+        s.update(steady_velocity=float(w.v), steady_velocity_error=err, headline_rel_error=rel)
+        s["direction"] = int(np.sign(w.v)) if regime == RingRegime.ROLLING.value else 0
+        if rel > cfg["time"]["tolerance"]:
+            s.update(status="inaccurate", reason=f"Newton's error on v is {rel:.2g} of v")
+
+
+def _shape(model: WaveModel, bp: BranchPoint) -> pd.DataFrame:
+    w = bp.wave
+    p = model.evaluate(w.K, w.v, w.theta_I, w.intensity, (w.eq.theta, w.eq.multipliers))
+    lab, tangents = model.pose(p)
+    rows = shape_records(0.0, model.h, lab, tangents, model.rod.kappa0_at_nodes(w.K))
+    return pd.DataFrame(rows, columns=SHAPE_COLUMNS)
+
+
+def _timeseries_columns() -> list[str]:
+    from rodsim.scenes.ring import RingScene
+
+    return RingScene.TIMESERIES_COLUMNS

@@ -1,0 +1,507 @@
+"""The ring's steady rolling as a travelling wave: Newton on the steady state itself.
+
+In steady rolling the shape and the natural-curvature pattern are fixed in the frame of the
+contact while the material flows through them.  Let ``sigma`` be the arc length from the
+contact, counter-clockwise, and let the contact move through the material at the speed ``v``
+(L/tau; ``v > 0`` rolls the ring toward ``+x``).  Then ``kappa0(s, t) = K(s - v t)``, and the
+relaxation law ``d kappa0/dt + kappa0 = T`` (supplement eq. 35) becomes, for the pattern ``K``
+at the joints (``sigma_j = (j + 1) h``, the last joint at the contact),
+
+``F(K, v) = K - v D K - T[K] = 0``   (one equation per joint)
+``G(K) = t_0 . (c - x_0) / L^2 = 0``  (the contact: the ground is normal to the COM direction)
+
+``D`` is the derivative along the ring (spectral: exact on the trigonometric interpolant of
+``K``), ``T[K]`` the light's target (:func:`rodsim.light.target`, local shadowing) in the lab
+frame of the ring at rest on its contact (node 0 under the centre of mass ``c``) with the
+closed ring's equilibrium ``theta(K)`` (:mod:`rodsim.equilibrium`), and ``t_0`` the tangent at
+the contact.  ``N - 1`` joint values and ``v``: as many unknowns as equations.
+
+Newton on ``(F, G)`` uses a matrix-free Jacobian: a product ``J (dK, dv)`` is one O(N) KKT
+solve of the equilibrium's linearisation (the tangent predictor of
+:class:`rodsim.dynamics.QuasiStatic`) and O(N) arithmetic; the Newton systems are solved by
+GMRES, preconditioned by the circulant ``I - v D`` (inverted by FFT).  No N x N matrix is
+formed.  The stability of a wave (:func:`stability`) is the sign of the rightmost eigenvalues
+of the linearised rolling dynamics, found by ARPACK on the same products.  Continuation in
+``theta_I`` or ``Lambda`` is in :mod:`rodsim.continuation`.
+
+The travelling wave and the time stepping of :mod:`rodsim.scenes.ring` are two
+discretisations of the same model: the time stepping carries ``kappa0`` with the material and
+puts the contact between nodes, the wave samples the pattern at the nodes from the contact.
+Both converge to the continuum at ``O(h^2)`` (see ``docs/accuracy.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rodsim import backend
+from rodsim import rod as rodmod
+
+__all__ = [
+    "NEWTON_TOL",
+    "Wave",
+    "WaveModel",
+    "linear_guess",
+    "linearisation",
+    "solve_wave",
+    "stability",
+]
+
+NEWTON_TOL = 1e-10
+"""Newton's tolerance on ``max(|F|_inf / max(1, |Lambda|), |G|)``."""
+
+
+@dataclass
+class Wave:
+    """A steady rolling state (or the last iterate of a failed solve).
+
+    ``v_error`` is the remaining Newton correction of ``v`` (an upper bound of the solver's
+    error on ``v`` once Newton converges quadratically); ``margin`` the contact's rest margin
+    ``1 - kappa_c |c - x_c|`` (positive: the contact is a minimum of the centre of mass's
+    height, the ring rests on it; negative: it would tumble).
+    """
+
+    K: np.ndarray  # kappa0 at the joints, from the contact (1/L)
+    v: float  # rolling velocity (L/tau)
+    theta_I: float
+    intensity: float
+    eq: object = field(repr=False, default=None)  # the ring's equilibrium for K
+    residual: float = np.inf
+    nit: int = 0
+    success: bool = False
+    message: str = ""
+    v_error: float = np.inf
+    margin: float = np.nan
+    n_products: int = 0  # Jacobian products used
+
+
+@dataclass
+class _Point:
+    """The residual at ``(K, v, theta_I, Lambda)`` and what its Jacobian products need."""
+
+    F: np.ndarray
+    G: float
+    eq: object
+    th_all: np.ndarray  # all segment angles
+    x: np.ndarray  # node positions, node 0 at the origin
+    c: np.ndarray  # centre of mass
+    phi: np.ndarray  # lab tangent at the joints
+    lit: np.ndarray  # the joints whose active face is lit
+    DK: np.ndarray
+    tangent0: float  # the tangent's angle at the contact (material frame)
+    blocks: tuple = ()  # the KKT blocks (W diag, W off, A) at the equilibrium
+
+    @property
+    def vector(self) -> np.ndarray:
+        return np.r_[self.F, self.G]
+
+
+class WaveModel:
+    """The travelling-wave equations of one ring, lit by parallel uniform light.
+
+    Parameters
+    ----------
+    problem : EquilibriumProblem
+        From :func:`rodsim.scenes.ring.ring_problem`.
+    faces : {"outer", "bottom", "both"}
+        The photo-active face (local shadowing: the lit part of that face).
+    backend_name : {"numpy", "compiled"}
+        Where the equilibrium solves and the KKT solves run.
+    """
+
+    def __init__(self, problem, faces: str = "outer", backend_name: str = "numpy") -> None:
+        self.problem, self.rod = problem, problem.rod
+        self.faces, self.backend = faces, backend_name
+        rod = self.rod
+        self.n = rod.n_joints  # = N - 1, the distinct nodes
+        self.h = rod.h
+        self.nodes = rod.joint_nodes
+        k = 2 * np.pi * np.fft.rfftfreq(self.n, d=self.h)
+        if self.n % 2 == 0:
+            k[-1] = 0.0  # the Nyquist mode has no derivative on the grid
+        self._ik = 1j * k
+        self.jvps = 0  # Jacobian products so far (for the benchmarks)
+        self.solves = 0  # equilibrium solves so far
+
+    # ----------------------------------------------------------------- the equations
+    def D(self, K: np.ndarray) -> np.ndarray:
+        """``dK/dsigma`` of the trigonometric interpolant of ``K`` (periodic, spectral)."""
+        return np.fft.irfft(self._ik * np.fft.rfft(K), self.n)
+
+    def _target(self, phi: np.ndarray, theta_I: float, intensity: float):
+        c = np.cos(phi - theta_I)
+        if self.faces == "both":
+            lit = np.ones(c.size, dtype=bool)
+        else:
+            lit = c < 0
+        return intensity * np.where(lit, c, 0.0), lit
+
+    def evaluate(self, K, v, theta_I, intensity, guess) -> _Point | None:
+        """The residual at ``(K, v)``; ``guess = (theta, lam)`` warm-starts the equilibrium.
+        None if there is no equilibrium."""
+        self.solves += 1
+        eq = backend.solve(
+            self.problem,
+            K,
+            guess[0],
+            guess[1],
+            backend=self.backend,
+            mode="newton",
+            check_stability=False,
+            maxiter=50,
+            gtol=1e-12,  # the wave's residual is no better than the equilibrium's
+        )
+        if not eq.success:
+            return None
+        rod = self.rod
+        th_all = rodmod.segment_angles(rod, eq.theta)
+        x = rodmod.positions(rod, eq.theta)
+        x[-1] = x[0]
+        c = 0.5 * (x[:-1] + x[1:]).mean(axis=0)
+        alpha = 0.5 * np.pi - np.arctan2(c[1] - x[0, 1], c[0] - x[0, 0])
+        tangents = rodmod.node_tangents(rod, eq.theta)
+        phi = tangents[self.nodes] + alpha
+        T, lit = self._target(phi, theta_I, intensity)
+        DK = self.D(K)
+        t0 = np.array([np.cos(tangents[0]), np.sin(tangents[0])])
+        G = float(t0 @ (c - x[0])) / rod.length**2
+        blocks = self.problem.lagrangian_hessian(eq.theta, eq.multipliers, eq)
+        return _Point(K - v * DK - T, G, eq, th_all, x, c, phi, lit, DK, tangents[0], blocks)
+
+    def pose(self, p: _Point) -> tuple[np.ndarray, np.ndarray]:
+        """Lab positions ``(N, 2)`` and tangent angles ``(N,)`` of the ring resting on its
+        contact at the origin (node 0), the centre of mass straight above it."""
+        alpha = 0.5 * np.pi - np.arctan2(p.c[1] - p.x[0, 1], p.c[0] - p.x[0, 0])
+        ca, sa = np.cos(alpha), np.sin(alpha)
+        rel = p.x - p.x[0]
+        lab = np.column_stack([ca * rel[:, 0] - sa * rel[:, 1], sa * rel[:, 0] + ca * rel[:, 1]])
+        return lab, rodmod.node_tangents(self.rod, p.eq.theta) + alpha
+
+    def margin(self, p: _Point) -> float:
+        """``1 - kappa_c |c - x_c|``: positive when the contact is a minimum of the height of
+        the centre of mass over the ground (``kappa_c`` the curvature at the contact node)."""
+        kappa = (p.th_all[0] - (p.th_all[-1] - 2 * np.pi)) / self.h
+        return float(1.0 - kappa * np.linalg.norm(p.c - p.x[0]))
+
+    # ----------------------------------------------------------------- the linearisation
+    def _dtheta(self, p: _Point, dK: np.ndarray) -> np.ndarray:
+        """The equilibrium's response to ``dK``: all segment angles (one O(N) KKT solve)."""
+        wd, off, a = p.blocks
+        sol = backend.predict(self.problem, wd, off, a, dK, self.backend)
+        dth = sol[0] if sol is not None else np.full(wd.size, np.nan)
+        out = np.zeros(p.th_all.size)
+        lo = p.th_all.size - dth.size
+        out[lo:] = dth  # the ring's frozen segments come first
+        return out
+
+    def _dgeometry(self, p: _Point, dth_all: np.ndarray):
+        """``(d phi at the joints, d phi at node 0, d c)`` for a change of the angles."""
+        h, n = self.h, self.n
+        dx = np.zeros((n + 1, 2))
+        np.cumsum(-h * np.sin(p.th_all) * dth_all, out=dx[1:, 0])
+        np.cumsum(h * np.cos(p.th_all) * dth_all, out=dx[1:, 1])
+        dx[-1] = dx[0]
+        dc = 0.5 * (dx[:-1] + dx[1:]).mean(axis=0)
+        rel = p.c - p.x[0]
+        dalpha = -(rel[0] * dc[1] - rel[1] * dc[0]) / float(rel @ rel)
+        dnt = np.empty(n + 1)
+        dnt[1:n] = 0.5 * (dth_all[:-1] + dth_all[1:])
+        dnt[0] = 0.5 * (dth_all[-1] + dth_all[0])
+        dnt[n] = dnt[0]
+        return dnt[self.nodes] + dalpha, dnt[0], dc
+
+    def jvp(self, p: _Point, v, theta_I, intensity, dK, dv, dtheta_I=0.0, dintensity=0.0):
+        """``(dF, dG)``: the Jacobian of ``(F, G)`` applied to a change of the unknowns
+        ``(dK, dv)`` and of the parameters ``(dtheta_I, dintensity)``."""
+        self.jvps += 1
+        dphi, dphi0, dc = self._dgeometry(p, self._dtheta(p, dK))
+        s = np.where(p.lit, np.sin(p.phi - theta_I), 0.0)
+        dT = intensity * s * (dtheta_I - dphi)
+        if dintensity:
+            dT = dT + self._target(p.phi, theta_I, 1.0)[0] * dintensity
+        dF = dK - v * self.D(dK) - dv * p.DK - dT
+        t0 = p.tangent0
+        rel = p.c - p.x[0]
+        dG = (-np.sin(t0) * rel[0] + np.cos(t0) * rel[1]) * dphi0
+        dG += np.cos(t0) * dc[0] + np.sin(t0) * dc[1]
+        return dF, dG / self.rod.length**2
+
+    def precondition(self, v: float, r: np.ndarray) -> np.ndarray:
+        """``(I - v D)^{-1}`` on the ``K`` part (circulant: by FFT); identity on the rest."""
+        out = r.copy()
+        out[: self.n] = np.fft.irfft(np.fft.rfft(r[: self.n]) / (1 - v * self._ik), self.n)
+        return out
+
+    def start(self):
+        """``(theta, lam)`` of the circle: the equilibrium solves' first guess."""
+        from rodsim.scenes.ring import circle_angles
+
+        return circle_angles(self.rod), np.zeros(self.problem.n_multipliers)
+
+
+# ----------------------------------------------------------------------------- Newton
+
+
+def _krylov(n: int, matvec, rhs, precond, rtol: float, maxiter: int = 100):
+    """GMRES on ``matvec x = rhs``, right-preconditioned by ``precond``; ``(x, converged)``.
+
+    Arnoldi with classical Gram-Schmidt applied twice (CGS2), Givens rotations on the
+    Hessenberg matrix, no restart: converged when the true residual ``|rhs - A x|_2`` is at
+    most ``rtol |rhs|_2`` (Saad, *Iterative methods for sparse linear systems*, 2nd ed.,
+    algorithm 9.5).  The systems here take a few tens of iterations.
+    """
+    beta = float(np.linalg.norm(rhs))
+    if beta == 0.0 or not np.isfinite(beta):
+        return np.zeros(n), beta == 0.0
+    V = np.empty((maxiter + 1, n))
+    Z = np.empty((maxiter, n))
+    R = np.zeros((maxiter + 1, maxiter))
+    cs, sn = np.zeros(maxiter), np.zeros(maxiter)
+    g = np.zeros(maxiter + 1)
+    g[0] = beta
+    V[0] = rhs / beta
+    k, ok = 0, False
+    for j in range(maxiter):
+        Z[j] = precond(V[j])
+        w = matvec(Z[j])
+        h = V[: j + 1] @ w
+        w = w - h @ V[: j + 1]
+        h2 = V[: j + 1] @ w
+        w = w - h2 @ V[: j + 1]
+        col = np.zeros(j + 2)
+        col[: j + 1] = h + h2
+        col[j + 1] = np.linalg.norm(w)
+        for i in range(j):  # the earlier rotations
+            col[i], col[i + 1] = (
+                cs[i] * col[i] + sn[i] * col[i + 1],
+                -sn[i] * col[i] + cs[i] * col[i + 1],
+            )
+        rho = np.hypot(col[j], col[j + 1])
+        cs[j], sn[j] = (1.0, 0.0) if rho == 0.0 else (col[j] / rho, col[j + 1] / rho)
+        breakdown = col[j + 1] <= 1e-14 * rho
+        col[j], col[j + 1] = rho, 0.0
+        R[: j + 2, j] = col
+        g[j], g[j + 1] = cs[j] * g[j], -sn[j] * g[j]
+        k = j + 1
+        if abs(g[k]) <= rtol * beta or breakdown or not np.isfinite(g[k]):
+            ok = bool(np.isfinite(g[k])) and (abs(g[k]) <= rtol * beta or breakdown)
+            break
+        V[k] = w / col_norm(w)
+    y = _back_substitute(R[:k, :k], g[:k])
+    return y @ Z[:k], ok
+
+
+def col_norm(w: np.ndarray) -> float:
+    return float(np.linalg.norm(w))
+
+
+def _back_substitute(R: np.ndarray, g: np.ndarray) -> np.ndarray:
+    from scipy.linalg import solve_triangular
+
+    return solve_triangular(R, g)
+
+
+def _forcing(res: float, tol: float) -> float:
+    """GMRES's relative tolerance for a Newton step from residual ``res`` (inexact Newton:
+    loose far from the root, never tighter than needed to reach ``tol``)."""
+    return float(min(1e-3, max(res, 1e-2 * tol / max(res, 1e-300))))
+
+
+def newton_correction(model: WaveModel, p: _Point, v, theta_I, intensity, rtol):
+    """The Newton correction ``(dK, dv)`` at ``p`` (GMRES, matrix-free) and whether GMRES
+    reached ``rtol``."""
+    n = model.n
+
+    def matvec(u):
+        dF, dG = model.jvp(p, v, theta_I, intensity, u[:n], u[n])
+        return np.r_[dF, dG]
+
+    return _krylov(n + 1, matvec, -p.vector, lambda u: model.precondition(v, u), rtol)
+
+
+def _residual(p: _Point, intensity: float) -> float:
+    return max(float(np.max(np.abs(p.F))) / max(1.0, abs(intensity)), abs(p.G))
+
+
+def solve_wave(
+    model: WaveModel,
+    theta_I: float,
+    intensity: float,
+    K0,
+    v0: float,
+    guess=None,
+    tol: float = NEWTON_TOL,
+    maxiter: int = 30,
+) -> Wave:
+    """Newton-GMRES on ``(F, G) = 0`` from ``(K0, v0)`` (see the module docstring).
+
+    Converged when ``max(|F|_inf / max(1, |Lambda|), |G|) <= tol``; the correction that would
+    follow is computed (not applied) and its ``v`` part reported as ``v_error``.  A line search
+    on ``|(F, G)|_2`` globalises the steps.
+
+    Parameters
+    ----------
+    model : WaveModel
+    theta_I, intensity : float
+        The light's angle (rad) and ``Lambda`` (1/L).
+    K0, v0 : array, float
+        The first guess (e.g. :func:`linear_guess`, or a neighbour on a branch).
+    guess : (theta, lam), optional
+        A first guess of the equilibrium for ``K0`` (the circle if omitted).
+    """
+    jvps0 = model.jvps
+    K, v = np.array(K0, dtype=float), float(v0)
+    p = model.evaluate(K, v, theta_I, intensity, guess or model.start())
+    if p is None:
+        return Wave(K, v, theta_I, intensity, message="no equilibrium for the first guess")
+    res = _residual(p, intensity)
+    for it in range(maxiter + 1):
+        du, _ = newton_correction(model, p, v, theta_I, intensity, _forcing(res, tol))
+        if res <= tol:
+            return _converged(model, K, v, theta_I, intensity, p, res, it, du, jvps0)
+        step = _line_search(model, K, v, p, du, theta_I, intensity)
+        if step is None:
+            return _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, "line")
+        K, v, p = step
+        res = _residual(p, intensity)
+    return _failed(model, K, v, theta_I, intensity, p, res, maxiter, jvps0, "maxiter")
+
+
+def _converged(model, K, v, theta_I, intensity, p, res, it, du, jvps0) -> Wave:
+    return Wave(
+        K,
+        v,
+        theta_I,
+        intensity,
+        p.eq,
+        res,
+        it,
+        True,
+        "converged",
+        v_error=float(abs(du[-1])),
+        margin=model.margin(p),
+        n_products=model.jvps - jvps0,
+    )
+
+
+def _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, why) -> Wave:
+    msg = {
+        "line": "the line search found no decrease of the residual",
+        "maxiter": f"no convergence in {it} Newton iterations",
+    }[why]
+    return Wave(
+        K,
+        v,
+        theta_I,
+        intensity,
+        p.eq,
+        res,
+        it,
+        message=f"{msg} (residual {res:.2e})",
+        n_products=model.jvps - jvps0,
+    )
+
+
+def _line_search(model, K, v, p, du, theta_I, intensity):
+    """Backtracking (Armijo) on ``|(F, G)|_2``; None if twelve halvings do not decrease it."""
+    n = model.n
+    norm0 = float(np.linalg.norm(p.vector))
+    alpha = 1.0
+    for _ in range(12):
+        Kt, vt = K + alpha * du[:n], v + alpha * du[n]
+        pt = model.evaluate(Kt, vt, theta_I, intensity, (p.eq.theta, p.eq.multipliers))
+        if pt is not None and np.linalg.norm(pt.vector) < (1 - 1e-4 * alpha) * norm0:
+            return Kt, vt, pt
+        alpha *= 0.5
+    return None
+
+
+def linear_guess(model: WaveModel, theta_I: float, intensity: float):
+    """``(K, v)`` of the small-``Lambda`` linear theory (:mod:`rodsim.theory`), or None where
+    it has no steady rolling."""
+    from rodsim.theory import linear_theory_velocity, steady_profile
+
+    rod = model.rod
+    v = linear_theory_velocity(theta_I, rod.length)
+    if not np.isfinite(v):
+        return None
+    psi = 2 * np.pi * rod.joint_s / rod.length
+    sign = 1.0 if model.faces != "both" else 0.0
+    return sign * intensity * steady_profile(psi, theta_I, v, rod.length), v
+
+
+# ----------------------------------------------------------------------------- stability
+
+DENSE_STABILITY_MAX = 400
+"""Largest ``N - 1`` whose wave's spectrum is computed (densely: ``N - 1`` products and one
+eigenvalue decomposition; measured in ``make bench``)."""
+
+
+def _kkt_columns(wd, off, a, R: np.ndarray) -> np.ndarray:
+    """``x`` of ``[W A^T; A 0] [x; y] = [R; 0]`` for every column of ``R`` (one banded LU with
+    ``n + k`` right-hand sides, :func:`rodsim.linalg.solve_kkt`)."""
+    from scipy.linalg import lapack
+
+    m = R.shape[1]
+    *_, sol, info = lapack.dgtsv(off, wd, off, np.hstack([R, a.T]))
+    if info != 0:
+        raise np.linalg.LinAlgError(f"tridiagonal block singular (dgtsv info={info})")
+    X0, XA = sol[:, :m], sol[:, m:]
+    return X0 - XA @ np.linalg.solve(a @ XA, a @ X0)
+
+
+def linearisation(model: WaveModel, wave: Wave) -> np.ndarray:
+    """The rolling dynamics linearised at ``wave``, as an ``(N-1, N-1)`` matrix (1/tau).
+
+    In the contact's frame ``dK/dt = -F(K, u)`` with the contact's speed ``u`` such that
+    ``G(K) = 0`` holds at all times.  Linearised, ``dk/dt = -(I - a g^T) F_K k`` on
+    ``g^T k = 0``, with ``a = F_u = -D K`` and ``g = G_K / (G_K a)``; extended to all ``k`` by
+    ``-1`` along ``a`` (one spurious eigenvalue ``-1``), ``L = -(I - a g^T) F_K - a g^T``.
+    ``F_K`` and ``G_K`` are :meth:`WaveModel.jvp` applied to every unit vector at once (one
+    KKT solve with ``N - 1`` right-hand sides): the stability check needs every eigenvalue
+    near the imaginary axis, which a dense ``O(N^3)`` eigensolver gives at less cost than a
+    shift-invert Arnoldi iteration whose every step is a Krylov solve, up to
+    :data:`DENSE_STABILITY_MAX`.
+    """
+    n, h, rod = model.n, model.h, model.rod
+    p = model.evaluate(
+        wave.K, wave.v, wave.theta_I, wave.intensity, (wave.eq.theta, wave.eq.multipliers)
+    )
+    eye = np.eye(n)
+    R = np.column_stack([rodmod.joint_divergence(rod, rod.stiffness * e) for e in eye])
+    wd, off, a_con = p.blocks
+    dth = np.zeros((p.th_all.size, n))
+    dth[p.th_all.size - wd.size :] = _kkt_columns(wd, off, a_con, R)
+    dx = np.zeros((n + 1, 2, n))
+    np.cumsum(-h * np.sin(p.th_all)[:, None] * dth, axis=0, out=dx[1:, 0])
+    np.cumsum(h * np.cos(p.th_all)[:, None] * dth, axis=0, out=dx[1:, 1])
+    dx[-1] = dx[0]
+    dc = 0.5 * (dx[:-1] + dx[1:]).mean(axis=0)  # (2, n)
+    rel = p.c - p.x[0]
+    dalpha = -(rel[0] * dc[1] - rel[1] * dc[0]) / float(rel @ rel)
+    dnt = np.empty((n + 1, n))
+    dnt[1:n] = 0.5 * (dth[:-1] + dth[1:])
+    dnt[0] = 0.5 * (dth[-1] + dth[0])
+    dnt[n] = dnt[0]
+    s = np.where(p.lit, np.sin(p.phi - wave.theta_I), 0.0)
+    JF = eye - wave.v * np.fft.irfft(model._ik[:, None] * np.fft.rfft(eye, axis=0), n, axis=0)
+    JF += wave.intensity * s[:, None] * (dnt[model.nodes] + dalpha)
+    t0 = p.tangent0
+    gG = (-np.sin(t0) * rel[0] + np.cos(t0) * rel[1]) * dnt[0]
+    gG = (gG + np.cos(t0) * dc[0] + np.sin(t0) * dc[1]) / rod.length**2
+    a = -p.DK
+    g = gG / (gG @ a)
+    return -(JF - np.outer(a, g @ JF)) - np.outer(a, g)
+
+
+def stability(model: WaveModel, wave: Wave) -> tuple[bool | None, complex]:
+    """``(stable, rightmost eigenvalue)`` of the rolling dynamics at a converged ``wave``
+    (:func:`linearisation`): stable when every eigenvalue has a negative real part.
+    ``(None, nan)`` above :data:`DENSE_STABILITY_MAX` joints."""
+    if model.n > DENSE_STABILITY_MAX:
+        return None, complex(np.nan, np.nan)
+    vals = np.linalg.eigvals(linearisation(model, wave))
+    top = complex(vals[np.argmax(vals.real)])
+    return bool(top.real < 0), top

@@ -1,0 +1,252 @@
+"""The ring's steady rolling solved as a travelling wave (ring.method: steady), against the
+time stepping, the linear theory, its own identities and symmetries."""
+
+import numpy as np
+import pytest
+
+from rodsim.config import resolve
+from rodsim.continuation import follow, start_wave
+from rodsim.runner import run, simulate
+from rodsim.scenes.ring import ring_problem
+from rodsim.theory import linear_theory_velocity
+from rodsim.travelling import WaveModel, linear_guess, linearisation, solve_wave, stability
+
+
+def cfg_of(method, n, theta_I, intensity, **time):
+    raw = {
+        "scene": "ring",
+        "rod": {"nodes": n},
+        "light": {"theta_I": theta_I, "intensity": intensity},
+        "ring": {"method": method, "window": 10.0, "steady_rtol": 1e-3},
+        "time": {"t_end": 50.0, "dt": 0.02, "integrator": "rk23", "rtol": 1e-7, "atol": 1e-9}
+        | time,
+    }
+    return resolve(raw, None, "test")
+
+
+@pytest.fixture(scope="module")
+def time_refs():
+    """Tightly converged time stepping (rk23 at rtol 1e-7, window 10 tau) at N = 51, 201."""
+    out = {}
+    for n in (51, 201):
+        res = simulate(cfg_of("time", n, 0.3, 1.0))
+        s = res["summary"]
+        assert s["regime"] == "rolling" and s["window_change"] < 1e-6 * s["steady_velocity"] * 100
+        out[n] = (s["steady_velocity"], float(res["timeseries"]["mean_kappa0"].iloc[-1]))
+    return out
+
+
+def steady(n, theta_I, intensity):
+    return run(cfg_of("steady", n, theta_I, intensity))["summary"]
+
+
+def test_steady_matches_time_stepping_to_the_spatial_error(time_refs):
+    """The two discretisations differ by O(h^2): 0.07% at N = 51, and 16x less at N = 201."""
+    d = {}
+    for n in (51, 201):
+        s = steady(n, 0.3, 1.0)
+        assert s["status"] == "ok" and s["regime"] == "rolling" and s["stable"]
+        d[n] = s["steady_velocity"] - time_refs[n][0]
+        assert abs(d[n]) / time_refs[n][0] < 2e-3
+    assert abs(d[201]) <= 2.0 * abs(d[51]) * (50 / 200) ** 2
+
+
+def test_mean_kappa0_identity(time_refs):
+    """In steady rolling the mean natural curvature is the mean target: -Lambda/pi for a near
+    circle (the lit half's mean cosine), to O(Lambda); and it is the time stepping's."""
+    m = WaveModel(ring_problem(201), backend_name="compiled")
+    for lam in (0.01, 0.02):
+        w = solve_wave(m, 0.3, lam, *linear_guess(m, 0.3, lam))
+        assert w.success
+        p = m.evaluate(w.K, w.v, 0.3, lam, (w.eq.theta, w.eq.multipliers))
+        target = m._target(p.phi, 0.3, lam)[0]
+        assert np.mean(w.K) == pytest.approx(np.mean(target), rel=1e-9)
+        assert np.mean(w.K) / (-lam / np.pi) - 1 == pytest.approx(0.0, abs=3e-2 * lam)
+    w = solve_wave(m, 0.3, 1.0, *linear_guess(m, 0.3, 1.0))
+    assert np.mean(w.K) == pytest.approx(time_refs[201][1], rel=1e-4)
+
+
+def test_small_lambda_limit_is_the_linear_theory():
+    """v(Lambda) - v_lin = O(Lambda), and the Lambda -> 0 extrapolation is the theory."""
+    m = WaveModel(ring_problem(401), backend_name="compiled")
+    vl = linear_theory_velocity(0.3)
+    v = {}
+    for lam in (0.01, 0.02):
+        w = solve_wave(m, 0.3, lam, *linear_guess(m, 0.3, lam))
+        assert w.success
+        v[lam] = w.v
+    assert (v[0.02] - vl) / (v[0.01] - vl) == pytest.approx(2.0, rel=0.1)
+    assert (2 * v[0.01] - v[0.02]) / vl == pytest.approx(1.0, abs=2e-5)
+
+
+def test_mirror_symmetry():
+    """theta_I -> -theta_I reverses v and mirrors the pattern about the contact."""
+    m = WaveModel(ring_problem(51), backend_name="compiled")
+    start = start_wave(m, 0.0, 2.0)
+    assert start.success and abs(start.v) < 1e-12
+    plus = follow(m, "theta_I", start, [0.0, 0.4]).at[0.4]
+    minus = follow(m, "theta_I", start, [0.0, -0.4]).at[-0.4]
+    assert minus.wave.v == pytest.approx(-plus.wave.v, rel=1e-9)
+    # joints sigma_j = (j + 1) h; the mirror maps sigma to -sigma (the contact joint stays)
+    K = plus.wave.K
+    mirrored = np.r_[K[-2::-1], K[-1]]
+    np.testing.assert_allclose(minus.wave.K, mirrored, atol=1e-9 * np.abs(K).max())
+    assert minus.rightmost.real == pytest.approx(plus.rightmost.real, abs=1e-9)
+
+
+def test_newton_error_estimate_is_honest():
+    """A loose solve's reported v_error bounds its true error (against a tight solve)."""
+    m = WaveModel(ring_problem(101), backend_name="compiled")
+    guess = linear_guess(m, 0.4, 2.0)
+    tight = solve_wave(m, 0.4, 2.0, *guess, tol=1e-12)
+    for tol in (1e-5, 1e-7):
+        loose = solve_wave(m, 0.4, 2.0, *guess, tol=tol)
+        err = abs(loose.v - tight.v)
+        assert loose.success and err <= 3 * loose.v_error + 1e-14
+    assert tight.v_error < 1e-11
+
+
+def test_dense_linearisation_is_the_jacobian_products():
+    m = WaveModel(ring_problem(31), backend_name="compiled")
+    w = solve_wave(m, 0.5, 2.0, *linear_guess(m, 0.5, 2.0))
+    L = linearisation(m, w)
+    p = m.evaluate(w.K, w.v, 0.5, 2.0, (w.eq.theta, w.eq.multipliers))
+    a = -p.DK
+    cols = [m.jvp(p, w.v, 0.5, 2.0, e, 0.0) for e in np.eye(m.n)]
+    JF = np.array([c[0] for c in cols]).T
+    gG = np.array([c[1] for c in cols])
+    g = gG / (gG @ a)
+    np.testing.assert_allclose(L, -(JF - np.outer(a, g @ JF)) - np.outer(a, g), atol=1e-12)
+    # the spurious eigenvalue -1 belongs to the direction a
+    np.testing.assert_allclose(L @ a, -(JF @ a - a * (g @ JF @ a)) - a, atol=1e-12)
+
+
+def test_jacobian_products_match_finite_differences():
+    m = WaveModel(ring_problem(51), backend_name="compiled")
+    w = solve_wave(m, 0.6, 1.0, *linear_guess(m, 0.6, 1.0))
+    guess = (w.eq.theta, w.eq.multipliers)
+    p = m.evaluate(w.K, w.v, 0.6, 1.0, guess)
+    rng = np.random.default_rng(3)
+    dK, dv, dth, dlam = 0.1 * rng.standard_normal(m.n), 0.01, 0.02, 0.3
+    dF, dG = m.jvp(p, w.v, 0.6, 1.0, dK, dv, dth, dlam)
+    eps = 1e-5
+
+    def at(s):
+        q = m.evaluate(w.K + s * dK, w.v + s * dv, 0.6 + s * dth, 1.0 + s * dlam, guess)
+        return q.F, q.G
+
+    (fp, gp), (fm, gm) = at(eps), at(-eps)
+    np.testing.assert_allclose(dF, (fp - fm) / (2 * eps), atol=1e-7 * np.abs(dF).max())
+    assert dG == pytest.approx((gp - gm) / (2 * eps), rel=1e-6)
+
+
+def test_stability_agrees_with_time_stepping_across_the_hopf_point():
+    """At Lambda = 1 (N = 51) steady rolling ends at a Hopf point near theta_I = 0.775: the
+    wave below it is stable and the time stepping rolls at its speed; above it the wave is
+    unstable and the time stepping does not roll steadily."""
+    below, above = steady(51, 0.76, 1.0), steady(51, 0.78, 1.0)
+    assert below["end_reason"] == "hopf" and 0.765 < below["end_theta_I"] < 0.785
+    assert below["regime"] == "rolling" and below["stable"]
+    assert above["regime"] == "unstable-wave" and not above["stable"]
+    assert above["growth_rate"] > 0 and above["frequency"] > 1.0
+    assert above["end_theta_I"] == pytest.approx(below["end_theta_I"], abs=1e-6)
+    t_below = simulate(cfg_of("time", 51, 0.76, 1.0, t_end=40.0, rtol=1e-6))["summary"]
+    t_above = simulate(cfg_of("time", 51, 0.78, 1.0, t_end=40.0, rtol=1e-6))["summary"]
+    assert t_below["regime"] == "rolling"
+    assert t_below["steady_velocity"] == pytest.approx(below["steady_velocity"], rel=0.03)
+    assert t_above["regime"] != "rolling"
+
+
+def test_no_wave_beyond_the_end_and_no_light_rests():
+    beyond = steady(51, 0.9, 1.0)
+    assert beyond["status"] == "ok" and beyond["regime"] == "no-wave"
+    assert np.isnan(beyond["steady_velocity"]) and "infinite speed" in beyond["reason"]
+    dark = steady(51, 0.3, 0.0)
+    assert dark["regime"] == "resting" and dark["steady_velocity"] == 0.0
+    level = steady(51, 0.0, 2.0)
+    assert level["regime"] == "resting" and abs(level["steady_velocity"]) < 1e-9
+
+
+def test_velocity_is_independent_of_stiffness_and_scales_with_length():
+    """v L / tau depends on theta_I and Lambda L only: doubling L (and Lambda -> Lambda/2)
+    doubles v; the bending stiffness drops out of a light-driven steady state."""
+    base = steady(51, 0.3, 1.0)["steady_velocity"]
+    raw = {
+        "scene": "ring",
+        "rod": {"nodes": 51, "length": 2.0, "stiffness": 7.0},
+        "light": {"theta_I": 0.3, "intensity": 0.5},
+        "ring": {"method": "steady"},
+    }
+    long = run(resolve(raw, None, "test"))["summary"]["steady_velocity"]
+    assert long == pytest.approx(2 * base, rel=1e-8)
+
+
+# ----------------------------------------------------------------------------- the CLI
+
+
+def write_config(tmp_path):
+    cfg = tmp_path / "ring.yaml"
+    cfg.write_text("scene: ring\nrod: {nodes: 51}\nlight: {intensity: 1}\nring: {method: steady}\n")
+    return cfg
+
+
+def test_sweep_solves_each_branch_once_and_agrees_with_single_runs(tmp_path):
+    import pandas as pd
+    from click.testing import CliRunner
+
+    from rodsim.cli.main import main
+
+    cfg = write_config(tmp_path)
+    out = tmp_path / "sweep"
+    r = CliRunner().invoke(
+        main,
+        [
+            "sweep",
+            str(cfg),
+            "light.theta_I=-0.4,0.2,0.5,0.9",
+            "light.intensity=1,3",
+            "-o",
+            str(out),
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    res = pd.read_csv(out / "results.csv")
+    assert len(res) == 8 and set(res["status"]) == {"ok"}
+    far = res[res["light.theta_I"] == 0.9]
+    assert set(far["regime"]) == {"no-wave"} and far["steady_velocity"].isna().all()
+    for _, row in res[res["light.theta_I"] != 0.9].iterrows():
+        alone = steady(51, row["light.theta_I"], row["light.intensity"])
+        assert row["steady_velocity"] == pytest.approx(alone["steady_velocity"], rel=1e-9)
+        assert row["end_theta_I"] == pytest.approx(alone["end_theta_I"], abs=1e-6)
+        assert np.sign(row["end_theta_I"]) == np.sign(row["light.theta_I"])
+    # one branch per (Lambda, side): the runs of a branch share its work
+    pos = res[(res["light.theta_I"] > 0) & (res["light.intensity"] == 1)]
+    assert pos["continuation_steps"].nunique() == 1
+    target = tmp_path / "b.png"
+    r = CliRunner().invoke(main, ["plot", str(out), "--branches", "-o", str(target)])
+    assert r.exit_code == 0, r.output
+    assert target.stat().st_size > 10_000
+    for key in res["key"]:
+        branch = pd.read_csv(out / "runs" / key / "branch.csv")
+        assert {"theta_I", "wave_velocity", "stable", "event"} <= set(branch.columns)
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("light.profile=gaussian", "light.profile"),
+        ("light.shadowing=raycast", "light.shadowing"),
+        ("light.t_off=5", "light.t_off"),
+        ("drive=prescribed", "drive"),
+    ],
+)
+def test_steady_refuses_what_it_does_not_model(tmp_path, override, key):
+    from click.testing import CliRunner
+
+    from rodsim.cli.main import main
+
+    cfg = write_config(tmp_path)
+    r = CliRunner().invoke(main, ["run", str(cfg), override, "-o", str(tmp_path / "o")])
+    assert r.exit_code == 2
+    assert key in r.output and "ring.method: steady" in r.output
+    assert not (tmp_path / "o").exists()
