@@ -9,7 +9,7 @@ from rodsim.continuation import follow, start_wave
 from rodsim.runner import run, simulate
 from rodsim.scenes.ring import ring_problem
 from rodsim.theory import linear_theory_velocity
-from rodsim.travelling import WaveModel, linear_guess, linearisation, solve_wave, stability
+from rodsim.travelling import WaveModel, linear_guess, linearisation, solve_wave
 
 
 def cfg_of(method, n, theta_I, intensity, **time):
