@@ -33,6 +33,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_precision.py
 	$(BIN)/python benchmarks/bench_hard.py
+	$(BIN)/python benchmarks/bench_steady.py
 	$(BIN)/python benchmarks/bench_figures.py
 	$(BIN)/python benchmarks/report.py
 
@@ -75,7 +76,7 @@ $(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP)
 
 $(DATA)/ring-map/results.csv: configs/fig_ring.yaml $(STAMP)
 	$(SWEEP) configs/fig_ring.yaml 'light.theta_I=linspace(0.05,0.6,12)' \
-	    light.intensity=0.1,0.3,1,2,3,5 time.t_end=20 ring.window=4 \
+	    light.intensity=0.1,0.3,1,2,3,5 ring.method=steady \
 	    -o $(DATA)/ring-map $(OKFAIL)
 
 $(DATA)/ring-profile/results.csv: configs/fig_ring.yaml $(STAMP)

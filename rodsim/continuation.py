@@ -359,16 +359,21 @@ def _targets_between(targets: list[float], p0: float, p1: float) -> list[float]:
 
 
 def _solve_target(arc: _Arc, a: _Step, b: _Step, p: float, check: bool) -> BranchPoint | None:
-    """The wave at exactly ``p`` between the path points ``a`` and ``b``: the arclength where
-    the parameter is ``p`` (secant), then one Newton correction at fixed ``p`` to land on it.
+    """The wave at exactly ``p`` between the path points ``a`` and ``b``.
 
-    (Newton at fixed ``p`` alone may not converge from an interpolated guess: where the ring
-    is nearly round, the contact is nearly neutral and ``dF/d(K, v)`` nearly singular; the
-    arclength corrector is not.)"""
-    ds = arc.dot(a.t, b.X - a.X)
-    step = _locate(arc, a, b, ds, lambda st: float(st.X[-1]) - p, False, 0.0, gtol=1e-10)
-    th, lam = arc.split(np.r_[step.X[:-1], p])
-    w = solve_wave(arc.model, th, lam, step.X[: arc.n], step.X[arc.n], step.guess)
+    First plain Newton at fixed ``p`` from the tangent predictor of the nearer point; if that
+    does not converge quadratically, the arclength where the parameter is ``p`` (secant on the
+    arclength corrector), then Newton at fixed ``p`` from there.  (Where the ring is nearly
+    round its contact is nearly neutral and ``dF/d(K, v)`` nearly singular, so that Newton at
+    fixed ``p`` has a small basin; the arclength corrector does not.)"""
+    near = a if abs(p - a.X[-1]) <= abs(p - b.X[-1]) else b
+    th, lam = arc.split(np.r_[near.X[:-1], p])
+    X = near.X + (p - near.X[-1]) / near.t[-1] * near.t if near.t[-1] else near.X
+    w = solve_wave(arc.model, th, lam, X[: arc.n], X[arc.n], near.guess, damped=False)
+    if not w.success:
+        ds = arc.dot(a.t, b.X - a.X)
+        step = _locate(arc, a, b, ds, lambda st: float(st.X[-1]) - p, False, 0.0, gtol=1e-10)
+        w = solve_wave(arc.model, th, lam, step.X[: arc.n], step.X[arc.n], step.guess)
     if not w.success:
         return None
     bp = BranchPoint(p, w, a.point.branch)

@@ -334,6 +334,7 @@ def solve_wave(
     guess=None,
     tol: float = NEWTON_TOL,
     maxiter: int = 30,
+    damped: bool = True,
 ) -> Wave:
     """Newton-GMRES on ``(F, G) = 0`` from ``(K0, v0)`` (see the module docstring).
 
@@ -350,6 +351,9 @@ def solve_wave(
         The first guess (e.g. :func:`linear_guess`, or a neighbour on a branch).
     guess : (theta, lam), optional
         A first guess of the equilibrium for ``K0`` (the circle if omitted).
+    damped : bool
+        Globalise by the line search; False takes full Newton steps and gives up as soon as
+        the residual does not halve (for a first guess known to be close).
     """
     jvps0 = model.jvps
     K, v = np.array(K0, dtype=float), float(v0)
@@ -361,7 +365,10 @@ def solve_wave(
         du, _ = newton_correction(model, p, v, theta_I, intensity, _forcing(res, tol))
         if res <= tol:
             return _converged(model, K, v, theta_I, intensity, p, res, it, du, jvps0)
-        step = _line_search(model, K, v, p, du, theta_I, intensity)
+        if damped:
+            step = _line_search(model, K, v, p, du, theta_I, intensity)
+        else:
+            step = _full_step(model, K, v, p, du, theta_I, intensity, res)
         if step is None:
             return _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, "line")
         K, v, p = step
@@ -402,6 +409,16 @@ def _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, why) -> Wave:
         message=f"{msg} (residual {res:.2e})",
         n_products=model.jvps - jvps0,
     )
+
+
+def _full_step(model, K, v, p, du, theta_I, intensity, res):
+    """The full Newton step, or None if it does not halve the residual."""
+    n = model.n
+    Kt, vt = K + du[:n], v + du[n]
+    pt = model.evaluate(Kt, vt, theta_I, intensity, (p.eq.theta, p.eq.multipliers))
+    if pt is None or not _residual(pt, intensity) <= 0.5 * res:
+        return None
+    return Kt, vt, pt
 
 
 def _line_search(model, K, v, p, du, theta_I, intensity):

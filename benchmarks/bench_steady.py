@@ -1,0 +1,174 @@
+"""Benchmark: answering directly -- the ring's steady wave, and beams that stop when converged.
+
+* ``steady.csv`` -- the ring's steady velocity by Newton on the travelling wave
+  (:func:`rodsim.travelling.solve_wave`, from the linear theory), CPU time (median of 5, this
+  process) and its error against the same wave solved to 1e-13; a whole ``ring.method:
+  steady`` run (continuation from theta_I = 0 to where steady rolling ends, stability at every
+  point); and the time stepping of the same ring (``ring_rolling.yaml``) for scale.
+* ``ring-map.csv`` -- the ring map of ``make figures`` (theta_I = linspace(0.05, 0.6, 12) x
+  Lambda = 0.1 ... 5, N = 51) by ``rodsim sweep``, with time stepping (the figure's settings)
+  and with ``ring.method=steady``: the sweep's wall time, the summed compute time of its runs
+  (``meta.json``), and the largest estimated headline error.
+* ``beam-stop.csv`` -- the default config with and without ``clamped.stop_when_converged``:
+  equilibrium solves, the period and its change.
+
+Usage: python benchmarks/bench_steady.py
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from common import ROOT, write
+
+from rodsim.config import load_config, resolve
+from rodsim.runner import run, simulate
+from rodsim.scenes.ring import ring_problem
+from rodsim.travelling import WaveModel, linear_guess, solve_wave
+
+warnings.simplefilter("ignore")
+
+
+def cpu(fn, repeats: int = 5):
+    samples, out = [], None
+    for _ in range(repeats):
+        t0 = time.process_time()
+        out = fn()
+        samples.append(time.process_time() - t0)
+    return float(np.median(samples)), out
+
+
+def steady_rows() -> list[dict]:
+    rows = []
+    for theta, lam in ((0.2, 1.0), (0.5, 1.0), (0.2, 5.0)):
+        model = WaveModel(ring_problem(101), backend_name="compiled")
+        guess = linear_guess(model, theta, lam)
+        ref = solve_wave(model, theta, lam, *guess, tol=1e-13)
+        before = model.solves
+        secs, w = cpu(lambda m=model, g=guess, t=theta, la=lam: solve_wave(m, t, la, *g))
+        solves = (model.solves - before) // 5
+        rows.append(
+            {
+                "case": f"Newton on the wave, N=101, theta_I={theta}, Lambda={lam}",
+                "cpu_s": secs,
+                "rel_error": abs(w.v - ref.v) / abs(ref.v),
+                "estimated": w.v_error / abs(w.v),
+                "solves": solves,
+                "jacobian_products": w.n_products,
+            }
+        )
+    raw = {"scene": "ring", "light": {"theta_I": 0.2, "intensity": 1.0}}
+    cfg = resolve({**raw, "ring": {"method": "steady"}}, None, "bench")
+    secs, res = cpu(lambda: run(cfg), repeats=3)
+    s = res["summary"]
+    rows.append(
+        {
+            "case": "rodsim run, ring.method steady (branch to its end, stability), N=101",
+            "cpu_s": secs,
+            "rel_error": np.nan,
+            "estimated": s["headline_rel_error"],
+            "solves": s["solves"],
+            "jacobian_products": s["jacobian_products"],
+        }
+    )
+    tcfg = load_config(ROOT / "configs" / "ring_rolling.yaml")
+    secs, res = cpu(lambda: run(tcfg), repeats=3)
+    s = res["summary"]
+    rows.append(
+        {
+            "case": "rodsim run, ring_rolling.yaml (time, rk23, with its companion), N=101",
+            "cpu_s": secs,
+            "rel_error": np.nan,
+            "estimated": s["headline_rel_error"],
+            "solves": s["solves"],
+            "jacobian_products": np.nan,
+        }
+    )
+    return rows
+
+
+MAP_AXES = ["light.theta_I=linspace(0.05,0.6,12)", "light.intensity=0.1,0.3,1,2,3,5"]
+
+
+def sweep(tmp: Path, name: str, extra: list[str]) -> dict:
+    out = tmp / name
+    cmd = [str(ROOT / ".venv" / "bin" / "rodsim"), "sweep", "configs/fig_ring.yaml"]
+    t0 = time.perf_counter()
+    subprocess.run([*cmd, *MAP_AXES, *extra, "-o", str(out)], cwd=ROOT, capture_output=True)
+    wall = time.perf_counter() - t0
+    compute = sum(json.loads(p.read_text())["wall_time_s"] for p in out.glob("runs/*/meta.json"))
+    res = pd.read_csv(out / "results.csv")
+    return {
+        "wall_s": wall,
+        "run_compute_s": compute,
+        "runs_ok": int((res["status"] == "ok").sum()),
+        "max_estimated_rel_error": float(res["headline_rel_error"].max()),
+    }
+
+
+def map_rows() -> list[dict]:
+    with tempfile.TemporaryDirectory() as tmp:
+        t = sweep(Path(tmp), "time", ["time.t_end=20", "ring.window=4"])
+        s = sweep(Path(tmp), "steady", ["ring.method=steady"])
+    rows = [
+        {"method": "time stepping (rk23 rtol 1e-4, t_end 20)", **t},
+        {"method": "steady wave (Newton, continuation)", **s},
+    ]
+    rows.append(
+        {
+            "method": "ratio time / steady",
+            "wall_s": t["wall_s"] / s["wall_s"],
+            "run_compute_s": t["run_compute_s"] / s["run_compute_s"],
+            "runs_ok": np.nan,
+            "max_estimated_rel_error": np.nan,
+        }
+    )
+    return rows
+
+
+def beam_rows() -> list[dict]:
+    rows = []
+    for stop in (False, True):
+        cfg = load_config(
+            ROOT / "configs" / "default.yaml", [f"clamped.stop_when_converged={str(stop).lower()}"]
+        )
+        s = simulate(cfg)["summary"]
+        rows.append(
+            {
+                "run": f"default.yaml, stop_when_converged={stop}",
+                "solves": s["solves"],
+                "t_final": s["t_final"],
+                "period": s["period"],
+                "first_snap_time": s["first_snap_time"],
+            }
+        )
+    full, short = rows
+    rows.append(
+        {
+            "run": "ratio / relative change",
+            "solves": full["solves"] / short["solves"],
+            "t_final": short["t_final"] / full["t_final"],
+            "period": abs(short["period"] - full["period"]) / full["period"],
+            "first_snap_time": abs(short["first_snap_time"] - full["first_snap_time"]),
+        }
+    )
+    return rows
+
+
+def main() -> None:
+    for name, make in (("steady", steady_rows), ("beam-stop", beam_rows), ("ring-map", map_rows)):
+        rows = make()
+        for r in rows:
+            print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()})
+        write(name, rows)
+
+
+if __name__ == "__main__":
+    main()
