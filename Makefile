@@ -85,7 +85,8 @@ $(DATA)/ring-profile/results.csv: configs/fig_ring.yaml $(STAMP)
 
 $(DATA)/beam-transient/results.csv: configs/fig_beam.yaml $(STAMP)
 	$(SWEEP) configs/fig_beam.yaml light.theta_I=pi/4 light.intensity=-20,-10,-6,6,10,20 \
-	    time.t_end=15 output.shape_every=0.1 -o $(DATA)/beam-transient $(OKFAIL)
+	    time.t_end=15 output.shape_every=0.1 clamped.stop_when_converged=false \
+	    -o $(DATA)/beam-transient $(OKFAIL)
 
 $(DATA)/beam-map/results.csv: configs/fig_beam.yaml $(STAMP)
 	$(SWEEP) configs/fig_beam.yaml 'light.theta_I=linspace(0.1,1.5,12)' \

@@ -17,32 +17,33 @@ Usage: python benchmarks/bench_steady.py
 
 from __future__ import annotations
 
-import json
-import subprocess
-import tempfile
-import time
-import warnings
-from pathlib import Path
+import os
 
-import numpy as np
-import pandas as pd
-from common import ROOT, write
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"  # as rodsim's runs: CPU time is one thread's
 
-from rodsim.config import load_config, resolve
-from rodsim.runner import run, simulate
-from rodsim.scenes.ring import ring_problem
-from rodsim.travelling import WaveModel, linear_guess, solve_wave
+import json  # noqa: E402
+import subprocess  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+from common import ROOT, timed, write  # noqa: E402
+
+from rodsim.config import load_config, resolve  # noqa: E402
+from rodsim.runner import run, simulate  # noqa: E402
+from rodsim.scenes.ring import ring_problem  # noqa: E402
+from rodsim.travelling import WaveModel, linear_guess, solve_wave  # noqa: E402
 
 warnings.simplefilter("ignore")
 
 
 def cpu(fn, repeats: int = 5):
-    samples, out = [], None
-    for _ in range(repeats):
-        t0 = time.process_time()
-        out = fn()
-        samples.append(time.process_time() - t0)
-    return float(np.median(samples)), out
+    """Median CPU time of this process over ``repeats`` calls, and the last result."""
+    return timed(fn, repeats, clock=time.process_time)
 
 
 def steady_rows() -> list[dict]:

@@ -39,13 +39,15 @@ def machine() -> dict[str, str]:
     }
 
 
-def timed(fn: Callable[[], object], repeats: int = 3) -> tuple[float, object]:
-    """Median wall time of ``repeats`` calls, and the last result."""
+def timed(
+    fn: Callable[[], object], repeats: int = 3, clock: Callable[[], float] = time.perf_counter
+) -> tuple[float, object]:
+    """Median time of ``repeats`` calls on ``clock`` (wall by default), and the last result."""
     samples, out = [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         out = fn()
-        samples.append(time.perf_counter() - t0)
+        samples.append(clock() - t0)
     return float(np.median(samples)), out
 
 

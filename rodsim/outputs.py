@@ -216,6 +216,7 @@ def write_atomically(out: Path, files: dict[str, str]) -> None:
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+    tmp.chmod(0o777 & ~_UMASK)  # mkdtemp makes it private; a run is as readable as any file
     try:
         for name, text in files.items():
             with open(tmp / name, "w", encoding="utf-8") as fh:
@@ -252,6 +253,16 @@ def _swap_in(new: Path, out: Path) -> Path | None:
     raise OutputError(f"{out}: changed while rodsim was writing it; try again")
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+_UMASK = _umask()
+"""The process's umask, read once (files and run directories get the usual permissions)."""
+
+
 def write_file_atomically(path: Path, write: Callable[[Path], None]) -> None:
     """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``."""
     path = Path(path)
@@ -259,6 +270,7 @@ def write_file_atomically(path: Path, write: Callable[[Path], None]) -> None:
     fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
     tmp = Path(name)
+    tmp.chmod(0o666 & ~_UMASK)  # mkstemp makes it private; the table is an ordinary file
     try:
         write(tmp)
         os.replace(tmp, path)

@@ -377,24 +377,15 @@ def solve_wave(
 
 
 def _converged(model, K, v, theta_I, intensity, p, res, it, du, jvps0) -> Wave:
-    return Wave(
-        K,
-        v,
-        theta_I,
-        intensity,
-        p.eq,
-        res,
-        it,
-        True,
-        "converged",
-        v_error=float(abs(du[-1])),
-        margin=model.margin(p),
-        n_products=model.jvps - jvps0,
-    )
+    w = _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, "")
+    w.success, w.message = True, "converged"
+    w.v_error, w.margin = float(abs(du[-1])), model.margin(p)
+    return w
 
 
 def _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, why) -> Wave:
     msg = {
+        "": "",
         "line": "the line search found no decrease of the residual",
         "maxiter": f"no convergence in {it} Newton iterations",
     }[why]
@@ -435,18 +426,28 @@ def _line_search(model, K, v, p, du, theta_I, intensity):
     return None
 
 
-def linear_guess(model: WaveModel, theta_I: float, intensity: float):
+def linear_guess(model: WaveModel, theta_I: float, intensity: float, modes: int = 400):
     """``(K, v)`` of the small-``Lambda`` linear theory (:mod:`rodsim.theory`), or None where
-    it has no steady rolling."""
-    from rodsim.theory import linear_theory_velocity, steady_profile
+    it has no steady rolling.
 
-    rod = model.rod
+    ``K`` is the theory's steady profile (:func:`rodsim.theory.steady_profile`) at the joints,
+    summed by one inverse FFT over the ring's ``N - 1`` joints (``min(modes, (N - 2) / 2)``
+    Fourier modes): O(N log N), whatever ``N``.
+    """
+    from rodsim.theory import _light_modes, linear_theory_velocity
+
+    rod, n = model.rod, model.n
     v = linear_theory_velocity(theta_I, rod.length)
     if not np.isfinite(v):
         return None
-    psi = 2 * np.pi * rod.joint_s / rod.length
+    f0 = _light_modes()
+    m = np.arange(-min(modes, (n - 1) // 2), min(modes, (n - 1) // 2) + 1)
+    omega = 2 * np.pi * v / rod.length
+    coeffs = np.zeros(n, dtype=complex)
+    coeffs[m % n] = f0[m % f0.size] * np.exp(-1j * m * theta_I) / (1 - 1j * m * omega)
+    values = np.real(np.fft.ifft(coeffs)) * n  # at psi = 2 pi j / n, j = 0 .. n - 1
     sign = 1.0 if model.faces != "both" else 0.0
-    return sign * intensity * steady_profile(psi, theta_I, v, rod.length), v
+    return sign * intensity * np.roll(values, -1), v  # joint j sits at psi = 2 pi (j + 1) / n
 
 
 # ----------------------------------------------------------------------------- stability

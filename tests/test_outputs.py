@@ -94,6 +94,19 @@ def test_rerun_replaces_the_run_atomically(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporaries left
 
 
+def test_outputs_get_the_usual_permissions(tmp_path):
+    """Run directories, tables and figures are as readable as the user's other files (the
+    umask), not private like the temporaries they start as."""
+    mask = outputs._UMASK
+    out = tmp_path / "run"
+    assert run(STATIC, *QUICK, "-o", str(out)).exit_code == 0
+    assert out.stat().st_mode & 0o777 == 0o777 & ~mask
+    assert (out / "summary.csv").stat().st_mode & 0o777 == 0o666 & ~mask
+    table = tmp_path / "t.csv"
+    outputs.write_file_atomically(table, lambda p: p.write_text("a\n"))
+    assert table.stat().st_mode & 0o777 == 0o666 & ~mask
+
+
 def test_a_full_disk_mid_write_leaves_the_old_run_intact(tmp_path, monkeypatch):
     out = tmp_path / "run"
     assert run(STATIC, *QUICK, "-o", str(out)).exit_code == 0
