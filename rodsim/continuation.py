@@ -64,13 +64,15 @@ V_MAX = 20.0
 @dataclass
 class BranchPoint:
     """A wave on a branch: the parameter, the wave, the branch index (the folds passed on the
-    way from the start), its stability and its rightmost eigenvalue (1/tau)."""
+    way from the start), its stability, its rightmost eigenvalue (1/tau) and that
+    eigenvalue's error estimate (:func:`rodsim.travelling.stability`)."""
 
     param: float
     wave: Wave
     branch: int
     stable: bool | None = None
     rightmost: complex = complex(np.nan, np.nan)
+    rightmost_error: float = float("nan")
     event: str = ""  # the event located at this point, if any
 
     @property
@@ -259,7 +261,7 @@ def _point(arc: _Arc, X: np.ndarray, pt, branch: int, check: bool, v_error=0.0) 
     )
     bp = BranchPoint(float(X[-1]), wave, branch)
     if check:
-        bp.stable, bp.rightmost = stability(arc.model, wave)
+        bp.stable, bp.rightmost, bp.rightmost_error = stability(arc.model, wave)
     return bp
 
 
@@ -378,7 +380,7 @@ def _solve_target(arc: _Arc, a: _Step, b: _Step, p: float, check: bool) -> Branc
         return None
     bp = BranchPoint(p, w, a.point.branch)
     if check:
-        bp.stable, bp.rightmost = stability(arc.model, w)
+        bp.stable, bp.rightmost, bp.rightmost_error = stability(arc.model, w)
     return bp
 
 

@@ -27,7 +27,7 @@ import pandas as pd
 from rodsim.continuation import Branch, BranchPoint, follow, start_wave
 from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_records
 from rodsim.status import RingRegime
-from rodsim.travelling import DENSE_STABILITY_MAX, WaveModel
+from rodsim.travelling import WaveModel
 
 __all__ = ["BRANCH_COLUMNS", "branch_key", "branch_table", "is_steady", "solve_branch"]
 
@@ -94,7 +94,7 @@ def _classify(bp: BranchPoint) -> tuple[str, str]:
             f"the steady wave is unstable ({kind}: growth rate {bp.rightmost.real:.3g}/tau, "
             f"frequency {abs(bp.rightmost.imag):.3g} rad/tau); the ring does not roll steadily"
         )
-    why = "" if bp.stable else f"stability not checked (N - 1 > {DENSE_STABILITY_MAX})"
+    why = "" if bp.stable is not None else "stability not checked"
     if abs(w.v) <= RESTING_V:
         return RingRegime.RESTING.value, why
     return RingRegime.ROLLING.value, why
@@ -115,6 +115,7 @@ def _base(cfg: dict[str, Any], branch: Branch | None, model: WaveModel) -> dict[
         "wave_velocity": math.nan,
         "stable": pd.NA,
         "growth_rate": math.nan,
+        "growth_rate_error": math.nan,
         "frequency": math.nan,
         "rest_margin": math.nan,
         "branch": pd.NA,
@@ -162,6 +163,7 @@ BRANCH_COLUMNS = [
     "branch",
     "rest_margin",
     "growth_rate",
+    "growth_rate_error",
     "frequency",
     "event",
 ]
@@ -179,6 +181,7 @@ def branch_table(branch: Branch | None, intensity: float) -> pd.DataFrame:
             "branch": p.branch,
             "rest_margin": p.wave.margin,
             "growth_rate": p.rightmost.real,
+            "growth_rate_error": p.rightmost_error,
             "frequency": abs(p.rightmost.imag),
             "event": p.event,
         }
@@ -196,12 +199,20 @@ def _fill(s: dict, cfg: dict, bp: BranchPoint) -> None:
     s.update(regime=regime, reason=why, steady=steady, wave_velocity=float(w.v))
     s.update(stable=pd.NA if bp.stable is None else bool(bp.stable), branch=bp.branch)
     s.update(growth_rate=bp.rightmost.real, frequency=abs(bp.rightmost.imag))
-    s.update(rest_margin=float(w.margin))
+    s.update(growth_rate_error=bp.rightmost_error, rest_margin=float(w.margin))
     if steady:
         s.update(steady_velocity=float(w.v), steady_velocity_error=err, headline_rel_error=rel)
         s["direction"] = int(np.sign(w.v)) if regime == RingRegime.ROLLING.value else 0
         if rel > cfg["time"]["tolerance"]:
             s.update(status="inaccurate", reason=f"Newton's error on v is {rel:.2g} of v")
+    if bp.stable is not None and not abs(bp.rightmost.real) > bp.rightmost_error:
+        s.update(
+            status="inaccurate",
+            reason=(
+                f"stability undecided: growth rate {bp.rightmost.real:.3g} +- "
+                f"{bp.rightmost_error:.2g}/tau (at the edge of steady rolling)"
+            ),
+        )
 
 
 def _shape(model: WaveModel, bp: BranchPoint) -> pd.DataFrame:

@@ -453,8 +453,30 @@ def linear_guess(model: WaveModel, theta_I: float, intensity: float, modes: int 
 # ----------------------------------------------------------------------------- stability
 
 DENSE_STABILITY_MAX = 400
-"""Largest ``N - 1`` whose wave's spectrum is computed (densely: ``N - 1`` products and one
-eigenvalue decomposition; measured in ``make bench``)."""
+"""Largest ``N - 1`` whose wave's whole spectrum is computed (densely: ``N - 1`` products and
+one eigenvalue decomposition; measured in ``make bench``).  Above it, the linearisation is
+projected on the lowest :data:`PROJECTED_MODES` Fourier modes (:func:`fourier_basis`)."""
+
+PROJECTED_MODES = 301
+"""Fourier modes of the projected linearisation above :data:`DENSE_STABILITY_MAX` joints.  The
+modes that lose stability are smooth (the light acts on the shape through the inverse bending
+stiffness, a smoothing operator); the rightmost eigenvalue on 301 modes differs from the full
+spectrum's by about 1e-7/tau (``tests/test_steady.py``), and the estimate
+:func:`stability` returns is its change from half as many modes."""
+
+
+def fourier_basis(n: int, m: int) -> np.ndarray:
+    """The lowest ``m`` real Fourier modes on ``n`` periodic points, ``(n, m)`` orthonormal
+    columns in the order ``1, cos psi, sin psi, cos 2 psi, ...`` (``psi = 2 pi j / n``)."""
+    psi = 2 * np.pi * np.arange(n) / n
+    q = np.empty((n, m))
+    q[:, 0] = 1.0 / np.sqrt(n)
+    for j in range(1, m):
+        k = (j + 1) // 2
+        q[:, j] = (np.cos if j % 2 else np.sin)(k * psi) * np.sqrt(2.0 / n)
+    if n % 2 == 0 and m == n:
+        q[:, -1] = np.cos(n // 2 * psi) / np.sqrt(n)  # the Nyquist mode has no sine
+    return q
 
 
 def _kkt_columns(wd, off, a, R: np.ndarray) -> np.ndarray:
@@ -470,56 +492,79 @@ def _kkt_columns(wd, off, a, R: np.ndarray) -> np.ndarray:
     return X0 - XA @ np.linalg.solve(a @ XA, a @ X0)
 
 
-def linearisation(model: WaveModel, wave: Wave) -> np.ndarray:
-    """The rolling dynamics linearised at ``wave``, as an ``(N-1, N-1)`` matrix (1/tau).
+def _responses(model: WaveModel, p: _Point, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The response of the equilibrium to the curvature changes ``Y`` ``(N-1, m)``: the
+    light's angles at the joints ``(N-1, m)`` (as :meth:`WaveModel._dgeometry`, for every
+    column by one KKT solve with ``m`` right-hand sides) and ``G_K Y`` ``(m,)``, unscaled."""
+    n, h, rod = model.n, model.h, model.rod
+    m = Y.shape[1]
+    R = np.column_stack([rodmod.joint_divergence(rod, rod.stiffness * y) for y in Y.T])
+    wd, off, a_con = p.blocks
+    dth = np.zeros((p.th_all.size, m))
+    dth[p.th_all.size - wd.size :] = _kkt_columns(wd, off, a_con, R)
+    dx = np.zeros((n + 1, 2, m))
+    np.cumsum(-h * np.sin(p.th_all)[:, None] * dth, axis=0, out=dx[1:, 0])
+    np.cumsum(h * np.cos(p.th_all)[:, None] * dth, axis=0, out=dx[1:, 1])
+    dx[-1] = dx[0]
+    dc = 0.5 * (dx[:-1] + dx[1:]).mean(axis=0)  # (2, m)
+    rel = p.c - p.x[0]
+    dalpha = -(rel[0] * dc[1] - rel[1] * dc[0]) / float(rel @ rel)
+    dnt = np.empty((n + 1, m))
+    dnt[1:n] = 0.5 * (dth[:-1] + dth[1:])
+    dnt[0] = 0.5 * (dth[-1] + dth[0])
+    dnt[n] = dnt[0]
+    t0 = p.tangent0
+    gG = (-np.sin(t0) * rel[0] + np.cos(t0) * rel[1]) * dnt[0]
+    return dnt[model.nodes] + dalpha, gG + np.cos(t0) * dc[0] + np.sin(t0) * dc[1]
+
+
+def linearisation(model: WaveModel, wave: Wave, basis: np.ndarray | None = None) -> np.ndarray:
+    """The rolling dynamics linearised at ``wave``, as an ``(N-1, N-1)`` matrix (1/tau), or
+    projected on the orthonormal columns of ``basis`` ``(N-1, m)``: ``Q^T L Q``.
 
     In the contact's frame ``dK/dt = -F(K, u)`` with the contact's speed ``u`` such that
     ``G(K) = 0`` holds at all times.  Linearised, ``dk/dt = -(I - a g^T) F_K k`` on
     ``g^T k = 0``, with ``a = F_u = -D K`` and ``g = G_K / (G_K a)``; extended to all ``k`` by
     ``-1`` along ``a`` (one spurious eigenvalue ``-1``), ``L = -(I - a g^T) F_K - a g^T``.
-    ``F_K`` and ``G_K`` are :meth:`WaveModel.jvp` applied to every unit vector at once (one
-    KKT solve with ``N - 1`` right-hand sides): the stability check needs every eigenvalue
-    near the imaginary axis, which a dense ``O(N^3)`` eigensolver gives at less cost than a
-    shift-invert Arnoldi iteration whose every step is a Krylov solve, up to
-    :data:`DENSE_STABILITY_MAX`.
+    ``F_K`` and ``G_K`` are :meth:`WaveModel.jvp` applied to every column at once (one KKT
+    solve with ``m`` right-hand sides; a second one for ``g^T F_K Q`` when projected): the
+    stability check needs every eigenvalue near the imaginary axis, which a dense ``O(m^3)``
+    eigensolver gives at less cost than a shift-invert Arnoldi iteration whose every step is
+    a Krylov solve.
     """
-    n, h, rod = model.n, model.h, model.rod
+    n = model.n
     p = model.evaluate(
         wave.K, wave.v, wave.theta_I, wave.intensity, (wave.eq.theta, wave.eq.multipliers)
     )
-    eye = np.eye(n)
-    R = np.column_stack([rodmod.joint_divergence(rod, rod.stiffness * e) for e in eye])
-    wd, off, a_con = p.blocks
-    dth = np.zeros((p.th_all.size, n))
-    dth[p.th_all.size - wd.size :] = _kkt_columns(wd, off, a_con, R)
-    dx = np.zeros((n + 1, 2, n))
-    np.cumsum(-h * np.sin(p.th_all)[:, None] * dth, axis=0, out=dx[1:, 0])
-    np.cumsum(h * np.cos(p.th_all)[:, None] * dth, axis=0, out=dx[1:, 1])
-    dx[-1] = dx[0]
-    dc = 0.5 * (dx[:-1] + dx[1:]).mean(axis=0)  # (2, n)
-    rel = p.c - p.x[0]
-    dalpha = -(rel[0] * dc[1] - rel[1] * dc[0]) / float(rel @ rel)
-    dnt = np.empty((n + 1, n))
-    dnt[1:n] = 0.5 * (dth[:-1] + dth[1:])
-    dnt[0] = 0.5 * (dth[-1] + dth[0])
-    dnt[n] = dnt[0]
+    Q = np.eye(n) if basis is None else basis
     s = np.where(p.lit, np.sin(p.phi - wave.theta_I), 0.0)
-    JF = eye - wave.v * np.fft.irfft(model._ik[:, None] * np.fft.rfft(eye, axis=0), n, axis=0)
-    JF += wave.intensity * s[:, None] * (dnt[model.nodes] + dalpha)
-    t0 = p.tangent0
-    gG = (-np.sin(t0) * rel[0] + np.cos(t0) * rel[1]) * dnt[0]
-    gG = (gG + np.cos(t0) * dc[0] + np.sin(t0) * dc[1]) / rod.length**2
+    dphi, gQ = _responses(model, p, Q)
+    JF = Q - wave.v * np.fft.irfft(model._ik[:, None] * np.fft.rfft(Q, axis=0), n, axis=0)
+    JF += wave.intensity * s[:, None] * dphi
     a = -p.DK
-    g = gG / (gG @ a)
-    return -(JF - np.outer(a, g @ JF)) - np.outer(a, g)
+    ga = float(_responses(model, p, a[:, None])[1][0])
+    gJF = gQ @ JF if basis is None else _responses(model, p, JF)[1]
+    LQ = -(JF - np.outer(a, gJF / ga)) - np.outer(a, gQ / ga)
+    return LQ if basis is None else Q.T @ LQ
 
 
-def stability(model: WaveModel, wave: Wave) -> tuple[bool | None, complex]:
-    """``(stable, rightmost eigenvalue)`` of the rolling dynamics at a converged ``wave``
-    (:func:`linearisation`): stable when every eigenvalue has a negative real part.
-    ``(None, nan)`` above :data:`DENSE_STABILITY_MAX` joints."""
-    if model.n > DENSE_STABILITY_MAX:
-        return None, complex(np.nan, np.nan)
-    vals = np.linalg.eigvals(linearisation(model, wave))
-    top = complex(vals[np.argmax(vals.real)])
-    return bool(top.real < 0), top
+def _rightmost(mat: np.ndarray) -> complex:
+    vals = np.linalg.eigvals(mat)
+    return complex(vals[np.argmax(vals.real)])
+
+
+def stability(model: WaveModel, wave: Wave) -> tuple[bool, complex, float]:
+    """``(stable, rightmost eigenvalue, its error estimate)`` of the rolling dynamics at a
+    converged ``wave`` (:func:`linearisation`; 1/tau): stable when every eigenvalue has a
+    negative real part.  Up to :data:`DENSE_STABILITY_MAX` joints the whole spectrum (error
+    0: round-off); above, the projection on :data:`PROJECTED_MODES` Fourier modes, its error
+    estimated by the change of the rightmost eigenvalue from the leading half of the modes
+    (the projection on the lower modes is the leading block of the matrix)."""
+    if model.n <= DENSE_STABILITY_MAX:
+        top = _rightmost(linearisation(model, wave))
+        return bool(top.real < 0), top, 0.0
+    m = PROJECTED_MODES
+    LQ = linearisation(model, wave, fourier_basis(model.n, m))
+    top = _rightmost(LQ)
+    half = _rightmost(LQ[: m // 2 + 1, : m // 2 + 1])
+    return bool(top.real < 0), top, abs(top - half)

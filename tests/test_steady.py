@@ -9,7 +9,15 @@ from rodsim.continuation import follow, start_wave
 from rodsim.runner import run, simulate
 from rodsim.scenes.ring import ring_problem
 from rodsim.theory import linear_theory_velocity
-from rodsim.travelling import WaveModel, linear_guess, linearisation, solve_wave
+from rodsim.travelling import (
+    DENSE_STABILITY_MAX,
+    WaveModel,
+    fourier_basis,
+    linear_guess,
+    linearisation,
+    solve_wave,
+    stability,
+)
 
 
 def cfg_of(method, n, theta_I, intensity, **time):
@@ -155,6 +163,39 @@ def test_stability_agrees_with_time_stepping_across_the_hopf_point():
     assert t_below["regime"] == "rolling"
     assert t_below["steady_velocity"] == pytest.approx(below["steady_velocity"], rel=0.03)
     assert t_above["regime"] != "rolling"
+
+
+def test_fourier_basis_is_orthonormal_and_ordered_by_frequency():
+    for n in (10, 11):
+        q = fourier_basis(n, n)
+        np.testing.assert_allclose(q.T @ q, np.eye(n), atol=1e-12)
+        # the columns are 1, cos psi, sin psi, cos 2 psi, ...
+        np.testing.assert_allclose(q[:, 3], np.cos(2 * 2 * np.pi * np.arange(n) / n) * q[0, 3])
+
+
+def test_projected_stability_above_the_dense_limit_is_the_full_spectrum():
+    """Above DENSE_STABILITY_MAX joints the linearisation is projected on the lowest Fourier
+    modes: at N = 501, across the branch (Lambda = 5, near the Hopf point too), its rightmost
+    eigenvalue is the full spectrum's to within its own error estimate."""
+    m = WaveModel(ring_problem(501), backend_name="compiled")
+    assert m.n > DENSE_STABILITY_MAX
+    branch = follow(m, "theta_I", start_wave(m, 0.0, 5.0), [0.0, 0.3, 0.77])
+    for th in (0.3, 0.77):
+        w = branch.at[th].wave
+        stable, top, err = stability(m, w)
+        vals = np.linalg.eigvals(linearisation(m, w))
+        full = vals[np.argmax(vals.real)]
+        assert stable and full.real < 0
+        assert abs(top - full) <= err + 1e-9 and err < 1e-4
+
+
+def test_beyond_the_hopf_point_at_a_fine_mesh_is_not_rolling():
+    """N = 601 (above the dense limit): theta_I = 0.78 lies past the Hopf point, where the
+    wave exists but is unstable, as at N = 51."""
+    s = steady(601, 0.78, 1.0)
+    assert s["status"] == "ok" and s["regime"] == "unstable-wave" and s["stable"] is False
+    assert s["end_reason"] == "hopf" and 0.77 < s["end_theta_I"] < 0.78
+    assert s["growth_rate"] > 10 * s["growth_rate_error"]
 
 
 def test_no_wave_beyond_the_end_and_no_light_rests():
