@@ -64,7 +64,7 @@ outputs/ring-map/map.png: outputs/ring-map/results.csv
 
 ring-map: outputs/ring-map/map.png
 
-# The paper's figures (issue 8): configs -> sweeps -> figures, incremental.
+# The paper's figures: configs -> sweeps -> figures, incremental.
 FIG  := outputs/figures
 DATA := $(FIG)/data
 SWEEP = $(BIN)/rodsim sweep

@@ -62,10 +62,15 @@ def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
 def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     plt = _plt()
     res = pd.read_csv(sweep / "results.csv")
-    fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=110)
     steady = "wave_velocity" in res
-    if steady:  # ring.method steady: the branches through the points
-        draw_branches(ax, branch_tables(sweep))
+    if steady:  # ring.method steady: the branches through the points, and their departure
+        fig, (ax, dev) = plt.subplots(2, 1, figsize=(6.5, 6.4), dpi=110, sharex=True)
+        tables = branch_tables(sweep)
+        draw_branches(ax, tables)
+        first = sweep / "runs" / str(res["key"].iloc[0]) / "summary.csv"
+        _departure(dev, tables, int(pd.read_csv(first)["rod.nodes"].iloc[0]))
+    else:
+        fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=110)
     for i, (intensity, g) in enumerate(res.groupby("light.intensity")):
         g = g.sort_values("light.theta_I")
         style = dict(ls="none", color=f"C{i % 10}") if steady else dict(ls="-", lw=1)
@@ -74,8 +79,8 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     th = np.linspace(res["light.theta_I"].min(), res["light.theta_I"].max(), 60)
     theory = [linear_theory_velocity(t) for t in th]
     ax.plot(th, theory, "k:", lw=1.8, label="small-Λ theory")
-    ax.set_xlabel(label("light.theta_I"))
-    ax.set_ylabel("steady velocity vτ/L (> 0: away from the source)")
+    fig.axes[-1].set_xlabel(label("light.theta_I"))
+    ax.set_ylabel("steady velocity vτ/L\n(> 0: away from the source)")
     ax.legend(fontsize=7)
     ax.set_title("rolling ring: steady velocity")
     _save(fig, out)
@@ -84,6 +89,24 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     ].rename(columns={"light.theta_I": "theta_I", "light.intensity": "Lambda"})
     table["theory_velocity"] = [linear_theory_velocity(t) for t in table["theta_I"]]
     return table
+
+
+def _departure(ax, tables: list[pd.DataFrame], nodes: int) -> None:
+    """``v / v_lin - 1`` along each branch's stable part, where the linear theory has a
+    solution: what the curves of the velocity panel, nearly on top of each other, differ by.
+    Its ripples of about 1e-3 at N = 51 are the mesh's (the lit part of the ring changes by
+    whole nodes); they are gone at N = 201."""
+    for i, tb in enumerate(sorted(tables, key=lambda t: float(t["intensity"].iloc[0]))):
+        good = tb[(tb["stable"].astype(str) == "True") & (tb["theta_I"].abs() > 0.02)]
+        lin = np.array([linear_theory_velocity(t) for t in good["theta_I"]])
+        rel = good["wave_velocity"].to_numpy(float) / lin - 1.0
+        lam = float(tb["intensity"].iloc[0])
+        ax.plot(good["theta_I"], rel, "-", color=f"C{i % 10}", lw=1.2, label=f"ΛL = {lam:g}")
+    ax.axhline(0.0, color="0.7", lw=0.6)
+    ax.set_ylabel("v / v_lin − 1 (stable waves)")
+    ax.set_title(
+        f"departure from the small-Λ theory (N = {nodes}: ripples are the mesh's)", fontsize=9
+    )
 
 
 def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:

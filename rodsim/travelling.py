@@ -181,8 +181,15 @@ class WaveModel:
 
     def margin(self, p: _Point) -> float:
         """``1 - kappa_c |c - x_c|``: positive when the contact is a minimum of the height of
-        the centre of mass over the ground (``kappa_c`` the curvature at the contact node)."""
-        kappa = (p.th_all[0] - (p.th_all[-1] - 2 * np.pi)) / self.h
+        the centre of mass over the ground (``kappa_c`` the curvature at the contact node).
+
+        ``kappa_c = 2 sin(dtheta / 2) / h`` is the curvature of the circle through the contact
+        node and its two neighbours (turning angle ``dtheta``), so that the margin of the
+        regular polygon, a circle at rest in neutral equilibrium, is 0 to round-off; the
+        turning angle over ``h`` would leave it at ``-(pi/(N-1))^2 / 6``, and call the nearly
+        circular rings of weak light tumbling."""
+        turn = p.th_all[0] - (p.th_all[-1] - 2 * np.pi)
+        kappa = 2.0 * np.sin(0.5 * turn) / self.h
         return float(1.0 - kappa * np.linalg.norm(p.c - p.x[0]))
 
     # ----------------------------------------------------------------- the linearisation

@@ -198,6 +198,23 @@ def test_beyond_the_hopf_point_at_a_fine_mesh_is_not_rolling():
     assert s["growth_rate"] > 10 * s["growth_rate_error"]
 
 
+def test_rest_margin_of_a_round_ring_is_zero_and_weak_light_rolls():
+    """The circle rests in neutral equilibrium (margin 0, not the polygon's -(pi/n)^2/6);
+    under weak light the margin is O(Lambda) and the ring rolls at the linear theory's speed
+    (it was called tumbling at Lambda L = 0.001 when the margin carried an O(h^2) offset)."""
+    m = WaveModel(ring_problem(51), backend_name="compiled")
+    p = m.evaluate(np.zeros(m.n), 0.0, 0.2, 0.0, m.start())
+    assert abs(m.margin(p)) < 1e-12
+    ratios = []
+    for lam in (1e-3, 1e-2):
+        w = solve_wave(m, 0.4, lam, *linear_guess(m, 0.4, lam))
+        ratios.append(w.margin / lam)
+    assert ratios[0] > 0 and ratios[1] == pytest.approx(ratios[0], rel=0.01)
+    s = steady(51, 0.4, 0.001)
+    assert s["status"] == "ok" and s["regime"] == "rolling" and s["end_reason"] == "hopf"
+    assert s["steady_velocity"] == pytest.approx(linear_theory_velocity(0.4, 1.0), rel=0.01)
+
+
 def test_no_wave_beyond_the_end_and_no_light_rests():
     beyond = steady(51, 0.9, 1.0)
     assert beyond["status"] == "ok" and beyond["regime"] == "no-wave"
@@ -267,6 +284,10 @@ def test_sweep_solves_each_branch_once_and_agrees_with_single_runs(tmp_path):
     r = CliRunner().invoke(main, ["plot", str(out), "--branches", "-o", str(target)])
     assert r.exit_code == 0, r.output
     assert target.stat().st_size > 10_000
+    fig = tmp_path / "v.png"  # the paper's velocity figure, with its departure panel
+    r = CliRunner().invoke(main, ["figure", "ring-velocity", str(out), "-o", str(fig)])
+    assert r.exit_code == 0, r.output
+    assert fig.stat().st_size > 10_000 and fig.with_suffix(".csv").exists()
     for key in res["key"]:
         branch = pd.read_csv(out / "runs" / key / "branch.csv")
         assert {"theta_I", "wave_velocity", "stable", "event"} <= set(branch.columns)
