@@ -122,6 +122,13 @@ class Branch:
         return None
 
 
+def _not_rolling(bp: BranchPoint) -> str:
+    """The end event a wave that does not roll steadily stands for: tumbling, hopf, unstable."""
+    if bp.wave.margin <= 0:
+        return "tumbling"
+    return "hopf" if abs(bp.rightmost.imag) > 1e-9 else "unstable"
+
+
 def _get(wave: Wave, param: str) -> float:
     return wave.theta_I if param == "theta_I" else wave.intensity
 
@@ -505,6 +512,10 @@ def follow(
         return walker.branch
     cur = _Step(X, t, pt, _point(arc, X, pt, 0, check, start.v_error))
     walker.record(cur, None)
+    if check and not cur.point.rolling:  # steady rolling ends where it would start
+        kind = _not_rolling(cur.point)
+        cur.point.event = kind
+        walker.branch.events.append(Event(kind, cur.point.param, cur.point.wave.v))
     walker.branch.message = f"{max_steps} continuation steps"
     for _ in range(max_steps):
         why = walker.stop(cur)

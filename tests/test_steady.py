@@ -215,6 +215,16 @@ def test_rest_margin_of_a_round_ring_is_zero_and_weak_light_rolls():
     assert s["steady_velocity"] == pytest.approx(linear_theory_velocity(0.4, 1.0), rel=0.01)
 
 
+def test_strong_light_whose_resting_ring_is_unstable_never_rolls():
+    """At Lambda L = 100 the lit resting ring itself is unstable (a real eigenvalue): steady
+    rolling ends where it would start, and the time stepping does not roll either."""
+    s = steady(51, 0.2, 100.0)
+    assert s["regime"] == "unstable-wave" and s["stable"] is False
+    assert s["end_theta_I"] == 0.0 and s["end_reason"] == "unstable"
+    t = simulate(cfg_of("time", 51, 0.2, 100.0, t_end=10.0, rtol=1e-5))["summary"]
+    assert t["regime"] != "rolling"
+
+
 def test_no_wave_beyond_the_end_and_no_light_rests():
     beyond = steady(51, 0.9, 1.0)
     assert beyond["status"] == "ok" and beyond["regime"] == "no-wave"
