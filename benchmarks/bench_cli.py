@@ -3,8 +3,10 @@
 * ``rodsim --help`` (start-up);
 * ``rodsim run configs/default.yaml`` (``make run``) and ``configs/ring_rolling.yaml``, each
   with its headline error estimate (the companion run included);
-* a sweep's cost per run beyond the run itself: a sweep of static runs (``time.t_end = 0``,
-  milliseconds of numerics) divided by the number of runs.
+* a sweep's cost per run beyond the run itself: sweeps of 4 and 16 static elastica runs;
+  the slope of their wall times (the start-up of the sweep and of its worker server drops
+  out) times the 2 workers, less the runs' own compute time (``meta.json``): the wall time a
+  run's process, its files and the bookkeeping add to one worker.
 
 Writes ``docs/bench/cli.csv``, and ``docs/bench/make-run.csv``: what ``make run`` prints.
 Usage: python benchmarks/bench_cli.py [--quick]
@@ -13,6 +15,7 @@ Usage: python benchmarks/bench_cli.py [--quick]
 from __future__ import annotations
 
 import argparse
+import json
 import subprocess
 import sys
 import tempfile
@@ -51,26 +54,32 @@ def main() -> None:
                     "repeats": reps,
                 }
             )
-        n = 8
+        walls, computes = {}, {}
+        for n in (4, 16):
+            out = Path(tmp) / f"sweep{n}"
+            args = ["sweep", "configs/beam_static_elastica.yaml", f"rod.nodes=range(31,{31 + n})"]
 
-        def sweep() -> None:
-            out = str(Path(tmp) / "sweep")
-            sh(
-                [
-                    "sweep",
-                    "configs/beam_static_elastica.yaml",
-                    f"rod.nodes=range(31,{31 + n})",
-                    "--force",
-                    "-o",
-                    out,
-                ]
+            def sweep(args=args, out=out) -> None:
+                sh([*args, "--force", "-o", str(out)])
+
+            walls[n], _ = timed(sweep, reps)
+            computes[n] = sum(
+                json.loads(m.read_text())["wall_time_s"] for m in out.glob("runs/*/meta.json")
             )
-
-        t, _ = timed(sweep, reps)
+        slope = (walls[16] - walls[4]) / 12
+        own = (computes[16] - computes[4]) / 12
         rows.append(
             {
-                "figure": "sweep wall time per static run (2 workers)",
-                "value": t / n,
+                "figure": "sweep: wall time per run (2 workers, slope of 4 and 16 static runs)",
+                "value": slope,
+                "unit": "s",
+                "repeats": reps,
+            }
+        )
+        rows.append(
+            {
+                "figure": "sweep: per-run overhead beyond the run's own work (per worker)",
+                "value": 2 * slope - own,
                 "unit": "s",
                 "repeats": reps,
             }

@@ -249,6 +249,11 @@ def sweep(
         fail(f"cannot write {out}: {err.strerror or err}", code=1)
     click.echo(str(out))
     if interrupted:
+        done = sum(status.get(t.run_id, ("",))[0] != "" for t in tasks)
+        note(
+            f"interrupted: {done} of {len(tasks)} runs have a result, {len(tasks) - done} not "
+            "run (results.csv says which); the same command again resumes"
+        )
         sys.exit(interrupted)
     sys.exit(0 if all(status.get(t.run_id, ("",))[0] == "ok" for t in tasks) else 1)
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
+import functools
 import json
 import os
 import platform
@@ -341,7 +342,10 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
         fh.close()  # releases the lock
 
 
+@functools.cache
 def _git_commit() -> str | None:
+    """The commit of the code this process loaded (asked once: a sweep's worker server asks it
+    before it forks the runs)."""
     try:
         res = subprocess.run(
             ["git", "rev-parse", "HEAD"],

@@ -11,3 +11,4 @@ from rodsim import backend, outputs, runner  # noqa: F401 - imported for the wor
 
 if os.environ.get(backend.ENV, "compiled") == "compiled":
     backend.warm()
+outputs._git_commit()  # once, for every run forked from here

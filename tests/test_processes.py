@@ -73,6 +73,8 @@ def test_workers_die_with_the_sweep(sig, tmp_path):
         assert proc.returncode == 128 + signal.SIGTERM
         res = pd.read_csv(out / "results.csv")
         assert list(res["status"]) == ["not-run", "not-run"], res.to_dict("records")
+        said = proc.stderr.read().decode()
+        assert "interrupted: 0 of 2 runs have a result, 2 not run" in said, said
     assert not list((out / "runs").glob(".*")) or sig == signal.SIGKILL
 
 
