@@ -9,6 +9,9 @@
   Lambda = 0.1 ... 5, N = 51) by ``rodsim sweep``, with time stepping (the figure's settings)
   and with ``ring.method=steady``: the sweep's wall time, the summed compute time of its runs
   (``meta.json``), and the largest estimated headline error.
+* ``steady-solvers.csv`` -- one branch (Lambda = 1, to its end) with the Newton systems solved
+  by the dense Jacobian and by GMRES on Jacobian products, against N: where
+  :data:`rodsim.travelling.DENSE_JACOBIAN_MAX` sits.
 * ``beam-stop.csv`` -- the default config with and without ``clamped.stop_when_converged``:
   equilibrium solves, the period and its change.
 
@@ -163,8 +166,43 @@ def beam_rows() -> list[dict]:
     return rows
 
 
+def solver_rows() -> list[dict]:
+    """A branch (theta_I = 0 to where steady rolling ends, 12 targets, Lambda = 1) with its
+    Newton and continuation systems solved by the dense Jacobian and by GMRES."""
+    from rodsim import travelling
+    from rodsim.continuation import follow, start_wave
+
+    targets = [0.0, *np.linspace(0.05, 0.6, 12)]
+    rows, keep = [], travelling.DENSE_JACOBIAN_MAX
+    for n in (51, 101, 201, 401):
+        secs = {}
+        for name, limit in (("dense", 10**9), ("gmres", 0)):
+            travelling.DENSE_JACOBIAN_MAX = limit
+            model = WaveModel(ring_problem(n), backend_name="compiled")
+            secs[name], _ = cpu(
+                lambda m=model: follow(m, "theta_I", start_wave(m, 0.0, 1.0), targets, to_end=True),
+                repeats=3,
+            )
+        travelling.DENSE_JACOBIAN_MAX = keep
+        rows.append(
+            {
+                "N": n,
+                "dense Jacobian cpu_s": secs["dense"],
+                "GMRES cpu_s": secs["gmres"],
+                "GMRES / dense": secs["gmres"] / secs["dense"],
+                "used": "dense" if n - 1 <= keep else "GMRES",
+            }
+        )
+    return rows
+
+
 def main() -> None:
-    for name, make in (("steady", steady_rows), ("beam-stop", beam_rows), ("ring-map", map_rows)):
+    for name, make in (
+        ("steady", steady_rows),
+        ("steady-solvers", solver_rows),
+        ("beam-stop", beam_rows),
+        ("ring-map", map_rows),
+    ):
         rows = make()
         for r in rows:
             print({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()})

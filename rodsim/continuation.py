@@ -165,12 +165,21 @@ class _Arc:
         return self.model.evaluate(X[: self.n], X[self.n], th, lam, guess)
 
     def solve(self, pt, X: np.ndarray, t: np.ndarray, rhs: np.ndarray, rtol: float):
-        """GMRES on ``[J_u J_p; t^T W^2] dX = rhs`` at the point ``pt``."""
+        """``[J_u J_p; t^T W^2] dX = rhs`` at the point ``pt``: by LU of the dense Jacobian
+        (:meth:`rodsim.travelling.WaveModel.jacobian`) on small meshes, else by GMRES."""
         n, m = self.n, self.model
         th, lam = self.split(X)
         v = float(X[n])
         on_theta = self.param == "theta_I"
         tw = self.w**2 * t
+        if m.dense():
+            try:
+                J = m.jacobian(pt, v, th, lam)
+                col = n + 1 if on_theta else n + 2
+                A = np.vstack([np.column_stack([J[:, : n + 1], J[:, col]]), tw])
+                return np.linalg.solve(A, rhs), True
+            except np.linalg.LinAlgError:
+                return np.full(n + 2, np.nan), False
 
         def matvec(u):
             dp = u[-1]
@@ -268,7 +277,7 @@ def _point(arc: _Arc, X: np.ndarray, pt, branch: int, check: bool, v_error=0.0) 
     )
     bp = BranchPoint(float(X[-1]), wave, branch)
     if check:
-        bp.stable, bp.rightmost, bp.rightmost_error = stability(arc.model, wave)
+        bp.stable, bp.rightmost, bp.rightmost_error = stability(arc.model, wave, pt)
     return bp
 
 

@@ -323,10 +323,11 @@ def joint_divergence(rod: Rod, m: np.ndarray) -> np.ndarray:
     ``dE/dtheta = joint_divergence(M)`` (eq. 34) and, since ``d(grad E)/d kappa0_j`` is
     ``-B`` times the same pattern, ``-d(grad E)/d kappa0 . dk = joint_divergence(B dk)``.
     """
+    zero = np.zeros((1, *np.shape(m)[1:]))  # ``m`` may hold several columns (axis 1)
     if rod.left is None:
-        m = np.concatenate(((0.0,), m))
+        m = np.concatenate((zero, m))
     if rod.right is None:
-        m = np.concatenate((m, (0.0,)))
+        m = np.concatenate((m, zero))
     return m[:-1] - m[1:]
 
 

@@ -73,10 +73,11 @@ def solve_branch(cfgs: list[dict[str, Any]]) -> list[dict[str, Any]]:
         msg = f"no steady wave at theta_I = 0 to start the branch from: {start.message}"
         return [_result(c, model, None, None, msg) for c in cfgs]
     branch = follow(model, "theta_I", start, [0.0, *thetas], to_end=True)
+    table = branch_table(branch, lam)  # one table, shared by the runs of the branch
     out = []
     for c, th in zip(cfgs, thetas, strict=True):
         bp = branch.at.get(th) or branch.beyond.get(th)
-        out.append(_result(c, model, branch, bp, branch.message))
+        out.append(_result(c, model, branch, bp, branch.message, table))
     return out
 
 
@@ -130,8 +131,16 @@ def _base(cfg: dict[str, Any], branch: Branch | None, model: WaveModel) -> dict[
     }
 
 
-def _result(cfg, model: WaveModel, branch: Branch | None, bp: BranchPoint | None, msg: str):
-    """One run's result from its branch point (None: no wave there)."""
+def _result(
+    cfg,
+    model: WaveModel,
+    branch: Branch | None,
+    bp: BranchPoint | None,
+    msg: str,
+    table: pd.DataFrame | None = None,
+):
+    """One run's result from its branch point (None: no wave there); ``table``: the branch's
+    :func:`branch_table`, if already built."""
     s = _base(cfg, branch, model)
     shapes = pd.DataFrame(columns=SHAPE_COLUMNS)
     if bp is None and msg == "no light":
@@ -150,7 +159,9 @@ def _result(cfg, model: WaveModel, branch: Branch | None, bp: BranchPoint | None
         "timeseries": pd.DataFrame(columns=_timeseries_columns()),
         "events": pd.DataFrame(columns=EVENT_COLUMNS),
         "shapes": shapes,
-        "branch": branch_table(branch, float(cfg["light"]["intensity"])),
+        "branch": table
+        if table is not None
+        else branch_table(branch, float(cfg["light"]["intensity"])),
         "ok": s["status"] == "ok",
     }
 

@@ -16,13 +16,16 @@ frame of the ring at rest on its contact (node 0 under the centre of mass ``c``)
 closed ring's equilibrium ``theta(K)`` (:mod:`rodsim.equilibrium`), and ``t_0`` the tangent at
 the contact.  ``N - 1`` joint values and ``v``: as many unknowns as equations.
 
-Newton on ``(F, G)`` uses a matrix-free Jacobian: a product ``J (dK, dv)`` is one O(N) KKT
+Newton on ``(F, G)`` is built on Jacobian products: a product ``J (dK, dv)`` is one O(N) KKT
 solve of the equilibrium's linearisation (the tangent predictor of
-:class:`rodsim.dynamics.QuasiStatic`) and O(N) arithmetic; the Newton systems are solved by
-GMRES, preconditioned by the circulant ``I - v D`` (inverted by FFT).  No N x N matrix is
-formed.  The stability of a wave (:func:`stability`) is the sign of the rightmost eigenvalues
-of the linearised rolling dynamics, found by ARPACK on the same products.  Continuation in
-``theta_I`` or ``Lambda`` is in :mod:`rodsim.continuation`.
+:class:`rodsim.dynamics.QuasiStatic`) and O(N) arithmetic.  On fine meshes the Newton systems
+are solved matrix-free by GMRES, preconditioned by the circulant ``I - v D`` (inverted by
+FFT); up to :data:`DENSE_JACOBIAN_MAX` joints the Jacobian is formed, all its columns in one
+KKT solve with ``N - 1`` right-hand sides, and factorised, which costs less than GMRES's
+products there.  The stability of a wave (:func:`stability`) is the sign of the rightmost
+eigenvalue of the linearised rolling dynamics: the whole spectrum up to
+:data:`DENSE_STABILITY_MAX` joints, the projection on the lowest Fourier modes above.
+Continuation in ``theta_I`` or ``Lambda`` is in :mod:`rodsim.continuation`.
 
 The travelling wave and the time stepping of :mod:`rodsim.scenes.ring` are two
 discretisations of the same model: the time stepping carries ``kappa0`` with the material and
@@ -92,6 +95,7 @@ class _Point:
     DK: np.ndarray
     tangent0: float  # the tangent's angle at the contact (material frame)
     blocks: tuple = ()  # the KKT blocks (W diag, W off, A) at the equilibrium
+    jac: np.ndarray | None = None  # the dense Jacobian, once computed (WaveModel.jacobian)
 
     @property
     def vector(self) -> np.ndarray:
@@ -123,6 +127,8 @@ class WaveModel:
             k[-1] = 0.0  # the Nyquist mode has no derivative on the grid
         self._ik = 1j * k
         self.jvps = 0  # Jacobian products so far (for the benchmarks)
+        self.jacobians = 0  # dense Jacobians so far
+        self._D = None
         self.solves = 0  # equilibrium solves so far
 
     # ----------------------------------------------------------------- the equations
@@ -235,6 +241,42 @@ class WaveModel:
         dG += np.cos(t0) * dc[0] + np.sin(t0) * dc[1]
         return dF, dG / self.rod.length**2
 
+    def dense(self) -> bool:
+        """Whether the Newton and continuation systems are solved with the dense Jacobian
+        (:data:`DENSE_JACOBIAN_MAX`) rather than by GMRES on Jacobian products."""
+        return self.n <= DENSE_JACOBIAN_MAX
+
+    def jacobian(self, p: _Point, v, theta_I, intensity) -> np.ndarray:
+        """The Jacobian of ``(F, G)`` at ``p``, dense, ``(N, N + 2)``: rows ``F`` (``N - 1``)
+        and ``G``; columns ``K`` (``N - 1``), ``v``, ``theta_I``, ``Lambda``.
+
+        The ``K`` columns are :meth:`jvp` on every unit vector at once (one KKT solve with
+        ``N - 1`` right-hand sides, :func:`_responses`); ``F_v = -DK``, ``F_theta = -Lambda
+        sin(phi - theta_I)`` on the lit joints, ``F_Lambda = -T / Lambda``, and ``G`` depends
+        on ``K`` only.  Kept on ``p`` (its tangent and its correction share it)."""
+        if p.jac is not None:
+            return p.jac
+        n = self.n
+        self.jacobians += 1
+        self.jvps += n  # its columns: the work of N - 1 products, in one KKT solve
+        s = np.where(p.lit, np.sin(p.phi - theta_I), 0.0)
+        dphi, gK = _responses(self, p, np.eye(n))
+        J = np.zeros((n + 1, n + 3))
+        J[:n, :n] = np.eye(n) - v * self.D_matrix() + intensity * s[:, None] * dphi
+        J[:n, n] = -p.DK
+        J[:n, n + 1] = -intensity * s
+        J[:n, n + 2] = -self._target(p.phi, theta_I, 1.0)[0]
+        J[n, :n] = gK / self.rod.length**2
+        p.jac = J
+        return J
+
+    def D_matrix(self) -> np.ndarray:
+        """:meth:`D` as a dense ``(N-1, N-1)`` matrix (computed once)."""
+        if self._D is None:
+            eye = np.eye(self.n)
+            self._D = np.fft.irfft(self._ik[:, None] * np.fft.rfft(eye, axis=0), self.n, axis=0)
+        return self._D
+
     def precondition(self, v: float, r: np.ndarray) -> np.ndarray:
         """``(I - v D)^{-1}`` on the ``K`` part (circulant: by FFT); identity on the rest."""
         out = r.copy()
@@ -249,6 +291,12 @@ class WaveModel:
 
 
 # ----------------------------------------------------------------------------- Newton
+
+DENSE_JACOBIAN_MAX = 200
+"""Largest ``N - 1`` whose Newton and continuation systems are solved with the dense
+Jacobian (one KKT solve with ``N - 1`` right-hand sides and an LU): below it that costs less
+than the few tens of Jacobian products, each a Python-level KKT solve, of GMRES (measured by
+``benchmarks/bench_steady.py``); above it GMRES's ``O(N)`` products win."""
 
 
 def _krylov(n: int, matvec, rhs, precond, rtol: float, maxiter: int = 100):
@@ -317,9 +365,16 @@ def _forcing(res: float, tol: float) -> float:
 
 
 def newton_correction(model: WaveModel, p: _Point, v, theta_I, intensity, rtol):
-    """The Newton correction ``(dK, dv)`` at ``p`` (GMRES, matrix-free) and whether GMRES
-    reached ``rtol``."""
+    """The Newton correction ``(dK, dv)`` at ``p`` and whether it reached ``rtol``: by LU of
+    the dense Jacobian up to :data:`DENSE_JACOBIAN_MAX` joints, else by GMRES on Jacobian
+    products."""
     n = model.n
+    if model.dense():
+        try:
+            J = model.jacobian(p, v, theta_I, intensity)
+            return np.linalg.solve(J[:, : n + 1], -p.vector), True
+        except np.linalg.LinAlgError:
+            return np.full(n + 1, np.nan), False
 
     def matvec(u):
         dF, dG = model.jvp(p, v, theta_I, intensity, u[:n], u[n])
@@ -505,7 +560,7 @@ def _responses(model: WaveModel, p: _Point, Y: np.ndarray) -> tuple[np.ndarray, 
     column by one KKT solve with ``m`` right-hand sides) and ``G_K Y`` ``(m,)``, unscaled."""
     n, h, rod = model.n, model.h, model.rod
     m = Y.shape[1]
-    R = np.column_stack([rodmod.joint_divergence(rod, rod.stiffness * y) for y in Y.T])
+    R = rodmod.joint_divergence(rod, (np.asarray(rod.stiffness) * Y.T).T)
     wd, off, a_con = p.blocks
     dth = np.zeros((p.th_all.size, m))
     dth[p.th_all.size - wd.size :] = _kkt_columns(wd, off, a_con, R)
@@ -525,7 +580,9 @@ def _responses(model: WaveModel, p: _Point, Y: np.ndarray) -> tuple[np.ndarray, 
     return dnt[model.nodes] + dalpha, gG + np.cos(t0) * dc[0] + np.sin(t0) * dc[1]
 
 
-def linearisation(model: WaveModel, wave: Wave, basis: np.ndarray | None = None) -> np.ndarray:
+def linearisation(
+    model: WaveModel, wave: Wave, basis: np.ndarray | None = None, point: _Point | None = None
+) -> np.ndarray:
     """The rolling dynamics linearised at ``wave``, as an ``(N-1, N-1)`` matrix (1/tau), or
     projected on the orthonormal columns of ``basis`` ``(N-1, m)``: ``Q^T L Q``.
 
@@ -540,9 +597,18 @@ def linearisation(model: WaveModel, wave: Wave, basis: np.ndarray | None = None)
     a Krylov solve.
     """
     n = model.n
-    p = model.evaluate(
-        wave.K, wave.v, wave.theta_I, wave.intensity, (wave.eq.theta, wave.eq.multipliers)
+    p = (
+        point
+        if point is not None
+        else model.evaluate(
+            wave.K, wave.v, wave.theta_I, wave.intensity, (wave.eq.theta, wave.eq.multipliers)
+        )
     )
+    if basis is None and model.dense():  # the Newton's Jacobian holds F_K, G_K and a
+        J = model.jacobian(p, wave.v, wave.theta_I, wave.intensity)
+        JF, gK, a = J[:n, :n], J[n, :n], J[:n, n]
+        g = gK / (gK @ a)
+        return -(JF - np.outer(a, g @ JF)) - np.outer(a, g)
     Q = np.eye(n) if basis is None else basis
     s = np.where(p.lit, np.sin(p.phi - wave.theta_I), 0.0)
     dphi, gQ = _responses(model, p, Q)
@@ -560,18 +626,21 @@ def _rightmost(mat: np.ndarray) -> complex:
     return complex(vals[np.argmax(vals.real)])
 
 
-def stability(model: WaveModel, wave: Wave) -> tuple[bool, complex, float]:
+def stability(
+    model: WaveModel, wave: Wave, point: _Point | None = None
+) -> tuple[bool, complex, float]:
     """``(stable, rightmost eigenvalue, its error estimate)`` of the rolling dynamics at a
     converged ``wave`` (:func:`linearisation`; 1/tau): stable when every eigenvalue has a
     negative real part.  Up to :data:`DENSE_STABILITY_MAX` joints the whole spectrum (error
     0: round-off); above, the projection on :data:`PROJECTED_MODES` Fourier modes, its error
     estimated by the change of the rightmost eigenvalue from the leading half of the modes
-    (the projection on the lower modes is the leading block of the matrix)."""
+    (the projection on the lower modes is the leading block of the matrix).  ``point``: the
+    evaluation at ``wave``, if at hand."""
     if model.n <= DENSE_STABILITY_MAX:
-        top = _rightmost(linearisation(model, wave))
+        top = _rightmost(linearisation(model, wave, point=point))
         return bool(top.real < 0), top, 0.0
     m = PROJECTED_MODES
-    LQ = linearisation(model, wave, fourier_basis(model.n, m))
+    LQ = linearisation(model, wave, fourier_basis(model.n, m), point)
     top = _rightmost(LQ)
     half = _rightmost(LQ[: m // 2 + 1, : m // 2 + 1])
     return bool(top.real < 0), top, abs(top - half)

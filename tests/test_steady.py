@@ -129,6 +129,34 @@ def test_dense_linearisation_is_the_jacobian_products():
     np.testing.assert_allclose(L @ a, -(JF @ a - a * (g @ JF @ a)) - a, atol=1e-12)
 
 
+def test_dense_jacobian_is_the_products_and_both_solvers_agree(monkeypatch):
+    """Small meshes solve Newton and continuation with the dense Jacobian, fine ones by GMRES
+    on products: the Jacobian's columns are the products, and both give the same branch."""
+    from rodsim import travelling
+
+    m = WaveModel(ring_problem(41), backend_name="compiled")
+    assert m.dense()
+    guess = linear_guess(m, 0.5, 2.0)
+    w = solve_wave(m, 0.5, 2.0, *guess, tol=1e-12)
+    p = m.evaluate(w.K, w.v, 0.5, 2.0, (w.eq.theta, w.eq.multipliers))
+    J = m.jacobian(p, w.v, 0.5, 2.0)
+    rng = np.random.default_rng(5)
+    dK, dv, dth, dlam = rng.standard_normal(m.n), 0.3, -0.2, 0.7
+    dF, dG = m.jvp(p, w.v, 0.5, 2.0, dK, dv, dth, dlam)
+    np.testing.assert_allclose(J @ np.r_[dK, dv, dth, dlam], np.r_[dF, dG], atol=1e-12)
+    dense_branch = follow(m, "theta_I", start_wave(m, 0.0, 2.0), [0.0, 0.5], to_end=True)
+    monkeypatch.setattr(travelling, "DENSE_JACOBIAN_MAX", 0)
+    g = WaveModel(ring_problem(41), backend_name="compiled")
+    assert not g.dense()
+    w2 = solve_wave(g, 0.5, 2.0, *guess, tol=1e-12)
+    assert w2.success and w2.v == pytest.approx(w.v, rel=1e-10)
+    gmres_branch = follow(g, "theta_I", start_wave(g, 0.0, 2.0), [0.0, 0.5], to_end=True)
+    assert gmres_branch.end.kind == dense_branch.end.kind == "hopf"
+    assert gmres_branch.end.param == pytest.approx(dense_branch.end.param, abs=1e-7)
+    v_d, v_g = dense_branch.at[0.5].wave.v, gmres_branch.at[0.5].wave.v
+    assert v_g == pytest.approx(v_d, rel=1e-9)
+
+
 def test_jacobian_products_match_finite_differences():
     m = WaveModel(ring_problem(51), backend_name="compiled")
     w = solve_wave(m, 0.6, 1.0, *linear_guess(m, 0.6, 1.0))
