@@ -207,9 +207,10 @@ def init(name: str | None, out: Path | None, list_: bool) -> None:
 
 
 def _register() -> None:
-    from rodsim.cli import plotting, sweeping
+    from rodsim.cli import onset, plotting, sweeping
 
     main.add_command(sweeping.sweep)
+    main.add_command(onset.onset)
     main.add_command(plotting.plot)
     main.add_command(plotting.figure)
 

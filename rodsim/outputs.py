@@ -359,6 +359,11 @@ def _git_commit() -> str | None:
         return None
 
 
+EXTRA_TABLES = ("branch", "onset")
+"""Tables some results add to a run directory, as ``<name>.csv``: a steady ring's branch
+(:mod:`rodsim.steady`), a flapping onset's probes (:mod:`rodsim.onset`)."""
+
+
 def run_files(cfg: dict[str, Any], result: dict[str, Any], wall: float) -> dict[str, str]:
     """The text of each file of a run directory (``meta.json`` last)."""
     import numpy as np
@@ -385,9 +390,9 @@ def run_files(cfg: dict[str, Any], result: dict[str, Any], wall: float) -> dict[
             for k in ("solves", "newton_iterations")
             if k in result["summary"]
         },
-        "files": list(RUN_FILES) + (["branch.csv"] if "branch" in result else []),
+        "files": list(RUN_FILES) + [f"{k}.csv" for k in EXTRA_TABLES if k in result],
     }
-    extra = {"branch.csv": result["branch"].to_csv(index=False)} if "branch" in result else {}
+    extra = {f"{k}.csv": result[k].to_csv(index=False) for k in EXTRA_TABLES if k in result}
     return {
         **extra,
         "summary.csv": summary.to_csv(index=False),

@@ -1,0 +1,124 @@
+"""``rodsim onset``: the clamped beam's flapping onset in ``Lambda`` (:mod:`rodsim.onset`)."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from rodsim.cli.common import (
+    EXIT_CODES_HELP,
+    OVERRIDES_HELP,
+    exit_code_of,
+    fail,
+    load,
+    note,
+    signals_as_interrupts,
+)
+
+CONTEXT = {"help_option_names": ["-h", "--help"]}
+
+
+def _check(cfg: dict, sign: str, max_intensity: float, tol: float, scan: int) -> None:
+    """Exit 2 on a config or an option the search cannot use."""
+    if cfg["scene"] != "clamped" or cfg["drive"] != "light":
+        fail(
+            f"scene: onset needs a clamped beam driven by light (scene: clamped, drive: light); "
+            f"got scene {cfg['scene']}, drive {cfg['drive']}"
+        )
+    if float(cfg["time"]["t_end"]) <= 0:
+        fail("time.t_end: onset needs a time run (t_end > 0) to see whether the beam snaps")
+    if not (math.isfinite(max_intensity) and 0 < max_intensity <= 1000):
+        fail(f"--max {max_intensity:g}: must be in (0, 1000] (1/L)")
+    if not (math.isfinite(tol) and 0 < tol < max_intensity / 2):
+        fail(f"--tol {tol:g}: must be > 0 and below half of --max")
+    if not 1 <= scan <= 100:
+        fail(f"--scan {scan}: must be from 1 to 100")
+
+
+@click.command(context_settings=CONTEXT, epilog=f"{OVERRIDES_HELP}\n\n{EXIT_CODES_HELP}")
+@click.argument("config", metavar="CONFIG")
+@click.argument("overrides", nargs=-1, metavar="[KEY=VALUE]...")
+@click.option(
+    "--sign",
+    type=click.Choice(["+", "-"]),
+    default="+",
+    show_default=True,
+    help="Sign of Lambda: + a contracting lit face, - an expanding one.",
+)
+@click.option(
+    "--max",
+    "max_intensity",
+    type=float,
+    default=20.0,
+    show_default=True,
+    help="Largest |Lambda| searched (1/L).",
+)
+@click.option(
+    "--tol",
+    type=float,
+    default=1e-3,
+    show_default=True,
+    help="Half-width of the final bracket (1/L): the onset's stated error.",
+)
+@click.option(
+    "--scan",
+    type=int,
+    default=8,
+    show_default=True,
+    help="Probes of the first scan, uniform up to --max.",
+)
+@click.option(
+    "-o",
+    "--output",
+    "outdir",
+    type=click.Path(path_type=Path),
+    default=None,
+    help="Output directory (default: outputs/<config stem>-onset), as for run.",
+)
+def onset(config, overrides, sign, max_intensity, tol, scan, outdir) -> None:
+    """Find the |Lambda| at which the static beam of CONFIG starts to snap.
+
+    Each probe is a run of CONFIG at one Lambda (stopped once converged). A scan up to --max
+    finds the lowest Lambda that snaps, and bisection narrows the bracket below it to --tol.
+    Writes onset.csv (the probes), summary.csv (onset_intensity, onset_error, the bracket),
+    config.yaml and meta.json, prints the directory on stdout and the onset on stderr.
+    """
+    from rodsim.onset import find_onset, onset_result
+    from rodsim.outputs import OutputError, check_run_dir, run_files, write_atomically
+
+    cfg, stem = load(config, list(overrides))
+    _check(cfg, sign, max_intensity, tol, scan)
+    try:
+        out = check_run_dir(outdir or Path("outputs") / f"{stem}-onset")
+    except OutputError as err:
+        fail(str(err))
+    t0 = time.perf_counter()
+    try:
+        with signals_as_interrupts():
+            found = find_onset(cfg, 1 if sign == "+" else -1, max_intensity, tol, scan)
+            wall = time.perf_counter() - t0
+            write_atomically(out, run_files(cfg, onset_result(found, max_intensity, tol), wall))
+    except KeyboardInterrupt as exc:
+        note(f"interrupted: nothing written to {out}")
+        sys.exit(exit_code_of(exc))
+    except (OutputError, OSError) as exc:
+        fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
+    click.echo(str(out))
+    note(_describe(found, time.perf_counter() - t0))
+    sys.exit(0 if found.status == "ok" else 1)
+
+
+def _describe(found, wall: float) -> str:
+    n = len(found.probes)
+    if found.status != "ok":
+        return f"onset: status {found.status}: {found.reason} ({n} probes, {wall:.2f} s)"
+    if math.isnan(found.intensity):
+        return f"onset: {found.reason} ({n} probes, {wall:.2f} s)"
+    return (
+        f"onset: Lambda L = {found.intensity:.6g} +- {found.error:.2g} (static below, snaps "
+        f"above; {n} probes, {wall:.2f} s)"
+    )
