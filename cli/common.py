@@ -111,3 +111,15 @@ def progress_bar(total: float, desc: str, fmt: str | None = None):
         ncols=cols or 80,
         nrows=rows or 24,
     )
+
+
+def output_option(help_text: str):
+    """The ``-o/--output DIR`` option of the commands that write a directory."""
+    return click.option(
+        "-o",
+        "--output",
+        "outdir",
+        type=click.Path(path_type=Path),
+        default=None,
+        help=help_text,
+    )

@@ -25,6 +25,7 @@ from rodsim.cli.common import (  # noqa: E402
     interrupted_by,
     load,
     note,
+    output_option,
     progress_bar,
     signals_as_interrupts,
 )
@@ -86,14 +87,9 @@ def _progress_bar(cfg: dict):
 @main.command(context_settings=CONTEXT, epilog=f"{OVERRIDES_HELP}\n\n{EXIT_CODES_HELP}")
 @click.argument("config", metavar="CONFIG")
 @click.argument("overrides", nargs=-1, metavar="[KEY=VALUE]...")
-@click.option(
-    "-o",
-    "--output",
-    "outdir",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Output directory (default: outputs/<config stem>). It must be new, empty or an "
-    "earlier rodsim run, which is replaced atomically.",
+@output_option(
+    "Output directory (default: outputs/<config stem>). It must be new, empty or an earlier "
+    "rodsim run, which is replaced atomically."
 )
 def run(config: str, overrides: tuple[str, ...], outdir: Path | None) -> None:
     """Run one simulation from CONFIG (a YAML file, or - for stdin).

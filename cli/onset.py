@@ -16,6 +16,7 @@ from rodsim.cli.common import (
     fail,
     load,
     note,
+    output_option,
     signals_as_interrupts,
 )
 
@@ -71,14 +72,7 @@ def _check(cfg: dict, sign: str, max_intensity: float, tol: float, scan: int) ->
     show_default=True,
     help="Probes of the first scan, uniform up to --max.",
 )
-@click.option(
-    "-o",
-    "--output",
-    "outdir",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Output directory (default: outputs/<config stem>-onset), as for run.",
-)
+@output_option("Output directory (default: outputs/<config stem>-onset), as for run.")
 def onset(config, overrides, sign, max_intensity, tol, scan, outdir) -> None:
     """Find the |Lambda| at which the static beam of CONFIG starts to snap.
 

@@ -13,6 +13,7 @@ from rodsim.cli.common import (
     exit_code_of,
     fail,
     note,
+    output_option,
     progress_bar,
     signals_as_interrupts,
 )
@@ -177,14 +178,9 @@ def _execute(todo, out, executor, scheduler, nworkers, on_done, status) -> bool:
     default=None,
     help="Refuse sweeps that expand to more runs than this (default 10000).",
 )
-@click.option(
-    "-o",
-    "--output",
-    "outdir",
-    type=click.Path(path_type=Path),
-    default=None,
-    help="Sweep directory (default: outputs/<config stem>-sweep); new, empty or an earlier "
-    "sweep, which is resumed.",
+@output_option(
+    "Sweep directory (default: outputs/<config stem>-sweep); new, empty or an earlier sweep, "
+    "which is resumed."
 )
 def sweep(
     config,
