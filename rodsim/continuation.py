@@ -274,6 +274,7 @@ def _point(arc: _Arc, X: np.ndarray, pt, branch: int, check: bool, v_error=0.0) 
         message="converged",
         v_error=v_error,
         margin=arc.model.margin(pt),
+        point=pt,
     )
     bp = BranchPoint(float(X[-1]), wave, branch)
     if check:
@@ -396,7 +397,7 @@ def _solve_target(arc: _Arc, a: _Step, b: _Step, p: float, check: bool) -> Branc
         return None
     bp = BranchPoint(p, w, a.point.branch)
     if check:
-        bp.stable, bp.rightmost, bp.rightmost_error = stability(arc.model, w)
+        bp.stable, bp.rightmost, bp.rightmost_error = stability(arc.model, w, w.point)
     return bp
 
 

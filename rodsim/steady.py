@@ -228,7 +228,11 @@ def _fill(s: dict, cfg: dict, bp: BranchPoint) -> None:
 
 def _shape(model: WaveModel, bp: BranchPoint) -> pd.DataFrame:
     w = bp.wave
-    p = model.evaluate(w.K, w.v, w.theta_I, w.intensity, (w.eq.theta, w.eq.multipliers))
+    p = (
+        w.point
+        if w.point is not None
+        else model.evaluate(w.K, w.v, w.theta_I, w.intensity, (w.eq.theta, w.eq.multipliers))
+    )
     lab, tangents = model.pose(p)
     rows = shape_records(0.0, model.h, lab, tangents, model.rod.kappa0_at_nodes(w.K))
     return pd.DataFrame(rows, columns=SHAPE_COLUMNS)

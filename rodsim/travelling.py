@@ -78,6 +78,7 @@ class Wave:
     v_error: float = np.inf
     margin: float = np.nan
     n_products: int = 0  # Jacobian products used
+    point: object = field(repr=False, default=None)  # the evaluation at the converged wave
 
 
 @dataclass
@@ -442,6 +443,7 @@ def _converged(model, K, v, theta_I, intensity, p, res, it, du, jvps0) -> Wave:
     w = _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, "")
     w.success, w.message = True, "converged"
     w.v_error, w.margin = float(abs(du[-1])), model.margin(p)
+    w.point = p
     return w
 
 
@@ -611,11 +613,11 @@ def linearisation(
         return -(JF - np.outer(a, g @ JF)) - np.outer(a, g)
     Q = np.eye(n) if basis is None else basis
     s = np.where(p.lit, np.sin(p.phi - wave.theta_I), 0.0)
-    dphi, gQ = _responses(model, p, Q)
+    a = -p.DK
+    dphi, gQa = _responses(model, p, np.column_stack([Q, a]))  # one solve for Q and a
+    dphi, gQ, ga = dphi[:, :-1], gQa[:-1], float(gQa[-1])
     JF = Q - wave.v * np.fft.irfft(model._ik[:, None] * np.fft.rfft(Q, axis=0), n, axis=0)
     JF += wave.intensity * s[:, None] * dphi
-    a = -p.DK
-    ga = float(_responses(model, p, a[:, None])[1][0])
     gJF = gQ @ JF if basis is None else _responses(model, p, JF)[1]
     LQ = -(JF - np.outer(a, gJF / ga)) - np.outer(a, gQ / ga)
     return LQ if basis is None else Q.T @ LQ
