@@ -367,8 +367,8 @@ def circle_reference(n_nodes: int, length: float):
 
 def warm() -> None:
     """Compile (or load from numba's cache) every kernel the runs use: a short beam run with
-    a snap and a short ring run on the compiled backend.  ``make install`` calls this once, and
-    a sweep's worker server before it forks its workers."""
+    a snap, a short ring run and a steady ring on the compiled backend.  ``make install`` calls
+    this once, and a sweep's worker server before it forks its workers."""
     from rodsim.config import validate
     from rodsim.runner import simulate
 
@@ -385,5 +385,6 @@ def warm() -> None:
         "time": {"t_end": 0.3, "dt": 0.05},
         "solver": {"backend": "compiled"},
     }
-    for raw in (beam, ring):
+    steady = {**ring, "ring": {"method": "steady"}}  # and the steady method's first calls
+    for raw in (beam, ring, steady):
         simulate(validate(raw))

@@ -418,7 +418,10 @@ class _Walker:
             hits = [(p, step.point) for p in self.targets if p == step.point.param]
         else:
             passed = _targets_between(self.targets, prev.point.param, step.point.param)
-            hits = [(p, _solve_target(self.arc, prev, step, p, self.check)) for p in passed]
+            hits = [
+                (p, step.point if p == step.point.param else self._solve(prev, step, p))
+                for p in passed
+            ]
         for p, bp in hits:
             if bp is not None and p not in table:
                 table[p] = bp
@@ -446,6 +449,37 @@ class _Walker:
                 at = replace(at, point=replace(at.point, branch=nxt.point.branch))
             prev = at
         self.record(nxt, prev)
+
+    def _solve(self, prev: _Step, step: _Step, p: float) -> BranchPoint | None:
+        return _solve_target(self.arc, prev, step, p, self.check)
+
+    def land(self, cur: _Step, ds: float) -> _Step | None:
+        """The step onto the nearest target the arclength step ``ds`` would pass, by Newton at
+        that fixed parameter from the tangent predictor, so that the target is a point of the
+        path rather than a solve of its own; None if there is none, or Newton does not
+        converge from there (near a fold: the arclength step then goes on as usual)."""
+        arc, n = self.arc, self.arc.n
+        arc.rescale(cur.point.wave.v)
+        t = cur.t = arc.unit(cur.t)
+        p0, dp = float(cur.X[-1]), ds * float(t[-1])
+        ahead = [
+            p
+            for p in self.targets
+            if p not in self.branch.at and 0 < (p - p0) * np.sign(dp) <= abs(dp)
+        ]
+        if cur.point.branch != 0 or not ahead:
+            return None
+        p = min(ahead, key=lambda q: abs(q - p0))
+        X0 = cur.X + (p - p0) / t[-1] * t
+        th, lam = arc.split(np.r_[X0[:-1], p])
+        w = solve_wave(arc.model, th, lam, X0[:n], X0[n], cur.guess, damped=False)
+        if not w.success:
+            return None
+        X = np.r_[w.K, w.v, p]
+        tn = arc.tangent(w.point, X, t)
+        if tn is None:
+            return None
+        return _Step(X, tn, w.point, _point(arc, X, w.point, 0, self.check, w.v_error))
 
     def stop(self, cur: _Step) -> str | None:
         b, p = self.branch, cur.point.param
@@ -532,7 +566,9 @@ def follow(
         if why is not None:
             walker.branch.message = why
             break
-        nxt, ds_next = _advance(arc, cur, ds, ds_min, ds_max, check)
+        nxt, ds_next = walker.land(cur, ds), ds
+        if nxt is None:
+            nxt, ds_next = _advance(arc, cur, ds, ds_min, ds_max, check)
         if nxt is None:
             walker.branch.message = (
                 f"the continuation step fell below {ds_min:g} at {param}={cur.point.param:.6g}"

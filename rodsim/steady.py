@@ -17,6 +17,7 @@ discrete travelling wave, as the time method's is the error of its time stepping
 from __future__ import annotations
 
 import copy
+import functools
 import json
 import math
 from typing import Any
@@ -142,7 +143,7 @@ def _result(
     """One run's result from its branch point (None: no wave there); ``table``: the branch's
     :func:`branch_table`, if already built."""
     s = _base(cfg, branch, model)
-    shapes = pd.DataFrame(columns=SHAPE_COLUMNS)
+    shapes = None
     if bp is None and msg == "no light":
         s.update(regime=RingRegime.RESTING.value, steady=True, steady_velocity=0.0)
         s.update(wave_velocity=0.0, stable=True, steady_velocity_error=0.0)
@@ -156,9 +157,9 @@ def _result(
         shapes = _shape(model, bp)
     return {
         "summary": s,
-        "timeseries": pd.DataFrame(columns=_timeseries_columns()),
-        "events": pd.DataFrame(columns=EVENT_COLUMNS),
-        "shapes": shapes,
+        "timeseries": _empty(tuple(_timeseries_columns())),
+        "events": _empty(tuple(EVENT_COLUMNS)),
+        "shapes": shapes if shapes is not None else _empty(tuple(SHAPE_COLUMNS)),
         "branch": table
         if table is not None
         else branch_table(branch, float(cfg["light"]["intensity"])),
@@ -224,6 +225,16 @@ def _fill(s: dict, cfg: dict, bp: BranchPoint) -> None:
                 f"{bp.rightmost_error:.2g}/tau (at the edge of steady rolling)"
             ),
         )
+
+
+@functools.cache
+def _empty_frame(columns: tuple[str, ...]) -> pd.DataFrame:
+    return pd.DataFrame(columns=list(columns))
+
+
+def _empty(columns: tuple[str, ...]) -> pd.DataFrame:
+    """An empty table with ``columns`` (a copy of one built once: building is slow)."""
+    return _empty_frame(columns).copy()
 
 
 def _shape(model: WaveModel, bp: BranchPoint) -> pd.DataFrame:
