@@ -14,6 +14,7 @@ from rodsim.cli.common import (
     OVERRIDES_HELP,
     exit_code_of,
     fail,
+    interrupted_by,
     load,
     note,
     output_option,
@@ -93,7 +94,9 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir) -> None:
     t0 = time.perf_counter()
     try:
         with signals_as_interrupts():
-            found = find_onset(cfg, 1 if sign == "+" else -1, max_intensity, tol, scan)
+            found = find_onset(
+                cfg, 1 if sign == "+" else -1, max_intensity, tol, scan, progress=_said
+            )
             wall = time.perf_counter() - t0
             write_atomically(out, run_files(cfg, onset_result(found, max_intensity, tol), wall))
     except KeyboardInterrupt as exc:
@@ -101,9 +104,23 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir) -> None:
         sys.exit(exit_code_of(exc))
     except (OutputError, OSError) as exc:
         fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
+    except Exception as exc:  # as in run: no traceback, nothing written
+        stop = interrupted_by()
+        if stop is not None:  # a signal that arrived inside compiled code
+            note(f"interrupted: nothing written to {out}")
+            sys.exit(stop.exit_code)
+        fail(f"onset failed: {type(exc).__name__}: {exc}", code=1)
     click.echo(str(out))
     note(_describe(found, time.perf_counter() - t0))
     sys.exit(0 if found.status == "ok" else 1)
+
+
+def _said(row: dict) -> None:
+    """One line per probe on stderr, as the search goes."""
+    what = "snaps" if row["snaps"] is True else ("static" if row["snaps"] is False else "?")
+    note(
+        f"probe Lambda L = {row['intensity']:.6g}: {what} ({row['regime']}, {row['n_snaps']} snaps)"
+    )
 
 
 def _describe(found, wall: float) -> str:

@@ -64,6 +64,7 @@ def find_onset(
     tol: float = 1e-3,
     scan: int = 8,
     simulate: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
 ) -> Onset:
     """The flapping onset of the clamped-beam config ``cfg`` (see the module docstring).
 
@@ -82,6 +83,8 @@ def find_onset(
         Probes of the first, uniform scan.
     simulate : callable, optional
         ``cfg -> result`` (default :func:`rodsim.runner.simulate`).
+    progress : callable, optional
+        Called with each probe's row (:data:`ONSET_COLUMNS`) as it is done.
 
     Returns
     -------
@@ -100,6 +103,8 @@ def find_onset(
         s = simulate(c)["summary"]
         verdict = _verdict(s)
         out.probes.append(_row(sign * lam, verdict, s))
+        if progress is not None:
+            progress(out.probes[-1])
         if verdict is None:
             why = s.get("reason") or s.get("regime")
             out.status, out.reason = "failed", f"the probe at Lambda = {sign * lam:.6g}: {why}"

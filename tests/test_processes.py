@@ -206,6 +206,26 @@ def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(sig, tmp_path
     assert not out.exists() and not list(tmp_path.glob(".*"))  # nothing half-written
 
 
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_onset_search_writes_nothing(sig, tmp_path):
+    """A signal that lands in compiled code mid-probe ends the search cleanly: its exit
+    code, a word, no traceback, no directory."""
+    out = tmp_path / "onset"
+    cmd = [sys.executable, "-m", "rodsim", "onset", "configs/default.yaml", "rod.nodes=801"]
+    proc = subprocess.Popen(
+        [*cmd, "--tol", "1e-9", "-o", str(out)], cwd=ROOT, stderr=subprocess.PIPE
+    )
+    first = proc.stderr.readline()  # the first probe is done: the search is under way
+    time.sleep(0.5)
+    proc.send_signal(sig)
+    said = first + proc.stderr.read()
+    proc.wait(timeout=60)
+    assert b"probe Lambda L = " in first, said
+    assert proc.returncode == 128 + sig, said
+    assert b"interrupted: nothing written" in said and b"Traceback" not in said
+    assert not out.exists() and not list(tmp_path.glob(".*"))
+
+
 def test_concurrent_runs_into_one_directory_leave_one_complete_run(tmp_path):
     from rodsim.outputs import is_run_dir
 
