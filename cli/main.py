@@ -33,7 +33,20 @@ from rodsim.cli.common import (  # noqa: E402
 CONTEXT = {"help_option_names": ["-h", "--help"]}
 
 
-@click.group(context_settings=CONTEXT)
+class _Main(click.Group):
+    """The command group; Ctrl-C or SIGTERM at any point (loading the config or the modules,
+    before a command handles signals itself) exits 130 / 143 with a word, not click's
+    "Aborted!" and exit 1."""
+
+    def invoke(self, ctx: click.Context):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as exc:
+            note("interrupted")
+            ctx.exit(exit_code_of(exc))
+
+
+@click.group(cls=_Main, context_settings=CONTEXT)
 @click.version_option(rodsim.__version__, "-V", "--version", prog_name="rodsim")
 def main() -> None:
     """Discrete elastic rod simulations of light-driven strips.

@@ -226,6 +226,20 @@ def test_an_interrupted_onset_search_writes_nothing(sig, tmp_path):
     assert not out.exists() and not list(tmp_path.glob(".*"))
 
 
+def test_ctrl_c_while_starting_exits_130(tmp_path):
+    """Ctrl-C before a command handles signals (loading modules and the config) is an
+    interruption too: exit 130 and a word, not click's "Aborted!" and exit 1."""
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "-o", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    said = proc.communicate(timeout=60)[1]
+    assert proc.returncode == 130, said
+    assert b"interrupted" in said and b"Aborted" not in said and b"Traceback" not in said
+    assert not out.exists()
+
+
 def test_concurrent_runs_into_one_directory_leave_one_complete_run(tmp_path):
     from rodsim.outputs import is_run_dir
 
