@@ -107,6 +107,8 @@ def find_onset(
             progress(out.probes[-1])
         if verdict is None:
             why = s.get("reason") or s.get("regime")
+            if s.get("status") == "ok":  # no snap, still changing: undecided
+                why += " (undecided: raise time.t_end)"
             out.status, out.reason = "failed", f"the probe at Lambda = {sign * lam:.6g}: {why}"
         return verdict
 
