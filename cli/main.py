@@ -42,8 +42,9 @@ class _Main(click.Group):
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt as exc:
-            note("interrupted")
-            ctx.exit(exit_code_of(exc))
+            from rodsim.cli.entry import interrupted
+
+            interrupted(exit_code_of(exc))
 
 
 @click.group(cls=_Main, context_settings=CONTEXT)

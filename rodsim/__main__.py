@@ -1,5 +1,5 @@
-"""``python -m rodsim``: the command line (:mod:`rodsim.cli.main`)."""
+"""``python -m rodsim``: the command line (:mod:`rodsim.cli.entry`)."""
 
-from rodsim.cli.main import main
+from rodsim.cli.entry import main
 
-main(prog_name="rodsim")
+main()
