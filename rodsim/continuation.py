@@ -377,6 +377,13 @@ def _targets_between(targets: list[float], p0: float, p1: float) -> list[float]:
     return sorted(out, key=lambda p: abs(p - p0))
 
 
+def _at_fixed(arc: _Arc, near: _Step, p: float) -> Wave:
+    """Plain Newton at the fixed parameter ``p`` from the tangent predictor of ``near``."""
+    th, lam = arc.split(np.r_[near.X[:-1], p])
+    X = near.X + (p - near.X[-1]) / near.t[-1] * near.t if near.t[-1] else near.X
+    return solve_wave(arc.model, th, lam, X[: arc.n], X[arc.n], near.guess, damped=False)
+
+
 def _solve_target(arc: _Arc, a: _Step, b: _Step, p: float, check: bool) -> BranchPoint | None:
     """The wave at exactly ``p`` between the path points ``a`` and ``b``.
 
@@ -387,8 +394,7 @@ def _solve_target(arc: _Arc, a: _Step, b: _Step, p: float, check: bool) -> Branc
     fixed ``p`` has a small basin; the arclength corrector does not.)"""
     near = a if abs(p - a.X[-1]) <= abs(p - b.X[-1]) else b
     th, lam = arc.split(np.r_[near.X[:-1], p])
-    X = near.X + (p - near.X[-1]) / near.t[-1] * near.t if near.t[-1] else near.X
-    w = solve_wave(arc.model, th, lam, X[: arc.n], X[arc.n], near.guess, damped=False)
+    w = _at_fixed(arc, near, p)
     if not w.success:
         ds = arc.dot(a.t, b.X - a.X)
         step = _locate(arc, a, b, ds, lambda st: float(st.X[-1]) - p, False, 0.0, gtol=1e-10)
@@ -458,7 +464,7 @@ class _Walker:
         that fixed parameter from the tangent predictor, so that the target is a point of the
         path rather than a solve of its own; None if there is none, or Newton does not
         converge from there (near a fold: the arclength step then goes on as usual)."""
-        arc, n = self.arc, self.arc.n
+        arc = self.arc
         arc.rescale(cur.point.wave.v)
         t = cur.t = arc.unit(cur.t)
         p0, dp = float(cur.X[-1]), ds * float(t[-1])
@@ -470,9 +476,7 @@ class _Walker:
         if cur.point.branch != 0 or not ahead:
             return None
         p = min(ahead, key=lambda q: abs(q - p0))
-        X0 = cur.X + (p - p0) / t[-1] * t
-        th, lam = arc.split(np.r_[X0[:-1], p])
-        w = solve_wave(arc.model, th, lam, X0[:n], X0[n], cur.guess, damped=False)
+        w = _at_fixed(arc, cur, p)
         if not w.success:
             return None
         X = np.r_[w.K, w.v, p]

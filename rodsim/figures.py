@@ -21,7 +21,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rodsim.plots import _plt, _save, branch_tables, draw_branches, label, plot_map, snap_lines
+from rodsim.plots import (
+    _plt,
+    _save,
+    branch_tables,
+    draw_branches,
+    label,
+    plot_map,
+    rolling_rows,
+    snap_lines,
+)
 from rodsim.scenes.ring import centre_of_mass
 from rodsim.theory import linear_theory_velocity, steady_profile
 
@@ -92,12 +101,12 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
 
 
 def _departure(ax, tables: list[pd.DataFrame], nodes: int) -> None:
-    """``v / v_lin - 1`` along each branch's stable part, where the linear theory has a
+    """``v / v_lin - 1`` along each branch's rolling part, where the linear theory has a
     solution: what the curves of the velocity panel, nearly on top of each other, differ by.
     Its ripples of about 1e-3 at N = 51 are the mesh's (the lit part of the ring changes by
     whole nodes); they are gone at N = 201."""
     for i, tb in enumerate(sorted(tables, key=lambda t: float(t["intensity"].iloc[0]))):
-        good = tb[(tb["stable"].astype(str) == "True") & (tb["theta_I"].abs() > 0.02)]
+        good = tb[rolling_rows(tb) & (tb["theta_I"].abs() > 0.02)]
         lin = np.array([linear_theory_velocity(t) for t in good["theta_I"]])
         rel = good["wave_velocity"].to_numpy(float) / lin - 1.0
         lam = float(tb["intensity"].iloc[0])

@@ -401,13 +401,19 @@ def branch_tables(path: Path) -> list[pd.DataFrame]:
     return tables
 
 
+def rolling_rows(tb: pd.DataFrame) -> pd.Series:
+    """The points of a ``branch.csv`` table that roll steadily: stable, resting on their
+    contact."""
+    return (tb["stable"].astype(str) == "True") & (tb["rest_margin"] > 0)
+
+
 def draw_branches(ax, tables: list[pd.DataFrame]) -> None:
     """``v(theta_I)`` of each branch: solid where stable and resting on its contact, dashed
     where unstable (or tumbling); a cross where steady rolling ends."""
     colours = {}
     for tb in sorted(tables, key=lambda t: float(t["intensity"].iloc[0])):
         lam = float(tb["intensity"].iloc[0])
-        good = (tb["stable"].astype(str) == "True") & (tb["rest_margin"] > 0)
+        good = rolling_rows(tb)
         colour = colours.setdefault(lam, f"C{len(colours) % 10}")
         th, v = tb["theta_I"].to_numpy(float), tb["wave_velocity"].to_numpy(float)
         for mask, style in ((good.to_numpy(), "-"), (~good.to_numpy(), "--")):

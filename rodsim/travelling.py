@@ -129,7 +129,6 @@ class WaveModel:
         self._ik = 1j * k
         self.jvps = 0  # Jacobian products so far (for the benchmarks)
         self.jacobians = 0  # dense Jacobians so far
-        self._D = None
         self.solves = 0  # equilibrium solves so far
 
     # ----------------------------------------------------------------- the equations
@@ -260,23 +259,14 @@ class WaveModel:
         n = self.n
         self.jacobians += 1
         self.jvps += n  # its columns: the work of N - 1 products, in one KKT solve
-        s = np.where(p.lit, np.sin(p.phi - theta_I), 0.0)
-        dphi, gK = _responses(self, p, np.eye(n))
         J = np.zeros((n + 1, n + 3))
-        J[:n, :n] = np.eye(n) - v * self.D_matrix() + intensity * s[:, None] * dphi
+        J[:n, :n], gK = _block_products(self, p, v, theta_I, intensity, np.eye(n))
         J[:n, n] = -p.DK
-        J[:n, n + 1] = -intensity * s
+        J[:n, n + 1] = -intensity * np.where(p.lit, np.sin(p.phi - theta_I), 0.0)
         J[:n, n + 2] = -self._target(p.phi, theta_I, 1.0)[0]
         J[n, :n] = gK / self.rod.length**2
         p.jac = J
         return J
-
-    def D_matrix(self) -> np.ndarray:
-        """:meth:`D` as a dense ``(N-1, N-1)`` matrix (computed once)."""
-        if self._D is None:
-            eye = np.eye(self.n)
-            self._D = np.fft.irfft(self._ik[:, None] * np.fft.rfft(eye, axis=0), self.n, axis=0)
-        return self._D
 
     def precondition(self, v: float, r: np.ndarray) -> np.ndarray:
         """``(I - v D)^{-1}`` on the ``K`` part (circulant: by FFT); identity on the rest."""
@@ -582,6 +572,15 @@ def _responses(model: WaveModel, p: _Point, Y: np.ndarray) -> tuple[np.ndarray, 
     return dnt[model.nodes] + dalpha, gG + np.cos(t0) * dc[0] + np.sin(t0) * dc[1]
 
 
+def _block_products(model: WaveModel, p: _Point, v, theta_I, intensity, Y: np.ndarray):
+    """``(F_K Y, G_K Y)`` for the columns of ``Y`` ``(N-1, m)``, ``G_K`` unscaled by
+    ``L^2``: ``F_K = I - v D + Lambda sin(phi - theta_I) dphi/dK`` on the lit joints."""
+    s = np.where(p.lit, np.sin(p.phi - theta_I), 0.0)
+    dphi, gY = _responses(model, p, Y)
+    DY = np.fft.irfft(model._ik[:, None] * np.fft.rfft(Y, axis=0), model.n, axis=0)
+    return Y - v * DY + intensity * s[:, None] * dphi, gY
+
+
 def linearisation(
     model: WaveModel, wave: Wave, basis: np.ndarray | None = None, point: _Point | None = None
 ) -> np.ndarray:
@@ -592,8 +591,9 @@ def linearisation(
     ``G(K) = 0`` holds at all times.  Linearised, ``dk/dt = -(I - a g^T) F_K k`` on
     ``g^T k = 0``, with ``a = F_u = -D K`` and ``g = G_K / (G_K a)``; extended to all ``k`` by
     ``-1`` along ``a`` (one spurious eigenvalue ``-1``), ``L = -(I - a g^T) F_K - a g^T``.
-    ``F_K`` and ``G_K`` are :meth:`WaveModel.jvp` applied to every column at once (one KKT
-    solve with ``m`` right-hand sides; a second one for ``g^T F_K Q`` when projected): the
+    ``F_K`` and ``G_K`` are the dense Jacobian's (:meth:`WaveModel.jacobian`), or, projected,
+    :meth:`WaveModel.jvp` on every column at once (one KKT solve with ``m`` right-hand
+    sides, and a second one for ``g^T F_K Q``): the
     stability check needs every eigenvalue near the imaginary axis, which a dense ``O(m^3)``
     eigensolver gives at less cost than a shift-invert Arnoldi iteration whose every step is
     a Krylov solve.
@@ -606,21 +606,18 @@ def linearisation(
             wave.K, wave.v, wave.theta_I, wave.intensity, (wave.eq.theta, wave.eq.multipliers)
         )
     )
-    if basis is None and model.dense():  # the Newton's Jacobian holds F_K, G_K and a
+    if basis is None:  # F_K, G_K and a are the dense Jacobian's
         J = model.jacobian(p, wave.v, wave.theta_I, wave.intensity)
         JF, gK, a = J[:n, :n], J[n, :n], J[:n, n]
         g = gK / (gK @ a)
         return -(JF - np.outer(a, g @ JF)) - np.outer(a, g)
-    Q = np.eye(n) if basis is None else basis
-    s = np.where(p.lit, np.sin(p.phi - wave.theta_I), 0.0)
     a = -p.DK
-    dphi, gQa = _responses(model, p, np.column_stack([Q, a]))  # one solve for Q and a
-    dphi, gQ, ga = dphi[:, :-1], gQa[:-1], float(gQa[-1])
-    JF = Q - wave.v * np.fft.irfft(model._ik[:, None] * np.fft.rfft(Q, axis=0), n, axis=0)
-    JF += wave.intensity * s[:, None] * dphi
-    gJF = gQ @ JF if basis is None else _responses(model, p, JF)[1]
+    cols = np.column_stack([basis, a])  # one solve for the basis and a
+    JFa, gQa = _block_products(model, p, wave.v, wave.theta_I, wave.intensity, cols)
+    JF, gQ, ga = JFa[:, :-1], gQa[:-1], float(gQa[-1])
+    gJF = _responses(model, p, JF)[1]
     LQ = -(JF - np.outer(a, gJF / ga)) - np.outer(a, gQ / ga)
-    return LQ if basis is None else Q.T @ LQ
+    return basis.T @ LQ
 
 
 def _rightmost(mat: np.ndarray) -> complex:
