@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run test test-numpy bench lint clean beam-map ring-map figures docs-figures
+.PHONY: install run test test-numpy test-portable bench lint clean beam-map ring-map figures docs-figures
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,14 @@ test: $(STAMP)
 # the same suite on the numpy reference backend
 test-numpy: $(STAMP)
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest
+
+# the golden cases and the backend agreement under another code-generation target and BLAS
+# kernel than this machine's own: a result that holds on one CPU only fails here first
+# (numba's cache for that target is kept apart)
+PORTABLE_ENV := NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$(VENV)/numba-generic \
+	OPENBLAS_CORETYPE=Nehalem
+test-portable: $(STAMP)
+	$(PORTABLE_ENV) $(BIN)/python -m pytest tests/test_golden.py tests/test_backends.py
 
 # each benchmark writes docs/bench/*.csv; report.py renders them into the docs
 bench: $(STAMP)

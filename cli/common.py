@@ -46,11 +46,11 @@ def note(text: str) -> None:
 
 def load(config: str, overrides: list[str]) -> tuple[dict, str]:
     """Resolved config from a file or ``-`` (stdin), and a name for default outputs."""
-    from rodsim.config import ConfigError, load_config, parse_config_bytes, resolve
+    from rodsim.config import ConfigError, load_config, parse_config_bytes, read_bounded, resolve
 
     try:
         if config == "-":
-            raw = parse_config_bytes(sys.stdin.buffer.read(), "<stdin>")
+            raw = parse_config_bytes(read_bounded(sys.stdin.buffer, "<stdin>"), "<stdin>")
             return resolve(raw, overrides, "<stdin>", Path.cwd()), "stdin"
         return load_config(config, overrides), Path(config).stem
     except ConfigError as err:
@@ -123,3 +123,37 @@ def output_option(help_text: str):
         default=None,
         help=help_text,
     )
+
+
+def force_option():
+    """The ``--force`` option of the commands that write a run directory."""
+    return click.option(
+        "--force",
+        is_flag=True,
+        help="Recompute, and replace an earlier run in the output directory even if it was "
+        "made from another config.",
+    )
+
+
+def run_target(path: Path, cfg: dict, force: bool, options: dict | None = None) -> Path:
+    """The checked output directory of a run (exit 2 if it may not be written).  A run of the
+    same config already there is not computed again: its path is printed, and the command
+    exits with its status (0 ok, 1 otherwise), unless ``force``."""
+    from rodsim.outputs import OutputError, check_run_dir
+
+    try:
+        target = check_run_dir(path, cfg, force, options)
+    except OutputError as err:
+        fail(str(err))
+    if target.previous == "same" and not force:
+        click.echo(str(target.path))
+        note(
+            f"{target.path}: already computed from this config (status {target.status}); "
+            "--force computes it again"
+        )
+        sys.exit(EXIT_OK if target.status == "ok" else EXIT_FAILED)
+    if target.previous == "stale":
+        note(f"note: {target.path}: recomputed ({target.note})")
+    elif target.previous == "other":
+        note(f"note: {target.path}: replacing a run of another config ({target.note})")
+    return target.path

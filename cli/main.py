@@ -22,11 +22,13 @@ from rodsim.cli.common import (  # noqa: E402
     OVERRIDES_HELP,
     exit_code_of,
     fail,
+    force_option,
     interrupted_by,
     load,
     note,
     output_option,
     progress_bar,
+    run_target,
     signals_as_interrupts,
 )
 
@@ -103,21 +105,20 @@ def _progress_bar(cfg: dict):
 @click.argument("overrides", nargs=-1, metavar="[KEY=VALUE]...")
 @output_option(
     "Output directory (default: outputs/<config stem>). It must be new, empty or an earlier "
-    "rodsim run, which is replaced atomically."
+    "rodsim run: of the same config, it is already computed; of another config, it is "
+    "replaced (atomically) only with --force."
 )
-def run(config: str, overrides: tuple[str, ...], outdir: Path | None) -> None:
+@force_option()
+def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: bool) -> None:
     """Run one simulation from CONFIG (a YAML file, or - for stdin).
 
     Writes summary.csv, timeseries.csv, events.csv, shapes.csv, config.yaml and meta.json
     into the output directory, prints its path on stdout and a one-line summary on stderr.
     """
-    from rodsim.outputs import OutputError, check_run_dir, write_run
+    from rodsim.outputs import OutputError, write_run
 
     cfg, stem = load(config, list(overrides))
-    try:
-        out = check_run_dir(outdir or Path("outputs") / stem)
-    except OutputError as err:
-        fail(str(err))
+    out = run_target(outdir or Path("outputs") / stem, cfg, force)
     bar, progress = _progress_bar(cfg)
     t0 = time.perf_counter()
     try:
@@ -142,9 +143,26 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None) -> None:
     click.echo(str(out))
     summary = result.get("summary", {})
     note(_describe(cfg, summary, time.perf_counter() - t0))
-    if not result["ok"]:
-        note(f"status {summary.get('status', '?')}: {summary.get('reason') or '(no reason)'}")
+    why = _why(summary, result["ok"])
+    if why:
+        note(why)
     sys.exit(0 if result["ok"] else 1)
+
+
+NO_HEADLINE_REGIMES = ("other", "tumbling", "not-steady", "no-wave", "unstable-wave", "-")
+"""Regimes of an ``ok`` run that carry no headline value: the reason is always shown."""
+
+
+def _why(summary: dict, ok: bool) -> str | None:
+    """The line that says why a run is not ok, or why an ok run has no headline value."""
+    reason = summary.get("reason")
+    reason = reason if isinstance(reason, str) and reason else "(no reason given)"
+    if not ok:
+        return f"status {summary.get('status', '?')}: {reason}"
+    regime = summary.get("regime")
+    if regime in NO_HEADLINE_REGIMES:
+        return f"regime {regime}: {reason}"
+    return None
 
 
 @main.command(context_settings=CONTEXT)

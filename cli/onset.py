@@ -14,14 +14,18 @@ from rodsim.cli.common import (
     OVERRIDES_HELP,
     exit_code_of,
     fail,
+    force_option,
     interrupted_by,
     load,
     note,
     output_option,
+    run_target,
     signals_as_interrupts,
 )
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
+RESOLUTION = 1e-14
+"""The smallest --tol, relative to --max: a few units of round-off of Lambda."""
 
 
 def _check(cfg: dict, sign: str, max_intensity: float, tol: float, scan: int) -> None:
@@ -37,6 +41,11 @@ def _check(cfg: dict, sign: str, max_intensity: float, tol: float, scan: int) ->
         fail(f"--max {max_intensity:g}: must be in (0, 1000] (1/L)")
     if not (math.isfinite(tol) and 0 < tol < max_intensity / 2):
         fail(f"--tol {tol:g}: must be > 0 and below half of --max")
+    if tol < RESOLUTION * max_intensity:
+        fail(
+            f"--tol {tol:g}: below the floating-point resolution of Lambda up to --max "
+            f"{max_intensity:g} (at least {RESOLUTION * max_intensity:.3g})"
+        )
     if not 1 <= scan <= 100:
         fail(f"--scan {scan}: must be from 1 to 100")
 
@@ -74,7 +83,8 @@ def _check(cfg: dict, sign: str, max_intensity: float, tol: float, scan: int) ->
     help="Probes of the first scan, uniform up to --max.",
 )
 @output_option("Output directory (default: outputs/<config stem>-onset), as for run.")
-def onset(config, overrides, sign, max_intensity, tol, scan, outdir) -> None:
+@force_option()
+def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> None:
     """Find the |Lambda| at which the static beam of CONFIG starts to snap.
 
     Each probe is a run of CONFIG at one Lambda (stopped once converged). A scan up to --max
@@ -83,14 +93,12 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir) -> None:
     config.yaml and meta.json, prints the directory on stdout and the onset on stderr.
     """
     from rodsim.onset import find_onset, onset_result
-    from rodsim.outputs import OutputError, check_run_dir, run_files, write_atomically
+    from rodsim.outputs import OutputError, run_files, write_atomically
 
     cfg, stem = load(config, list(overrides))
     _check(cfg, sign, max_intensity, tol, scan)
-    try:
-        out = check_run_dir(outdir or Path("outputs") / f"{stem}-onset")
-    except OutputError as err:
-        fail(str(err))
+    options = {"sign": sign, "max": max_intensity, "tol": tol, "scan": scan}
+    out = run_target(outdir or Path("outputs") / f"{stem}-onset", cfg, force, options)
     t0 = time.perf_counter()
     try:
         with signals_as_interrupts():
@@ -98,7 +106,8 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir) -> None:
                 cfg, 1 if sign == "+" else -1, max_intensity, tol, scan, progress=_said
             )
             wall = time.perf_counter() - t0
-            write_atomically(out, run_files(cfg, onset_result(found, max_intensity, tol), wall))
+            result = onset_result(found, max_intensity, tol)
+            write_atomically(out, run_files(cfg, result, wall, options))
     except KeyboardInterrupt as exc:
         note(f"interrupted: nothing written to {out}")
         sys.exit(exit_code_of(exc))

@@ -11,20 +11,34 @@ from rodsim.cli.common import fail
 CONTEXT = {"help_option_names": ["-h", "--help"]}
 
 
-def _target(out: Path | None, default: Path) -> Path:
-    """The file to write: a default name inside a rodsim directory, or a checked ``-o``."""
+def _target(out: Path | None, default: Path, animation: bool = False, table: bool = False) -> Path:
+    """The file to write: a default name inside a rodsim directory, or a checked ``-o``
+    (its suffix says the format; ``table``: a tidy CSV of the same name goes beside it)."""
     from rodsim.outputs import OutputError, check_file_target
-    from rodsim.plots import is_rodsim_figure
+    from rodsim.plots import figure_format, is_rodsim_figure
 
-    if out is None:
-        return default
+    target = default if out is None else out
     try:
-        target = check_file_target(out, is_rodsim_figure)
-        if target.suffix.lower() == ".png":
+        figure_format(target, animation)
+        if out is not None or table:
+            target = check_file_target(target, is_rodsim_figure)
+        if table:
             check_file_target(target.with_suffix(".csv"), is_rodsim_figure)
-    except OutputError as err:
+    except (OutputError, ValueError) as err:
         fail(str(err))
     return target
+
+
+def _draw(draw, *args) -> None:
+    """Draw a figure; a table that cannot be read or a file that cannot be written is an
+    error with the path and the reason (exit 2), not a traceback."""
+    try:
+        draw(*args)
+    except (ValueError, RuntimeError, KeyError) as err:
+        fail(str(err))
+    except OSError as err:
+        where = err.filename or args[-1]
+        fail(f"{where}: {err.strerror or err}")
 
 
 def _run_dir(path: Path, run_id: int | None) -> Path:
@@ -67,8 +81,8 @@ def _run_dir(path: Path, run_id: int | None) -> Path:
     "out",
     type=click.Path(dir_okay=False, path_type=Path),
     default=None,
-    help="Output file (default: inside PATH). An existing file is replaced only if rodsim "
-    "wrote it.",
+    help="Output file (default: inside PATH): .png, .pdf or .svg, or .gif with --gif. An "
+    "existing file is replaced only if rodsim wrote it.",
 )
 def plot(path: Path, map_keys, gif: bool, branches: bool, run_id, out: Path | None) -> None:
     """Figures from a run directory (time series, --gif), a sweep directory (--map X Y) or
@@ -78,22 +92,21 @@ def plot(path: Path, map_keys, gif: bool, branches: bool, run_id, out: Path | No
     path = _run_dir(path, run_id)
     if sum([bool(map_keys), gif, branches]) > 1:
         fail("--map, --gif and --branches: choose one")
-    try:
-        if branches:
-            target = _target(out, path / "branches.png")
-            plots.plot_branches(path, target)
-        elif map_keys:
-            if not (path / "results.csv").exists():
-                fail(f"{path}: no results.csv (not a sweep directory)")
-            target = _target(out, path / "map.png")
-            plots.plot_map(path, map_keys[0], map_keys[1], target)
-        else:
-            if not (path / "timeseries.csv").exists():
-                fail(f"{path}: no timeseries.csv (not a run directory)")
-            target = _target(out, path / ("shapes.gif" if gif else "timeseries.png"))
-            (plots.animate_shapes if gif else plots.plot_timeseries)(path, target)
-    except (ValueError, RuntimeError, KeyError) as err:
-        fail(str(err))
+    if branches:
+        target = _target(out, path / "branches.png")
+        _draw(plots.plot_branches, path, target)
+    elif map_keys:
+        if not (path / "results.csv").exists():
+            fail(f"{path}: no results.csv (not a sweep directory)")
+        target = _target(out, path / "map.png")
+        _draw(plots.plot_map, path, map_keys[0], map_keys[1], target)
+    else:
+        needs = ["timeseries.csv", "events.csv"] if not gif else ["shapes.csv"]
+        missing = [n for n in needs if not (path / n).is_file()]
+        if missing:
+            fail(f"{path}: no {', '.join(missing)} (not a complete run directory)")
+        target = _target(out, path / ("shapes.gif" if gif else "timeseries.png"), animation=gif)
+        _draw(plots.animate_shapes if gif else plots.plot_timeseries, path, target)
     click.echo(str(target))
 
 
@@ -106,17 +119,14 @@ def plot(path: Path, map_keys, gif: bool, branches: bool, run_id, out: Path | No
     "out",
     type=click.Path(dir_okay=False, path_type=Path),
     required=True,
-    help="PNG to write (the tidy CSV goes next to it). An existing file is replaced only if "
-    "rodsim wrote it.",
+    help="Figure to write: .png, .pdf or .svg (the tidy CSV goes next to it, as NAME.csv). An "
+    "existing file is replaced only if rodsim wrote it.",
 )
 def figure(name: str, sweep_dir: Path, out: Path) -> None:
     """Draw the paper figure NAME (ring-distance, ring-velocity, ring-profile,
     beam-midheight, beam-regime) from SWEEP_DIR."""
     from rodsim.figures import make_figure
 
-    target = _target(out, out)
-    try:
-        make_figure(name, sweep_dir, target)
-    except (ValueError, RuntimeError, KeyError) as err:
-        fail(str(err))
+    target = _target(out, out, table=True)
+    _draw(make_figure, name, sweep_dir, target)
     click.echo(str(target))

@@ -84,8 +84,8 @@ def _cached(tasks, out: Path, force: bool, retry_failed: bool):
 
     todo, status = [], {}
     for t in tasks:
-        prev = None if force else cached_status(out / "runs" / t.key)
-        if prev is not None and prev[0] == "unreadable":
+        prev = None if force else cached_status(out / "runs" / t.key, t.key)
+        if prev is not None and prev[0] in ("unreadable", "stale"):
             note(f"warning: run {t.run_id}: {prev[1]}")
             prev = None
         if prev is None or (retry_failed and prev[0] != "ok"):
@@ -129,21 +129,34 @@ def _reporter(todo):
     return bar, on_done
 
 
-def _execute(todo, out, executor, scheduler, nworkers, on_done, status) -> bool:
-    """Run ``todo``; fills ``status``; returns True when interrupted (with its exit code)."""
+def _connect(executor: str, scheduler: str | None, nworkers: int, todo):
+    """The Dask client and cluster of ``--executor dask`` (None, None otherwise), connected
+    before the sweep directory is touched: exit 2 if there is no scheduler to use."""
+    from rodsim.sweep import SweepError, connect_dask
+
+    if executor != "dask" or not todo:
+        return None, None
+    try:
+        return connect_dask(scheduler, nworkers)
+    except SweepError as err:
+        fail(str(err))
+
+
+def _execute(todo, out, dask, nworkers, on_done, status) -> int:
+    """Run ``todo``; fills ``status``; returns the exit code of an interruption, or 0."""
     from rodsim.sweep import SweepError, cached_status, execute, execute_dask
 
     try:
-        if executor == "dask" and todo:
-            status.update(execute_dask(todo, out, scheduler, nworkers, on_done))
+        if dask[0] is not None:
+            status.update(execute_dask(todo, out, dask[0], dask[1], on_done))
         else:
             status.update(execute(todo, out, nworkers, on_done))
     except KeyboardInterrupt as exc:
         # runs that finished before the interrupt are on disk: read their status back
         for t in todo:
             if t.run_id not in status:
-                prev = cached_status(out / "runs" / t.key)
-                if prev is not None and prev[0] != "unreadable":
+                prev = cached_status(out / "runs" / t.key, t.key)
+                if prev is not None and prev[0] not in ("unreadable", "stale"):
                     status[t.run_id] = prev
         return exit_code_of(exc)
     except SweepError as err:
@@ -226,6 +239,7 @@ def sweep(
     todo, status = _cached(tasks, out, force, retry_failed)
     if dry_run:
         _dry_run(tasks, status)
+    dask = _connect(executor, scheduler, nworkers, todo)
     if not todo:
         note(f"{len(tasks)} runs, all cached")
     interrupted = 0
@@ -234,11 +248,11 @@ def sweep(
             remove_stale_temporaries(out / "runs")
             bar, on_done = _reporter(todo)
             try:
-                interrupted = _execute(todo, out, executor, scheduler, nworkers, on_done, status)
+                interrupted = _execute(todo, out, dask, nworkers, on_done, status)
             finally:
                 if bar is not None:
                     bar.close()
-            _write_tables(out, tasks, keys, status)
+            final = _write_tables(out, tasks, keys, status)
     except OutputError as err:
         fail(str(err))
     except OSError as err:
@@ -251,7 +265,7 @@ def sweep(
             "run (results.csv says which); the same command again resumes"
         )
         sys.exit(interrupted)
-    sys.exit(0 if all(status.get(t.run_id, ("",))[0] == "ok" for t in tasks) else 1)
+    sys.exit(0 if all(st == "ok" for st in final) else 1)  # as results.csv says
 
 
 def _fmt(point: dict) -> str:
@@ -304,7 +318,8 @@ def _keep_integers(df, kinds: dict):
     return df
 
 
-def _write_tables(out: Path, tasks, keys: list[str], status: dict) -> None:
+def _write_tables(out: Path, tasks, keys: list[str], status: dict) -> list[str]:
+    """Write results.csv and events.csv; returns each run's status as written."""
     import pandas as pd
 
     from rodsim.outputs import write_file_atomically
@@ -326,3 +341,4 @@ def _write_tables(out: Path, tasks, keys: list[str], status: dict) -> None:
     for name, df in (("results.csv", table), ("events.csv", ev_table)):
         text = df.to_csv(index=False)
         write_file_atomically(out / name, lambda p, text=text: p.write_text(text))
+    return [str(r["status"]) for r in rows]

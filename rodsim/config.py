@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import copy
 import difflib
+import hashlib
+import json
 import math
 import re
 from dataclasses import dataclass
@@ -38,12 +40,15 @@ __all__ = [
     "ConfigError",
     "DEFAULTS",
     "SCENE_DEFAULTS",
+    "MODEL_VERSION",
     "apply_overrides",
+    "config_key",
     "flatten",
     "json_schema",
     "load_config",
     "parse_config_bytes",
     "parse_overrides",
+    "read_bounded",
     "read_raw",
     "resolve",
     "set_values",
@@ -108,13 +113,22 @@ DEFAULTS: dict[str, Any] = {
     "solver": {"backend": "compiled"},
 }
 
+
+def _six_windows(cfg: dict[str, Any]) -> float:
+    """6 ring.window (30 tau)"""
+    return 6.0 * cfg["ring"]["window"]
+
+
 SCENE_DEFAULTS: dict[str, dict[str, Any]] = {
     # the beam's lit face is its top face; the counter-clockwise ring's lit face is its
     # outer (bottom) face: its top face is the inner one, which light never reaches
     "clamped": {"light.faces": "top"},
-    "ring": {"light.faces": "outer"},
+    # the ring's headline, its steady velocity, is measured over the last two windows after
+    # it has settled: six windows by default (30 tau)
+    "ring": {"light.faces": "outer", "time.t_end": _six_windows},
 }
-"""Defaults that depend on the scene, applied where the config leaves the key unset."""
+"""Defaults that depend on the scene, applied where the config leaves the key unset (a
+callable is given the resolved config)."""
 
 MAX_SHAPE_ROWS = 20_000_000
 """Largest shapes.csv a run may plan to write (rows): about 1 GB."""
@@ -286,7 +300,8 @@ def _parse_number(text: str) -> float | None:
         return None
     coef = m.group(1)
     c = 1.0 if coef in ("", "+") else -1.0 if coef == "-" else float(coef)
-    return c * math.pi / (float(m.group(2)) if m.group(2) else 1.0)
+    div = float(m.group(2)) if m.group(2) else 1.0
+    return c * math.pi / div if div else None  # pi/0 is no number
 
 
 def flatten(d: dict, prefix: str = "") -> dict[str, Any]:
@@ -400,11 +415,30 @@ def _cross_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
                 "light.faces: 'both' with local shadowing lights the inside of the ring; use "
                 "'outer' (the default) or light.shadowing: raycast"
             )
+    problems += _unused_drive_problems(resolved, bad_keys)
     problems += _table_problems(resolved, bad_keys)
     problems += _steady_problems(resolved, bad_keys)
     if not bad_keys & {"time.t_end", "time.dt", "time.max_steps", "output.shape_every"}:
         problems += _budget_problems(resolved)
     return problems
+
+
+def _unused_drive_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
+    """A beam with ``time.t_end: 0`` computes its static buckled state, without its drive: a
+    drive that would act is refused rather than silently ignored."""
+    if resolved["scene"] != "clamped" or resolved["time"]["t_end"] > 0 or "time.t_end" in bad_keys:
+        return []
+    lt = resolved["light"]
+    if resolved["drive"] == "light" and lt["intensity"] != 0 and "light.intensity" not in bad_keys:
+        what = f"light.intensity is {lt['intensity']:g}"
+    elif resolved["drive"] == "prescribed":
+        what = f"drive is prescribed ({resolved['prescribed']['program']})"
+    else:
+        return []
+    return [
+        f"time.t_end: 0 (the default) computes the beam's static buckled state without its "
+        f"drive, but {what}: set time.t_end (e.g. time.t_end=20) for the drive to act"
+    ]
 
 
 def _steady_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
@@ -496,7 +530,7 @@ def validate(raw: Any, source: str = "config") -> dict[str, Any]:
     scene = resolved["scene"]
     for key, value in SCENE_DEFAULTS.get(scene, {}).items():
         if key not in flat or key in bad_keys:
-            _set(resolved, key, value)
+            _set(resolved, key, value(resolved) if callable(value) else value)
     problems += _cross_problems(resolved, bad_keys)
     if problems:
         raise ConfigError(problems)
@@ -569,18 +603,34 @@ def parse_config_bytes(data: bytes, source: str) -> dict:
         raise ConfigError([f"{source}: {exc}"]) from None
     except yaml.YAMLError as exc:
         raise ConfigError([f"{source}: not valid YAML ({str(exc).splitlines()[0]})"]) from None
-    if raw is None:
+    if raw is None or raw == {}:
         raise ConfigError([f"{source}: config is empty (start from `rodsim init`)"])
     if not isinstance(raw, dict):
         raise ConfigError([f"{source}: the top level must be a mapping of keys"])
     return raw
 
 
+MAX_CONFIG_BYTES = 1 << 20
+"""The largest config document read (1 MiB; a config is a few hundred bytes)."""
+
+
+def read_bounded(stream: Any, source: str) -> bytes:
+    """The bytes of a config stream (a file, stdin), refused past :data:`MAX_CONFIG_BYTES`
+    (endless input such as ``yes |`` or ``/dev/zero`` is not read to the end)."""
+    data = stream.read(MAX_CONFIG_BYTES + 1)
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(
+            [f"{source}: longer than {MAX_CONFIG_BYTES >> 20} MiB: not a rodsim config"]
+        )
+    return data
+
+
 def read_raw(path: str | Path) -> dict:
     """Read a config file into its raw mapping (see :func:`parse_config_bytes`)."""
     p = Path(path)
     try:
-        data = p.read_bytes()
+        with open(p, "rb") as fh:
+            data = read_bounded(fh, str(p))
     except FileNotFoundError:
         raise ConfigError([f"{p}: file not found"]) from None
     except IsADirectoryError:
@@ -606,6 +656,25 @@ def resolve(
         if isinstance(f, str) and f and not Path(f).is_absolute():
             pres["file"] = str((base_dir / f).resolve())
     return validate(cfg, source=source)
+
+
+MODEL_VERSION = "rodsim-model-2"  # bumped: ring contact, error estimates, statuses
+"""Bumped whenever a change alters results; part of every config key."""
+
+
+def config_key(cfg: dict[str, Any]) -> str:
+    """The identity of a run: the first 16 hex digits of the SHA-256 of the resolved config
+    (sorted JSON), :data:`MODEL_VERSION` and, for a table program, the table's content (an
+    edited table is another run).  A sweep's runs live in ``runs/<key>``."""
+    payload: dict[str, Any] = {"model": MODEL_VERSION, "config": cfg}
+    pr = cfg.get("prescribed") or {}
+    if cfg.get("drive") == "prescribed" and pr.get("program") == "table" and pr.get("file"):
+        try:
+            payload["table_sha256"] = hashlib.sha256(Path(pr["file"]).read_bytes()).hexdigest()
+        except OSError:
+            payload["table_sha256"] = "unreadable"
+    text = json.dumps(payload, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def load_config(path: str | Path, overrides: list[str] | None = None) -> dict[str, Any]:
@@ -640,7 +709,11 @@ def json_schema() -> dict[str, Any]:
         if default is not None and not (isinstance(default, float) and math.isinf(default)):
             entry["default"] = default
         desc = rule.doc
-        per_scene = {s: d[key] for s, d in SCENE_DEFAULTS.items() if key in d}
+        per_scene = {
+            s: getattr(d[key], "__doc__", None) if callable(d[key]) else d[key]
+            for s, d in SCENE_DEFAULTS.items()
+            if key in d
+        }
         if per_scene:
             desc += "; default per scene: " + ", ".join(f"{v} ({s})" for s, v in per_scene.items())
         entry["description"] = desc

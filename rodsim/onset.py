@@ -128,6 +128,8 @@ def find_onset(
         return out
     while hi - lo > 2 * tol:
         mid = 0.5 * (lo + hi)
+        if not lo < mid < hi:  # down to floating-point resolution: no Lambda lies inside
+            break
         verdict = probe(mid)
         if verdict is None:
             return out

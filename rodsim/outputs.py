@@ -1,22 +1,30 @@
 """Where rodsim writes, and how (records -> tables -> files).  No numerics here.
 
-rodsim deletes or replaces only what it wrote itself:
+rodsim deletes or replaces only what it wrote itself, and recognises what it wrote by the
+markers it writes, never by file names:
 
-* A **run directory** is recognised by its ``meta.json`` (which carries ``"rodsim_run"`` and
-  the list of files the run wrote).  ``-o DIR`` may name a new path, an empty directory or an
-  existing run directory; anything else is refused before any simulation starts
-  (:func:`check_run_dir`).  A run directory that holds files rodsim did not write is refused
-  too, rather than having them deleted.
+* A **run directory** holds a ``.rodsim-run`` marker (JSON: the format version and the run's
+  config key, :func:`rodsim.config.config_key`); its ``meta.json`` carries the same (runs
+  written before the marker existed are recognised by ``"rodsim_run"`` in ``meta.json``).
+  ``-o DIR`` may name a new path, an empty directory or an existing run directory; anything
+  else is refused before any simulation starts (:func:`check_run_dir`).  A run directory that
+  holds files rodsim did not write is refused too, rather than having them deleted; one made
+  from another config is replaced only when asked (``force``), and one of the same config is
+  already computed.
 * A run is written into a temporary sibling directory and then swapped into place: with
   Linux's ``renameat2(RENAME_EXCHANGE)`` the swap is one atomic step, elsewhere two renames.
   A crash, a signal or a full disk while writing leaves the previous run intact
-  (:func:`write_atomically`).
-* A **sweep directory** is recognised by its ``.rodsim-sweep`` marker (or, for sweeps made
-  before the marker existed, by ``results.csv`` beside ``runs/``); the marker is also the
-  sweep's lock (:func:`open_sweep_dir`), so two sweeps never share a directory.
+  (:func:`write_atomically`).  Files that appeared in the directory while the run computed
+  are moved into the new run, not deleted.  Temporaries are named after the process that made
+  them, so a later write removes those whose process is gone.
+* A **sweep directory** is recognised by its ``.rodsim-sweep`` marker (JSON with the format
+  version); the marker is also the sweep's lock (:func:`open_sweep_dir`), so two sweeps never
+  share a directory.
 * Single files (tables, figures) are written to a temporary name in the same directory and
   renamed into place (:func:`write_file_atomically`); a figure refuses to replace a file it
   cannot recognise as its own (:func:`check_file_target`).
+* Every path is checked before anything is computed: names too long for the file system,
+  symbolic-link loops and unwritable places are refused with the path and the reason.
 """
 
 from __future__ import annotations
@@ -28,10 +36,12 @@ import functools
 import json
 import os
 import platform
+import re
 import shutil
 import subprocess
 import tempfile
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -65,6 +75,12 @@ DERIVED_RUN_FILES = ("timeseries.png", "shapes.gif", "failed.json")
 """Files rodsim itself may add to a run directory later (plots, a sweep's failure record)."""
 
 SWEEP_MARKER = ".rodsim-sweep"
+RUN_MARKER = ".rodsim-run"
+FORMAT = 2
+"""Format version of the markers and of ``meta.json`` (1: ``meta.json`` only, no key)."""
+NAME_MAX = 255
+TEMP_SUFFIX_MAX = 40
+"""Room a temporary sibling's name needs beyond the name it stands for."""
 
 
 class OutputError(ValueError):
@@ -80,22 +96,29 @@ def read_json(path: Path) -> dict | None:
     return data if isinstance(data, dict) else None
 
 
+def run_marker(path: Path) -> dict | None:
+    """What identifies ``path`` as a rodsim run directory: its ``.rodsim-run`` marker, or
+    (runs of format 1) its ``meta.json``; None if it is not one."""
+    for name in (RUN_MARKER, "meta.json"):
+        data = read_json(path / name)
+        if data is not None and isinstance(data.get("rodsim_run"), int):
+            return data
+    return None
+
+
 def is_run_dir(path: Path) -> bool:
-    """True if ``path`` is a directory with a rodsim ``meta.json``, or with a damaged
-    ``meta.json`` (a full disk) beside nothing but the files a run writes."""
-    meta = read_json(path / "meta.json")
-    if meta is not None:
-        return "rodsim_run" in meta or "rodsim_version" in meta
-    if not (path / "meta.json").is_file():
+    """True if ``path`` is a directory carrying rodsim's run marker (see :func:`run_marker`)."""
+    try:
+        return path.is_dir() and run_marker(path) is not None
+    except OSError:
         return False
-    known = set(RUN_FILES) | set(DERIVED_RUN_FILES)
-    return all(p.name in known for p in path.iterdir())
 
 
 def _foreign_entries(path: Path) -> list[str]:
     """Entries of a run directory that rodsim did not write."""
     meta = read_json(path / "meta.json") or {}
-    own = set(meta.get("files", RUN_FILES)) | set(RUN_FILES) | set(DERIVED_RUN_FILES)
+    files = meta.get("files") if isinstance(meta.get("files"), list) else []
+    own = {str(f) for f in files} | set(RUN_FILES) | set(DERIVED_RUN_FILES) | {RUN_MARKER}
     return sorted(p.name for p in path.iterdir() if p.name not in own)
 
 
@@ -127,15 +150,136 @@ def _check_not_cwd(path: Path) -> None:
         )
 
 
-def check_run_dir(path: Path) -> Path:
-    """Check that a run may be written to ``path``, before anything is computed.
+def _check_names(path: Path) -> None:
+    """Each name of ``path`` must fit the file system, with room for rodsim's temporaries."""
+    for part in path.parts:
+        n = len(os.fsencode(part))
+        room = TEMP_SUFFIX_MAX if part == path.name else 0
+        if n + room > NAME_MAX:
+            raise OutputError(
+                f"{path}: the name {part[:40]}... is {n} bytes long; at most "
+                f"{NAME_MAX - room} fit here (the file system allows {NAME_MAX})"
+            )
 
-    Returns the resolved path.  Raises :class:`OutputError` for a file, a path below a file,
-    an unwritable place, the current directory, or an existing directory that is not empty
-    and not a rodsim run directory (or holds files rodsim did not write).
+
+def resolve_output(path: Path) -> Path:
+    """``path`` made absolute, its links resolved; :class:`OutputError` for a symbolic-link
+    loop, a name too long, or a path that cannot be looked at."""
+    raw = Path(path).expanduser()
+    _check_names(raw.absolute())
+    try:
+        resolved = raw.resolve()
+        resolved.exists()
+    except RuntimeError:  # Python < 3.13 reports a link loop so
+        raise OutputError(f"{raw}: a loop of symbolic links") from None
+    except OSError as exc:
+        why = "a loop of symbolic links" if exc.errno == errno.ELOOP else exc.strerror
+        raise OutputError(f"{raw}: cannot use this path ({why})") from None
+    _check_names(resolved)
+    return resolved
+
+
+def _checked(check: Callable[[Path], Any], path: Path) -> Any:
+    """Run a path check, turning the operating system's refusals into :class:`OutputError`."""
+    try:
+        return check(path)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot use this path ({exc.strerror or exc})") from None
+
+
+@dataclass(frozen=True)
+class RunTarget:
+    """Where a run will be written, and what is there now.
+
+    ``previous``: ``none`` (a new or empty directory), ``same`` (a run of this very config and
+    model: already computed), ``stale`` (a run of this config by another model version, or
+    whose files are incomplete: recomputed), ``other`` (a run of another config: replaced
+    only with ``force``).  ``status`` is the previous run's status, ``note`` says what
+    differs."""
+
+    path: Path
+    previous: str = "none"
+    status: str | None = None
+    note: str = ""
+
+
+def _config_of(path: Path) -> dict | None:
+    import yaml
+
+    try:
+        data = yaml.safe_load((path / "config.yaml").read_text())
+    except (OSError, yaml.YAMLError, UnicodeDecodeError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def config_differences(old: dict | None, new: dict, most: int = 3) -> str:
+    """The keys in which two resolved configs differ, as ``key: old -> new`` (a few)."""
+    from rodsim.config import flatten
+
+    if old is None:
+        return "its config.yaml is missing or unreadable"
+    a, b = flatten(old), flatten(new)
+    keys = [k for k in sorted(set(a) | set(b)) if a.get(k, "(unset)") != b.get(k, "(unset)")]
+    text = "; ".join(f"{k}: {a.get(k, '(unset)')} -> {b.get(k, '(unset)')}" for k in keys[:most])
+    return text + (f"; and {len(keys) - most} more" if len(keys) > most else "")
+
+
+def _complete(path: Path, meta: dict | None) -> bool:
+    files = meta.get("files") if meta else None
+    return isinstance(files, list) and all((path / str(f)).is_file() for f in files)
+
+
+def previous_run(
+    path: Path, cfg: dict[str, Any], options: dict[str, Any] | None = None
+) -> RunTarget:
+    """What the run directory ``path`` holds, compared with the run of ``cfg`` (and the
+    command's ``options``, such as the onset's ``--tol``)."""
+    from rodsim.config import config_key
+
+    marker, meta = run_marker(path) or {}, read_json(path / "meta.json")
+    status = meta.get("status") if meta else None
+    old_cfg = _config_of(path)
+    if old_cfg != cfg:
+        return RunTarget(path, "other", status, config_differences(old_cfg, cfg))
+    old_options = marker.get("options") or {}
+    if old_options != (options or {}):
+        return RunTarget(path, "other", status, config_differences(old_options, options or {}))
+    if marker.get("config_key") != config_key(cfg):
+        return RunTarget(
+            path,
+            "stale",
+            status,
+            "made by another model version, or its prescribed table has changed",
+        )
+    if not _complete(path, meta):
+        return RunTarget(path, "stale", status, "some of its files are missing")
+    return RunTarget(path, "same", status, "")
+
+
+def check_run_dir(
+    path: Path,
+    cfg: dict[str, Any] | None = None,
+    force: bool = False,
+    options: dict[str, Any] | None = None,
+) -> RunTarget:
+    """Check that a run of ``cfg`` may be written to ``path``, before anything is computed.
+
+    Raises :class:`OutputError` for a file, a path below a file, an unwritable place, the
+    current directory, a name too long, a link loop, an existing directory that is not empty
+    and not a rodsim run directory (or holds files rodsim did not write), or a run of another
+    config (unless ``force``).  Returns the resolved path and what it holds
+    (:class:`RunTarget`).
     """
-    path = Path(path).expanduser().resolve()
+    path = resolve_output(path)
+    return _checked(lambda p: _check_run_dir(p, cfg, force, options), path)
+
+
+def _check_run_dir(
+    path: Path, cfg: dict[str, Any] | None, force: bool, options: dict[str, Any] | None
+) -> RunTarget:
     _check_not_cwd(path)
+    target = RunTarget(path)
     if path.exists():
         if not path.is_dir():
             raise OutputError(f"{path}: exists and is a file, not a run directory")
@@ -154,23 +298,46 @@ def check_run_dir(path: Path) -> Path:
                     f"{path}: this run directory holds files rodsim did not write "
                     f"({', '.join(foreign[:3])}); move them, or choose another directory"
                 )
+            if cfg is not None:
+                target = previous_run(path, cfg, options)
+        if target.previous == "other" and not force:
+            raise OutputError(
+                f"{path}: holds a run of another config ({target.note}); give another -o, "
+                "or --force to replace it"
+            )
     _check_writable_parent(path)
-    return path
+    return target
 
 
 def check_sweep_dir(path: Path) -> Path:
     """Like :func:`check_run_dir` for a sweep directory (resumed if it is one already)."""
-    path = Path(path).expanduser().resolve()
+    path = resolve_output(path)
+    return _checked(_check_sweep_dir, path)
+
+
+def is_sweep_dir(path: Path) -> bool:
+    """True if ``path`` carries rodsim's sweep marker: ``.rodsim-sweep`` holding the format
+    version (``{"rodsim_sweep": N, ...}``), or the ``pid N`` line of format 1 (or nothing, if a
+    sweep was killed as it wrote it)."""
+    try:
+        text = (path / SWEEP_MARKER).read_text()
+    except (OSError, UnicodeDecodeError):
+        return False
+    if not text.strip() or re.fullmatch(r"pid \d+\s*", text):
+        return True
+    data = read_json(path / SWEEP_MARKER)
+    return data is not None and isinstance(data.get("rodsim_sweep"), int)
+
+
+def _check_sweep_dir(path: Path) -> Path:
     _check_not_cwd(path)
     if path.exists():
         if not path.is_dir():
             raise OutputError(f"{path}: exists and is a file, not a sweep directory")
-        entries = list(path.iterdir())
-        legacy = (path / "results.csv").is_file() and (path / "runs").is_dir()
-        if entries and not ((path / SWEEP_MARKER).is_file() or legacy):
+        if any(path.iterdir()) and not is_sweep_dir(path):
             raise OutputError(
-                f"{path}: exists and is not a rodsim sweep directory (no {SWEEP_MARKER}); "
-                "choose a new or empty directory"
+                f"{path}: exists and is not a rodsim sweep directory (no {SWEEP_MARKER} "
+                "marker); rodsim only adds to its own sweeps: choose a new or empty directory"
             )
     _check_writable_parent(path)
     return path
@@ -207,38 +374,113 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
+def _make_parents(path: Path) -> list[Path]:
+    """Create the missing ancestors of ``path``; returns those created, deepest first (to
+    remove again if the write fails: a failed run leaves nothing behind)."""
+    missing = []
+    p = path.parent
+    while not p.exists() and p != p.parent:
+        missing.append(p)
+        p = p.parent
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return missing
+
+
+def _remove_created(dirs: list[Path]) -> None:
+    for d in dirs:
+        with contextlib.suppress(OSError):
+            d.rmdir()  # only if still empty
+
+
+def _temp_prefix(name: str, kind: str) -> str:
+    """``.NAME.KIND-PID-``: a temporary names the process that made it."""
+    return f".{name}.{kind}-{os.getpid()}-"
+
+
+_TEMP = re.compile(r"^\.(?P<name>.+)\.(?:new|old)-(?P<pid>\d+)-[^.]+$")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True
+    return True
+
+
+def remove_dead_temporaries(parent: Path, name: str) -> list[str]:
+    """Remove the temporaries of ``parent / name`` left by rodsim processes that are gone
+    (an interrupted write); those of a live process are another run's, and are kept."""
+    removed = []
+    with contextlib.suppress(OSError):
+        for p in parent.glob(f".{glob_escape(name)}.*-*-*"):
+            m = _TEMP.match(p.name)
+            if m and m["name"] == name and p.is_dir() and not _alive(int(m["pid"])):
+                shutil.rmtree(p, ignore_errors=True)
+                removed.append(p.name)
+    return removed
+
+
+def glob_escape(text: str) -> str:
+    return re.sub(r"([*?\[])", r"[\1]", text)
+
+
 def write_atomically(out: Path, files: dict[str, str]) -> None:
     """Write ``files`` (name -> text) as the directory ``out``, replacing a previous run.
 
     The files go to a temporary sibling of ``out`` (fsynced, the last one last), which is then
-    swapped with ``out``; the previous run is deleted only after the swap.  On any error the
-    temporary directory is removed and ``out`` is as it was.
+    swapped with ``out``; files that appeared in the previous run directory meanwhile are
+    moved into the new one, and the rest of the previous run is deleted after the swap.  On
+    any error the temporary directory (and any parent directory made for it) is removed and
+    ``out`` is as it was.
     """
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
-    tmp.chmod(0o777 & ~_UMASK)  # mkdtemp makes it private; a run is as readable as any file
+    created = _make_parents(out)
+    tmp = None
     try:
+        remove_dead_temporaries(out.parent, out.name)
+        tmp = Path(tempfile.mkdtemp(prefix=_temp_prefix(out.name, "new"), dir=out.parent))
+        tmp.chmod(0o777 & ~_UMASK)  # mkdtemp makes it private; a run is as readable as any file
         for name, text in files.items():
             with open(tmp / name, "w", encoding="utf-8") as fh:
                 fh.write(text)
                 fh.flush()
                 os.fsync(fh.fileno())
         _fsync_dir(tmp)
-        tmp = _swap_in(tmp, out)
+        tmp, previous = _swap_in(tmp, out)
+        if previous is not None:
+            _keep_foreign(previous, out)
         _fsync_dir(out.parent)
+        created = []
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+        _remove_created(created)
 
 
-def _swap_in(new: Path, out: Path) -> Path | None:
-    """Put the directory ``new`` at ``out``; returns what is left to delete (the old run)."""
+def _keep_foreign(previous: Path, out: Path) -> None:
+    """Move what is not rodsim's from the previous run directory into the new one (files a
+    user put there while the run computed)."""
+    with contextlib.suppress(OSError):
+        if not previous.is_dir():
+            return
+        for name in _foreign_entries(previous):
+            dest, n = out / name, 1
+            while dest.exists():
+                dest, n = out / f"{name}.kept-{n}", n + 1
+            os.rename(previous / name, dest)
+
+
+def _swap_in(new: Path, out: Path) -> tuple[Path | None, Path | None]:
+    """Put the directory ``new`` at ``out``; returns what is left to delete and, inside it,
+    the previous run (None, None if there was none)."""
     for _ in range(3):  # another rodsim run may create ``out`` between the test and the rename
         if not out.exists():
             try:
                 os.rename(new, out)
-                return None
+                return None, None
             except OSError as exc:
                 if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
                     raise
@@ -246,11 +488,11 @@ def _swap_in(new: Path, out: Path) -> Path | None:
         if out.is_dir() and any(out.iterdir()) and not is_run_dir(out):
             raise OutputError(f"{out}: is no longer a rodsim run directory; not replaced")
         if _exchange(new, out):
-            return new  # now holds the previous run
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            return new, new  # now holds the previous run
+        old = Path(tempfile.mkdtemp(prefix=_temp_prefix(out.name, "old"), dir=out.parent))
         os.rename(out, old / "run")
         os.rename(new, out)
-        return old
+        return old, old / "run"
     raise OutputError(f"{out}: changed while rodsim was writing it; try again")
 
 
@@ -267,31 +509,39 @@ _UMASK = _umask()
 def write_file_atomically(path: Path, write: Callable[[Path], None]) -> None:
     """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    tmp = Path(name)
-    tmp.chmod(0o666 & ~_UMASK)  # mkstemp makes it private; the table is an ordinary file
+    created = _make_parents(path)
+    tmp = None
     try:
+        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+        os.close(fd)
+        tmp = Path(name)
+        tmp.chmod(0o666 & ~_UMASK)  # mkstemp makes it private; the table is an ordinary file
         write(tmp)
         os.replace(tmp, path)
+        created = []
     finally:
-        tmp.unlink(missing_ok=True)
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+        _remove_created(created)
 
 
 def check_file_target(path: Path, is_ours: Callable[[Path], bool]) -> Path:
     """A file rodsim may write: new, or recognised by ``is_ours`` as rodsim's own."""
-    path = Path(path).expanduser().resolve()
-    if path.exists():
-        if path.is_dir():
-            raise OutputError(f"{path}: is a directory; give a file name")
-        if not is_ours(path):
-            raise OutputError(
-                f"{path}: exists and was not written by rodsim; not overwritten (choose "
-                "another name or remove it)"
-            )
-    _check_writable_parent(path)
-    return path
+    path = resolve_output(path)
+
+    def check(path: Path) -> Path:
+        if path.exists():
+            if path.is_dir():
+                raise OutputError(f"{path}: is a directory; give a file name")
+            if not is_ours(path):
+                raise OutputError(
+                    f"{path}: exists and was not written by rodsim; not overwritten (choose "
+                    "another name or remove it)"
+                )
+        _check_writable_parent(path)
+        return path
+
+    return _checked(check, path)
 
 
 _TEMP_MARKS = (".new-", ".old-")
@@ -308,6 +558,13 @@ def remove_stale_temporaries(path: Path) -> list[str]:
             shutil.rmtree(p, ignore_errors=True)
             removed.append(p.name)
     return removed
+
+
+def _holder(text: str) -> str:
+    try:
+        return f"pid {json.loads(text)['pid']}"
+    except (ValueError, KeyError, TypeError):
+        return text.strip()
 
 
 @contextlib.contextmanager
@@ -327,7 +584,7 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
             fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             fh.seek(0)
-            holder = fh.read().strip()
+            holder = _holder(fh.read())
             raise OutputError(
                 f"{path}: another rodsim sweep is running in this directory"
                 + (f" ({holder})" if holder else "")
@@ -335,7 +592,7 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
             ) from None
         fh.seek(0)
         fh.truncate()
-        fh.write(f"pid {os.getpid()}\n")
+        fh.write(json.dumps({"rodsim_sweep": FORMAT, "pid": os.getpid()}) + "\n")
         fh.flush()
         yield path
     finally:
@@ -364,19 +621,27 @@ EXTRA_TABLES = ("branch", "onset")
 (:mod:`rodsim.steady`), a flapping onset's probes (:mod:`rodsim.onset`)."""
 
 
-def run_files(cfg: dict[str, Any], result: dict[str, Any], wall: float) -> dict[str, str]:
-    """The text of each file of a run directory (``meta.json`` last)."""
+def run_files(
+    cfg: dict[str, Any],
+    result: dict[str, Any],
+    wall: float,
+    options: dict[str, Any] | None = None,
+) -> dict[str, str]:
+    """The text of each file of a run directory (``meta.json`` last); ``options``: the
+    command's own settings that shaped the result (the onset's search), kept in the marker."""
     import numpy as np
     import pandas as pd
     import scipy
     import yaml
 
     import rodsim
-    from rodsim.config import flatten
+    from rodsim.config import config_key, flatten
 
     summary = pd.DataFrame([{**flatten(cfg), **result["summary"]}])
+    key = config_key(cfg)
     meta = {
-        "rodsim_run": 1,
+        "rodsim_run": FORMAT,
+        "config_key": key,
         "rodsim_version": rodsim.__version__,
         "python": platform.python_version(),
         "numpy": np.__version__,
@@ -400,6 +665,10 @@ def run_files(cfg: dict[str, Any], result: dict[str, Any], wall: float) -> dict[
         "events.csv": result["events"].to_csv(index=False),
         "shapes.csv": result["shapes"].to_csv(index=False),
         "config.yaml": yaml.safe_dump(cfg, sort_keys=True),
+        RUN_MARKER: json.dumps(
+            {"rodsim_run": FORMAT, "config_key": key, **({"options": options} if options else {})}
+        )
+        + "\n",
         "meta.json": json.dumps(meta, indent=2) + "\n",
     }
 

@@ -26,6 +26,8 @@ __all__ = [
     "LABELS",
     "REGIME_COLOURS",
     "animate_shapes",
+    "FIGURE_FORMATS",
+    "figure_format",
     "is_rodsim_figure",
     "label",
     "plot_branches",
@@ -80,32 +82,69 @@ def _plt():
     return plt
 
 
+FIGURE_FORMATS = {".png": "png", ".pdf": "pdf", ".svg": "svg"}
+"""Still figures, by the output's suffix (a GIF is an animation: :func:`animate_shapes`)."""
+_METADATA = {"png": "Software", "pdf": "Creator", "svg": "Creator"}
+
+
+def figure_format(out: Path, animation: bool = False) -> str:
+    """The format of a figure written to ``out``, from its suffix; ``ValueError`` for a
+    suffix that is not one (``.gif`` only for an animation, and an animation only as GIF)."""
+    suffix = Path(out).suffix.lower()
+    if animation:
+        if suffix != ".gif":
+            raise ValueError(f"{out}: an animation is written as GIF: give a name ending .gif")
+        return "gif"
+    if suffix not in FIGURE_FORMATS:
+        what = f"suffix {suffix!r}" if suffix else "no suffix"
+        extra = " (.gif is for rodsim plot --gif)" if suffix == ".gif" else ""
+        raise ValueError(
+            f"{out}: {what}: a figure is written as {', '.join(FIGURE_FORMATS)}{extra}"
+        )
+    return FIGURE_FORMATS[suffix]
+
+
+def _head_and_tail(path: Path, n: int = 65536) -> bytes:
+    with open(path, "rb") as fh:
+        head = fh.read(n)
+        fh.seek(0, 2)
+        size = fh.tell()
+        fh.seek(max(len(head), size - n))
+        return head + fh.read(n)
+
+
 def is_rodsim_figure(path: Path) -> bool:
-    """True for a PNG or GIF that rodsim wrote (see :data:`SOFTWARE`); a figure's tidy CSV
-    counts as rodsim's when its PNG twin does."""
+    """True for a PNG, PDF, SVG or GIF that rodsim wrote (see :data:`SOFTWARE`); a figure's
+    tidy CSV counts as rodsim's when a figure of the same name beside it does."""
     path = Path(path)
     if path.suffix.lower() == ".csv":
-        twin = path.with_suffix(".png")
-        return twin.exists() and is_rodsim_figure(twin)
+        twins = [path.with_suffix(s) for s in FIGURE_FORMATS]
+        return any(t.exists() and is_rodsim_figure(t) for t in twins)
     try:
-        with open(path, "rb") as fh:
-            head = fh.read(65536)
+        data = _head_and_tail(path)
     except OSError:
         return False
-    if head.startswith(b"\x89PNG"):
-        return b"tEXtSoftware\x00" + SOFTWARE.encode() in head
-    if head.startswith(b"GIF8"):
-        return SOFTWARE.encode() in head
+    mark = SOFTWARE.encode()
+    if data.startswith(b"\x89PNG"):
+        return b"tEXtSoftware\x00" + mark in data
+    if data.startswith(b"GIF8"):
+        return mark in data
+    if data.startswith(b"%PDF"):
+        return b"/Creator (" + mark + b")" in data
+    if data.lstrip().startswith((b"<?xml", b"<svg")):
+        return b"<dc:title>" + mark + b"</dc:title>" in data  # the Creator agent's name
     return False
 
 
 def _save(fig, out: Path) -> Path:
-    """Lay out, write (atomically, stamped with :data:`SOFTWARE`) and close a figure."""
+    """Lay out, write (atomically, in the format of the suffix, stamped with
+    :data:`SOFTWARE`) and close a figure."""
     from rodsim.outputs import write_file_atomically
 
+    fmt = figure_format(out)
     fig.tight_layout()
     write_file_atomically(
-        out, lambda p: fig.savefig(p, format="png", metadata={"Software": SOFTWARE})
+        out, lambda p: fig.savefig(p, format=fmt, metadata={_METADATA[fmt]: SOFTWARE})
     )
     _plt().close(fig)
     return out

@@ -68,6 +68,7 @@ class RunStatus(str, Enum):
 
     OK = "ok"
     INACCURATE = "inaccurate"  # an error estimate exceeds time.tolerance
+    INCOMPLETE = "incomplete"  # it ended before its headline could be measured (too short)
     UNSTABLE = "unstable"  # the state diverged, or the scheme is unstable at this step
     FAILED = "failed"  # no equilibrium, no stable state after a snap
     MAX_STEPS = "max-steps"  # time.max_steps reached

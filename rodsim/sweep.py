@@ -28,7 +28,6 @@ expand to, counted before anything is built.
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import itertools
 import json
 import math
@@ -47,6 +46,8 @@ from typing import Any
 
 import yaml
 
+from rodsim.config import MODEL_VERSION, config_key
+
 __all__ = [
     "MODEL_VERSION",
     "MAX_RUNS",
@@ -59,8 +60,6 @@ __all__ = [
     "execute",
 ]
 
-MODEL_VERSION = "rodsim-model-2"  # bumped: ring contact, error estimates, statuses
-"""Bumped whenever a change alters results; part of every run key."""
 
 MAX_RUNS = 10_000
 """Default cap on the number of runs one sweep may expand to (``--max-runs``)."""
@@ -109,9 +108,10 @@ def parse_axis(item: str, limit: int = MAX_RUNS) -> tuple[str, list[Any]]:
             step = _number(key, args[2]) if len(args) == 3 else 1.0
             if step == 0:
                 raise SweepError(f"{key}: range step must not be 0")
-            n = max(0, math.ceil((stop - start) / step - 1e-12))
-            if n > limit:
-                raise _too_many(key, n, limit)
+            count = (stop - start) / step - 1e-12  # may overflow to inf: checked before ceil
+            if not count <= limit:
+                raise _too_many(key, count, limit)
+            n = max(0, math.ceil(count))
             vals = [start + i * step for i in range(n)]
             if all(float(v).is_integer() for v in [start, step]):
                 vals = [int(round(v)) for v in vals]
@@ -200,9 +200,9 @@ def expand(
 
 
 def run_key(cfg: dict) -> str:
-    """Stable key of a resolved config and the model version."""
-    text = json.dumps({"model": MODEL_VERSION, "config": cfg}, sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """Stable key of a resolved config, the model version and a table program's content
+    (:func:`rodsim.config.config_key`)."""
+    return config_key(cfg)
 
 
 @dataclass
@@ -371,7 +371,14 @@ def execute(
     pending = jobs(tasks)
     running: dict[int, tuple[list[Task], Any]] = {}
     results: dict[int, tuple[str, str]] = {}
+
+    def report(task: Task, status: str, error: str) -> None:
+        results[task.run_id] = (status, error)
+        if on_done is not None:
+            on_done(task, status, error)
+
     try:
+        _start_server(ctx)
         while pending or running:
             while pending and len(running) < max(1, workers):
                 job = pending.pop(0)
@@ -379,9 +386,14 @@ def execute(
                 for rundir in dirs:
                     (rundir / "failed.json").unlink(missing_ok=True)
                 work = [(t.cfg, str(d)) for t, d in zip(job, dirs, strict=True)]
-                p = ctx.Process(target=_child, args=(work, os.getpid()), daemon=True)
-                p.start()
+                p, why = _start_worker(ctx, work)
+                if p is None:
+                    for task in job:
+                        report(task, "error", why)
+                    continue
                 running[job[0].run_id] = (job, p)
+            if not running:
+                continue
             # wake as soon as a worker exits (its sentinel), or every ``poll`` seconds
             mp.connection.wait([p.sentinel for _, p in running.values()], timeout=poll)
             done = [rid for rid, (_, p) in running.items() if not p.is_alive()]
@@ -389,10 +401,7 @@ def execute(
                 job, p = running.pop(rid)
                 p.join()
                 for task in job:
-                    status, error = _status_of(out / "runs" / task.key, p.exitcode)
-                    results[task.run_id] = (status, error)
-                    if on_done is not None:
-                        on_done(task, status, error)
+                    report(task, *_status_of(out / "runs" / task.key, p.exitcode))
     except BaseException:
         for _, p in running.values():
             p.terminate()
@@ -400,6 +409,42 @@ def execute(
             p.join(timeout=5)
         raise
     return results
+
+
+START_TRIES = 5
+"""Attempts to start a worker; between them a worker server that died is started anew."""
+
+
+def _start_server(ctx) -> None:
+    """Start the worker server (forkserver) with Ctrl-C blocked, so that the server, which
+    inherits the signal mask and ignores SIGINT once its modules are loaded, never dies of a
+    Ctrl-C while it loads them (the sweep itself handles it, once unblocked)."""
+    if ctx.get_start_method() != "forkserver":
+        return
+    from multiprocessing import forkserver
+
+    sigint = {signal.SIGINT}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigint)
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+def _start_worker(ctx, work: list[tuple[dict, str]]):
+    """``(process, "")``, or ``(None, why)`` when no worker could be started: the worker
+    server died (killed, say, by an out-of-memory killer) and could not be started again."""
+    why = ""
+    for attempt in range(START_TRIES):
+        p = ctx.Process(target=_child, args=(work, os.getpid()), daemon=True)
+        try:
+            p.start()
+            return p, ""
+        except (EOFError, OSError) as exc:  # the server died: it is started anew on retry
+            why = f"no worker could be started ({type(exc).__name__}: {exc})"
+            time.sleep(0.1 * (attempt + 1))
+            _start_server(ctx)
+    return None, why
 
 
 def _status_of(rundir: Path, exitcode: int | None) -> tuple[str, str]:
@@ -414,23 +459,45 @@ def _status_of(rundir: Path, exitcode: int | None) -> tuple[str, str]:
         return "error", str(failed.get("error", ""))
     if exitcode is not None and exitcode < 0:
         return "killed", f"worker process killed by signal {-exitcode}"
+    if exitcode == 255:  # what a process started by a worker server that died reports
+        return "killed", "worker lost: its worker server died (killed?); a rerun redoes it"
     return "error", f"worker exited with code {exitcode} and no output"
 
 
-def cached_status(rundir: Path) -> tuple[str, str] | None:
+def cached_status(rundir: Path, key: str | None = None) -> tuple[str, str] | None:
     """Status of a previous attempt of this run.
 
     None if it was never attempted (or killed mid-run); ``("unreadable", why)`` if its state
-    file exists but cannot be read (treat it as not run, and say so).
+    file exists but cannot be read, ``("stale", why)`` if what is there is not this run's
+    complete result (another config's run, or one with files missing): treat both as not run,
+    and say so.  ``key``: the run's key (:func:`run_key`), checked against the run's marker.
     """
-    from rodsim.outputs import read_json
+    from rodsim.outputs import read_json, run_marker
 
     present = [n for n in ("meta.json", "failed.json") if (rundir / n).exists()]
     if not present:
         return None
     if all(read_json(rundir / n) is None for n in present):
         return "unreadable", f"{rundir / present[0]} is empty or corrupt; the run is redone"
+    meta = read_json(rundir / "meta.json")
+    if meta is not None:
+        why = _not_this_run(rundir, meta, run_marker(rundir) or {}, key)
+        if why:
+            return "stale", f"{rundir}: {why}; the run is redone"
     return _status_of(rundir, 0)
+
+
+def _not_this_run(rundir: Path, meta: dict, marker: dict, key: str | None) -> str | None:
+    """Why a finished run directory is not the result of the run ``key`` (None if it is)."""
+    stored = marker.get("config_key", meta.get("config_key"))
+    if key is not None and stored is not None and stored != key:
+        return f"holds the run of another config (key {stored})"
+    files = meta.get("files")
+    if isinstance(files, list):
+        missing = [str(f) for f in files if not (rundir / str(f)).is_file()]
+        if missing:
+            return f"{', '.join(missing[:3])} missing"
+    return None
 
 
 def _dask_task(job: list[tuple[dict, str]]) -> int:  # pragma: no cover - on a Dask worker
@@ -442,27 +509,17 @@ DASK_CONNECT_TIMEOUT = 10.0
 """Seconds to wait for a Dask scheduler before giving up with a clear error."""
 
 
-def execute_dask(
-    tasks: list[Task],
-    out: Path,
-    scheduler: str | None = None,
-    workers: int = 2,
-    on_done: Callable[[Task, str, str], None] | None = None,
-) -> dict[int, tuple[str, str]]:
-    """Run tasks on a Dask distributed cluster (``dask[distributed]``, optional extra).
-
-    ``scheduler`` is the address of a running scheduler; None starts a ``LocalCluster`` of
-    ``workers`` single-threaded worker processes.  Workers write into ``out/runs/<key>`` (the
-    sweep directory must be on a file system they share).  A worker lost mid-run is reported
-    as ``killed``.
-    """
+def connect_dask(scheduler: str | None, workers: int = 2):
+    """A Dask client (and the ``LocalCluster`` it started, or None) for
+    :func:`execute_dask`; :class:`SweepError` if ``dask.distributed`` is missing, or
+    ``scheduler`` is not an address or answers not as a Dask scheduler within
+    :data:`DASK_CONNECT_TIMEOUT` seconds (whatever listens there, even an HTTP server)."""
     try:
-        from dask.distributed import Client, LocalCluster, as_completed
+        from dask.distributed import Client, LocalCluster
     except ImportError as exc:  # pragma: no cover - optional extra
         raise SweepError(
             "--executor dask needs dask.distributed: pip install 'rodsim[dask]'"
         ) from exc
-    cluster = None
     if scheduler is None:
         cluster = LocalCluster(
             n_workers=max(1, workers),
@@ -471,15 +528,47 @@ def execute_dask(
             dashboard_address=None,
             host="127.0.0.1",
         )
-        client = Client(cluster)
-    else:
+        return Client(cluster), cluster
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
         try:
-            client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT)
-        except (OSError, TimeoutError) as exc:
-            raise SweepError(
-                f"--scheduler {scheduler}: cannot reach a Dask scheduler there within "
-                f"{DASK_CONNECT_TIMEOUT:g} s ({type(exc).__name__})"
-            ) from None
+            box["client"] = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT)
+        except BaseException as exc:  # reported below, in the sweep's own thread
+            box["error"] = exc
+
+    import threading
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(DASK_CONNECT_TIMEOUT + 2.0)  # Client's own timeout does not cover a handshake
+    if "client" in box:
+        return box["client"], None
+    exc = box.get("error")
+    if isinstance(exc, ValueError):
+        raise SweepError(f"--scheduler {scheduler}: not a scheduler address ({exc})")
+    why = f"{type(exc).__name__}: {exc}" if exc is not None else "no answer"
+    raise SweepError(
+        f"--scheduler {scheduler}: cannot reach a Dask scheduler there within "
+        f"{DASK_CONNECT_TIMEOUT:g} s ({why})"
+    )
+
+
+def execute_dask(
+    tasks: list[Task],
+    out: Path,
+    client: Any,
+    cluster: Any = None,
+    on_done: Callable[[Task, str, str], None] | None = None,
+) -> dict[int, tuple[str, str]]:
+    """Run tasks on a Dask distributed cluster (``dask[distributed]``, optional extra),
+    through ``client`` (:func:`connect_dask`), which is closed at the end, with ``cluster``.
+
+    Workers write into ``out/runs/<key>`` (the sweep directory must be on a file system they
+    share).  A worker lost mid-run is reported as ``killed``.
+    """
+    from dask.distributed import as_completed
+
     results: dict[int, tuple[str, str]] = {}
     try:
         futs = {

@@ -191,19 +191,29 @@ class LoopResult:
     stopped: bool = False  # the scene (or a terminal event) ended the run early
 
 
+MAX_BISECTIONS = 200
+"""Probes of a snap's bisection at most (a bracket halves 200 times long before that)."""
+
+
 def bracket(ctx: BranchEnd, hooks: Hooks, xtol: float) -> Bracket:
     """Bisection for the end of the branch inside the failed step ``ctx.step``.
 
     A probe at ``tau`` takes the state at ``t + tau`` from the step's dense output (or, when
     the step has none because an inner stage failed, re-takes the step with length ``tau``),
     solves for the equilibrium warm started from the last probe on the branch, and asks the
-    scene's :meth:`Hooks.check`.  Ends when ``hi - lo <= xtol``.
+    scene's :meth:`Hooks.check`.  Ends when ``hi - lo <= xtol``, or when the bracket can no
+    longer be halved in floating point (an ``xtol`` below the resolution of ``t``), or after
+    :data:`MAX_BISECTIONS` probes.
     """
     stepper, model = ctx.stepper, ctx.stepper.model
     lo = Bracket(0.0, ctx.dt, ctx.state, ctx.check, ctx.log.current)
     t = ctx.state.t
-    while lo.hi - lo.lo > xtol:
+    for _ in range(MAX_BISECTIONS):
+        if lo.hi - lo.lo <= xtol:
+            break
         mid = 0.5 * (lo.lo + lo.hi)
+        if not (t + lo.lo < t + mid < t + lo.hi):
+            break  # the bracket is down to the resolution of t: no time lies inside it
         tau = (t + mid) - t  # the probe at the time t + mid, exactly
         model.accept(lo.state.y, lo.state.eq)  # warm start from the nearest state on it
         if ctx.step.dense is not None:

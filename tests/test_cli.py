@@ -17,6 +17,7 @@ EXPECTED_FILES = {
     "shapes.csv",
     "config.yaml",
     "meta.json",
+    ".rodsim-run",
 }
 
 

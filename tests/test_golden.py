@@ -1,11 +1,13 @@
 """Behaviour kept: every golden case (tests/golden/cases.py) gives the tables it gave when it
-was captured -- exact for statuses, regimes, counts and strings, 1e-9 relative for floats.
+was captured, each quantity to the precision with which it is determined
+(tests/golden/tolerance.py says how, and why), on any x86-64 CPU, BLAS kernel and numba target.
 
 A value that legitimately moved is listed in MOVED with the reason and the test that shows
-the new value is at least as close to a fine reference.
+the new value is at least as close to a fine reference.  ``make test-portable`` runs these
+cases under another code-generation target and BLAS kernel.
 """
 
-import math
+import os
 import sys
 from pathlib import Path
 
@@ -14,9 +16,11 @@ import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "golden"))
-from cases import HERE, cases, run_case  # noqa: E402
+from cases import HERE, ROOT, cases, run_case  # noqa: E402
+from tolerance import Run, compare_tables  # noqa: E402
 
-RTOL, ATOL = 1e-9, 1e-12
+from rodsim.config import load_config  # noqa: E402
+
 _DENSE = "rk23 steps are checked one by one and snaps bracketed on their dense output"
 _EXTRAPOLATE = "kappa0 past a snap is the scheme's own update (was exponential Euler's)"
 _GRID = "a breakpoint inside a step is a step's end (the old loop split the step)"
@@ -27,6 +31,12 @@ MOVED: dict[tuple[str, str], str] = {
     ("beam-euler", "lowest_eigenvalue_before"): _EXTRAPOLATE,
     ("beam-raycast-schedule", "summary"): _GRID,
     ("beam-raycast-schedule", "timeseries"): _GRID,
+    **{
+        ("ring-node-shift", col): "a ring whose velocity still changes at t_end has no "
+        "headline: incomplete, not ok, and no companion run estimates the error of a headline "
+        "it lacks (test_ring.py::test_a_ring_without_its_velocity_is_not_ok)"
+        for col in ("status", "headline_rel_error", "error_companion")
+    },
     **{
         (case, "reason"): "an ok ring no longer carries the loop's 'reached t_end' message"
         for case in (
@@ -51,57 +61,66 @@ ADDED = {"t_final", "t_stop", "stop_reason"}
 and stop_reason (clamped.stop_when_converged)."""
 
 
-def _same(new, old, scale: float) -> bool:
-    if isinstance(old, str) or isinstance(new, str) or isinstance(old, (bool, np.bool_)):
-        return str(new) == str(old)
-    new, old = float(new), float(old)
-    if math.isnan(old) or math.isnan(new):
-        return math.isnan(old) and math.isnan(new)
-    return abs(new - old) <= RTOL * max(abs(old), scale) + ATOL
+BACKENDS = ["numpy"] if os.environ.get("RODSIM_BACKEND") else ["numpy", "compiled"]
+"""The golden tables are the numpy reference's; the compiled kernels must give them too (a
+forced $RODSIM_BACKEND makes both the same)."""
 
 
-def _compare(case: str, table: str, new: pd.DataFrame, old: pd.DataFrame) -> list[str]:
-    """The differences of one table (a list of messages)."""
-    if (case, table) in MOVED:
-        return []
-    cols = [c for c in old.columns if (case, c) not in MOVED]
-    added = [c for c in new.columns if c not in old.columns]
-    bad = [f"{table}: new columns {added}"] if set(added) - ADDED else []
-    if [c for c in new.columns if c in old.columns] != list(old.columns):
-        bad.append(f"{table}: columns {list(new.columns)} != {list(old.columns)}")
-        return bad
-    if len(new) != len(old):
-        return bad + [f"{table}: {len(new)} rows, golden {len(old)}"]
-    for col in cols:
-        finite = old[col].dtype.kind == "f" and bool(np.isfinite(old[col]).any())
-        scale = float(np.nanmax(np.abs(old[col]))) if finite else 0.0
-        for i, (a, b) in enumerate(zip(new[col], old[col], strict=True)):
-            if not _same(a, b, scale):
-                bad.append(f"{table}.{col}[{i}]: {a!r} != {b!r}")
-                break
-    return bad
+def _config(case: str, extra: list[str] = ()) -> dict:
+    stem, overrides = cases()[case]
+    return load_config(ROOT / "configs" / f"{stem}.yaml", [*overrides, *extra])
 
 
-@pytest.mark.parametrize("case", list(cases()))
-def test_golden(case, tmp_path):
-    res = run_case(case)
+def differences(case: str, res: dict, tmp_path: Path) -> list[str]:
+    """Every difference of a result from the golden tables beyond its tolerance."""
     gold = HERE / case
     # write and read back, so that both sides have gone through CSV
     pd.DataFrame([res["summary"]]).to_csv(tmp_path / "s.csv", index=False)
     res["events"].to_csv(tmp_path / "e.csv", index=False)
     res["timeseries"].to_csv(tmp_path / "t.csv", index=False)
+    old_summary = pd.read_csv(gold / "summary.csv")
+    run = Run.of(_config(case), old_summary.iloc[0].to_dict())
     bad = []
-    for table, name in (("summary", "summary.csv"), ("events", "events.csv")):
-        new = pd.read_csv(tmp_path / f"{table[0]}.csv")
-        bad += _compare(case, table, new, pd.read_csv(gold / name))
-    new = pd.read_csv(tmp_path / "t.csv")
-    bad += _compare(case, "timeseries", new, pd.read_csv(gold / "timeseries.csv.gz"))
-    assert not bad, (case, bad)
+    for table, mine, theirs in (
+        ("summary", "s.csv", "summary.csv"),
+        ("events", "e.csv", "events.csv"),
+        ("timeseries", "t.csv", "timeseries.csv.gz"),
+    ):
+        if (case, table) in MOVED:
+            continue
+        skip = {c for (k, c) in MOVED if k == case}
+        new, old = pd.read_csv(tmp_path / mine), pd.read_csv(gold / theirs)
+        bad += compare_tables(run, table, new, old, skip, ADDED)
+    return bad
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("case", list(cases()))
+def test_golden(case, backend, tmp_path):
+    bad = differences(case, run_case(case, backend), tmp_path)
+    assert not bad, (case, backend, bad)
+
+
+SMALL_CHANGES = {
+    "beam-euler": "light.intensity=10.0001",
+    "ring-exponential": "light.intensity=1.00001",
+    "beam_static_elastica": "clamped.end_distance=0.9500001",
+}
+"""A change of the model's input at the 1e-5 to 1e-7 level, per case."""
+
+
+@pytest.mark.parametrize("case", list(SMALL_CHANGES))
+def test_a_small_change_of_the_model_fails(case, tmp_path):
+    """The tolerances are not so loose that a changed model passes."""
+    from rodsim.runner import run
+
+    stem, overrides = cases()[case]
+    cfg = _config(case, ["solver.backend=numpy", SMALL_CHANGES[case]])
+    assert differences(case, run(cfg), tmp_path), (case, SMALL_CHANGES[case])
 
 
 @pytest.mark.parametrize("case", list(FINE))
 def test_moved_values_are_not_worse(case):
-    from rodsim.config import load_config
     from rodsim.runner import simulate
 
     stem, overrides = cases()[case]

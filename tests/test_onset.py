@@ -106,7 +106,10 @@ def test_cli(tmp_path):
     assert s["status"] == "ok" and s["onset_error"] <= 0.05 and s["probes"] > 3
     probes = pd.read_csv(out / "onset.csv")
     assert len(probes) == s["probes"] and "Lambda L = " in r.output
-    vertical = CliRunner().invoke(main, ["onset", "configs/fig_beam.yaml", "-o", str(out)])
+    other = ["onset", "configs/fig_beam.yaml", "-o", str(out)]
+    refused = CliRunner().invoke(main, other)  # another config's onset is there
+    assert refused.exit_code == 2 and "light.theta_I" in refused.output
+    vertical = CliRunner().invoke(main, [*other, "--force"])
     assert vertical.exit_code == 0 and "no onset: static up to" in vertical.output
     for bad, key in [
         (["configs/ring_rolling.yaml"], "scene"),

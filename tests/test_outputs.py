@@ -88,7 +88,7 @@ def test_rerun_replaces_the_run_atomically(tmp_path):
     out = tmp_path / "run"
     assert run(STATIC, *QUICK, "-o", str(out)).exit_code == 0
     meta1 = (out / "meta.json").read_text()
-    assert run(STATIC, "rod.nodes=41", "-o", str(out)).exit_code == 0
+    assert run(STATIC, "rod.nodes=41", "-o", str(out), "--force").exit_code == 0
     assert (out / "meta.json").read_text() != meta1
     assert "41" in (out / "config.yaml").read_text()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no temporaries left
@@ -121,7 +121,7 @@ def test_a_full_disk_mid_write_leaves_the_old_run_intact(tmp_path, monkeypatch):
         return real_fsync(fd)
 
     monkeypatch.setattr(outputs.os, "fsync", fsync)
-    r = run(STATIC, "rod.nodes=41", "-o", str(out))
+    r = run(STATIC, "rod.nodes=41", "-o", str(out), "--force")
     assert r.exit_code == 1 and "No space left on device" in r.output
     assert "Traceback" not in r.output
     assert tree(out) == before
@@ -151,7 +151,7 @@ def test_a_real_full_disk(small_disk):
     assert run(STATIC, *QUICK, "-o", str(out)).exit_code == 0
     before = tree(out)
     # ... a long flapping run's do not: the old run must survive the failed replacement
-    r = run("configs/default.yaml", "rod.nodes=31", "time.t_end=3", "-o", str(out))
+    r = run("configs/default.yaml", "rod.nodes=31", "time.t_end=3", "-o", str(out), "--force")
     assert r.exit_code == 1 and "No space left on device" in r.output, r.output
     assert tree(out) == before
     assert sorted(p.name for p in small_disk.iterdir()) == ["run"]
@@ -164,9 +164,7 @@ def test_a_read_only_mount_fails_before_computing(tmp_path, no_simulation):
     try:
         r = run("configs/default.yaml", "-o", str(mnt / "run"))
         assert r.exit_code == 2 and "Read-only file system" in r.output
-        s = CliRunner().invoke(
-            main, ["sweep", STATIC, "light.intensity=1,2", "-o", str(mnt / "sw")]
-        )
+        s = CliRunner().invoke(main, ["sweep", STATIC, "rod.nodes=31,41", "-o", str(mnt / "sw")])
         assert s.exit_code == 2 and "Read-only file system" in s.output
         assert "Traceback" not in s.output
     finally:
@@ -177,7 +175,7 @@ def test_a_sweep_refuses_a_directory_that_is_not_a_sweep(tmp_path, no_simulation
     user = tmp_path / "mine"
     user.mkdir()
     (user / "x.txt").write_text("x")
-    r = CliRunner().invoke(main, ["sweep", STATIC, "light.intensity=1,2", "-o", str(user)])
+    r = CliRunner().invoke(main, ["sweep", STATIC, "rod.nodes=31,41", "-o", str(user)])
     assert r.exit_code == 2 and "not a rodsim sweep directory" in r.output
     assert [p.name for p in user.iterdir()] == ["x.txt"]
 

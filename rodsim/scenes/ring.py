@@ -493,7 +493,10 @@ def _steady_summary(
     why = _why_not_rolling(t[-1], window, tracker)
     if why is not None:
         regime, reason = why
-        return {**base, "regime": regime, "reason": reason}
+        out = {**base, "regime": regime, "reason": reason}
+        if regime == RingRegime.NONE.value:  # too short to measure: no headline, not ok
+            out["status"] = RunStatus.INCOMPLETE.value
+        return out
     return {**base, **_velocity(t, np.array([r["distance"] for r in ts]), window, rtol)}
 
 
@@ -509,7 +512,11 @@ def _why_not_rolling(t_last: float, window: float, tracker: ContactTracker):
             "coarse to follow the roll)"
         )
     if t_last < 2 * window:
-        return RingRegime.NONE.value, f"t_end < 2 windows ({2 * window:g} tau)"
+        return RingRegime.NONE.value, (
+            f"t_end = {t_last:g} tau is shorter than the two windows ({2 * window:g} tau) the "
+            f"steady velocity is measured over: set time.t_end to {6 * window:g} or more (or "
+            "a shorter ring.window)"
+        )
     late_round = [tj for tj in tracker.round_jumps if tj > t_last - 2 * window]
     if late_round:
         return RingRegime.NOT_STEADY.value, (
@@ -536,9 +543,14 @@ def _velocity(t: np.ndarray, X: np.ndarray, window: float, rtol: float) -> dict:
         "steady": bool(steady),
         "direction": int(np.sign(v1)) if steady and abs(v1) > 1e-9 else 0,
     }
-    if not steady:
+    if not steady:  # no steady velocity by t_end: the run has no headline
         out["regime"] = RingRegime.NOT_STEADY.value
-        out["reason"] = f"velocity still changing: |dv| = {err:.3g} over {window:g} tau"
+        out["status"] = RunStatus.INCOMPLETE.value
+        out["reason"] = (
+            f"velocity still changing: |dv| = {err:.3g} L/tau between the last two windows "
+            f"of {window:g} tau (more than ring.steady_rtol = {rtol:g} of it): a longer "
+            "time.t_end, or a longer ring.window if the velocity oscillates"
+        )
         return out
     out["regime"] = RingRegime.ROLLING.value if abs(v1) > 1e-9 else RingRegime.RESTING.value
     # time to steady: first time after which the 1-tau running velocity stays within 1%
