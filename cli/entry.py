@@ -4,6 +4,7 @@ at any moment, even while the modules load, an interruption (exit 130, no traceb
 from __future__ import annotations
 
 import os
+import signal
 import sys
 
 
@@ -23,10 +24,37 @@ def interrupted(code: int = 130) -> None:
     os._exit(code)
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (or SIGHUP) before a command handles signals itself: exit 128 + signum."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.exit_code = 128 + int(signum)
+
+
+def _terminate(signum, _frame):
+    raise Terminated(signum)
+
+
+def _done() -> None:
+    """The command has ended: a signal from now on changes nothing (it would otherwise make
+    Python die of it, with no exit code of ours, while it shuts down)."""
+    for name in ("SIGINT", "SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), signal.SIG_IGN)
+
+
 def main() -> None:
+    for name in ("SIGTERM", "SIGHUP"):  # from the first instruction on, as Ctrl-C is
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _terminate)
     try:
         from rodsim.cli.main import main as command_line
 
         command_line(prog_name="rodsim")
     except KeyboardInterrupt as exc:
         interrupted(getattr(exc, "exit_code", 130))
+    except SystemExit:
+        _done()
+        raise
+    _done()

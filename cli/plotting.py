@@ -20,8 +20,7 @@ def _target(out: Path | None, default: Path, animation: bool = False, table: boo
     target = default if out is None else out
     try:
         figure_format(target, animation)
-        if out is not None or table:
-            target = check_file_target(target, is_rodsim_figure)
+        target = check_file_target(target, is_rodsim_figure)  # a user's file is never replaced
         if table:
             check_file_target(target.with_suffix(".csv"), is_rodsim_figure)
     except (OutputError, ValueError) as err:

@@ -134,6 +134,10 @@ MAX_SHAPE_ROWS = 20_000_000
 """Largest shapes.csv a run may plan to write (rows): about 1 GB."""
 
 
+SNAP_XTOL_MIN = 1e-10
+"""The finest snap bracket: below it, the bisection cannot tell the fold from round-off."""
+
+
 @dataclass(frozen=True)
 class Rule:
     """What a config key accepts, and what it means (for ``rodsim schema``)."""
@@ -167,8 +171,8 @@ RULES: dict[str, Rule] = {
         choices=("light", "prescribed"),
     ),
     "rod.nodes": _r("int", "number of nodes N (N - 1 segments)", lo=11, hi=100001),
-    "rod.length": _r("float", "strip length (the unit of length)", "L", **POS),
-    "rod.stiffness": _r("float", "bending stiffness (the unit of B)", "B", **POS),
+    "rod.length": _r("float", "strip length (the unit of length)", "L", lo=1e-6, hi=1e6),
+    "rod.stiffness": _r("float", "bending stiffness (the unit of B)", "B", lo=1e-6, hi=1e6),
     "rod.clamp": _r(
         "choice",
         "clamp discretisation: second-order (half-length end joint) or "
@@ -180,7 +184,13 @@ RULES: dict[str, Rule] = {
         "int", "steps of the continuation from the straight beam", lo=1, hi=10000
     ),
     "clamped.direction": _r("choice", "initial arch", choices=("up", "down")),
-    "clamped.snap_xtol": _r("float", "width of the bracket locating a snap in time", "tau", **POS),
+    "clamped.snap_xtol": _r(
+        "float",
+        "width of the bracket locating a snap in time (at least 1e-10: the lowest eigenvalue "
+        "vanishes like sqrt(t* - t), so round-off hides the fold closer than that)",
+        "tau",
+        lo=SNAP_XTOL_MIN,
+    ),
     "clamped.stop_when_converged": _r(
         "bool",
         "stop before t_end once the period (or the relaxed, stable static state) has "
@@ -479,14 +489,17 @@ def _table_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
 def _budget_problems(resolved: dict) -> list[str]:
     """Refuse runs that would take for ever or fill the disk, before they start."""
     tm = resolved["time"]
+    # rk23 starts at dt and takes steps of about dt (at most dt on the beam): t_end / dt
+    # counts the steps of every scheme, and the loop stops at time.max_steps whatever happens
     steps = tm["t_end"] / tm["dt"]
     fixed = resolved["scene"] == "clamped" or tm["integrator"] != "rk23"
     problems = []
-    if fixed and steps > tm["max_steps"]:
+    if steps > tm["max_steps"]:
+        about = "" if fixed else " (rk23: steps of about dt)"
         problems.append(
-            f"time.dt: t_end / dt = {tm['t_end']:g} / {tm['dt']:g} = {steps:.3g} steps exceeds "
-            f"time.max_steps ({tm['max_steps']}): use a larger time.dt or a shorter "
-            "time.t_end, or raise time.max_steps"
+            f"time.dt: t_end / dt = {tm['t_end']:g} / {tm['dt']:g} = {steps:.3g} steps"
+            f"{about} exceeds time.max_steps ({tm['max_steps']}): use a larger time.dt or a "
+            "shorter time.t_end, or raise time.max_steps"
         )
     every = resolved["output"]["shape_every"]
     if every > 0 and tm["t_end"] > 0:
@@ -518,10 +531,7 @@ def validate(raw: Any, source: str = "config") -> dict[str, Any]:
     resolved = copy.deepcopy(DEFAULTS)
     for key, value in flat.items():
         if key not in RULES:
-            hint = difflib.get_close_matches(key, RULES.keys(), n=1)
-            problems.append(
-                f"{key}: unknown key" + (f" (did you mean {hint[0]!r}?)" if hint else "")
-            )
+            problems.append(_unknown(key, raw))
             continue
         v = _coerce(key, value, RULES[key], problems)
         if v is not None:
@@ -535,6 +545,26 @@ def validate(raw: Any, source: str = "config") -> dict[str, Any]:
     if problems:
         raise ConfigError(problems)
     return resolved
+
+
+def _unknown(key: str, raw: dict) -> str:
+    """The problem of a key that has no rule: a value given as a mapping, or a typo."""
+    parts = key.split(".")
+    for i in range(1, len(parts)):
+        head = ".".join(parts[:i])
+        if head in RULES:
+            value = raw
+            for p in parts[:i]:
+                value = value.get(p) if isinstance(value, dict) else None
+            rule = RULES[head]
+            want = {"int": "a whole number", "float": "a number", "str": "a string"}.get(
+                rule.kind, "true or false" if rule.kind == "bool" else "one of the choices"
+            )
+            if rule.kind == "choice":
+                want = "one of " + ", ".join(rule.choices)
+            return f"{head}: {value!r} is a mapping of keys, expected {want}"
+    hint = difflib.get_close_matches(key, RULES.keys(), n=1)
+    return f"{key}: unknown key" + (f" (did you mean {hint[0]!r}?)" if hint else "")
 
 
 def _parse_value(text: str) -> Any:

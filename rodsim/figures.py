@@ -28,6 +28,7 @@ from rodsim.plots import (
     draw_branches,
     label,
     plot_map,
+    read_table,
     rolling_rows,
     snap_lines,
 )
@@ -38,7 +39,7 @@ __all__ = ["RECIPES", "make_figure"]
 
 
 def _runs(sweep: Path) -> pd.DataFrame:
-    res = pd.read_csv(sweep / "results.csv")
+    res = read_table(sweep / "results.csv")
     return res[res["status"] == "ok"]
 
 
@@ -47,7 +48,7 @@ def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
     rows = []
     fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
     for _, r in _runs(sweep).iterrows():
-        ts = pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")
+        ts = read_table(sweep / "runs" / r["key"] / "timeseries.csv")
         lab = f"θI = {r['light.theta_I']:.2f}, ΛL = {r['light.intensity']:g}"
         ax.plot(ts["t"], ts["distance"], lw=1.1, label=lab)
         rows.append(
@@ -70,14 +71,14 @@ def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
 
 def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     plt = _plt()
-    res = pd.read_csv(sweep / "results.csv")
+    res = read_table(sweep / "results.csv")
     steady = "wave_velocity" in res
     if steady:  # ring.method steady: the branches through the points, and their departure
         fig, (ax, dev) = plt.subplots(2, 1, figsize=(6.5, 6.4), dpi=110, sharex=True)
         tables = branch_tables(sweep)
         draw_branches(ax, tables)
         first = sweep / "runs" / str(res["key"].iloc[0]) / "summary.csv"
-        _departure(dev, tables, int(pd.read_csv(first)["rod.nodes"].iloc[0]))
+        _departure(dev, tables, int(read_table(first)["rod.nodes"].iloc[0]))
     else:
         fig, ax = plt.subplots(figsize=(6.5, 3.8), dpi=110)
     for i, (intensity, g) in enumerate(res.groupby("light.intensity")):
@@ -124,12 +125,12 @@ def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:
     fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
     runs = _runs(sweep)
     for _, r in runs.iterrows():
-        sh = pd.read_csv(sweep / "runs" / r["key"] / "shapes.csv")
+        sh = read_table(sweep / "runs" / r["key"] / "shapes.csv")
         last = sh[sh["t"] == sh["t"].max()]
         xy = last[["x", "y"]].to_numpy()
         c = centre_of_mass(xy)
         contact_x = float(
-            pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")["distance"].iloc[-1]
+            read_table(sweep / "runs" / r["key"] / "timeseries.csv")["distance"].iloc[-1]
         )
         psi = np.mod(
             np.arctan2(xy[:, 0] - c[0], -(xy[:, 1] - c[1]))
@@ -179,8 +180,8 @@ def beam_midheight(sweep: Path, out: Path) -> pd.DataFrame:
     )
     rows = []
     for ax, (_, r) in zip(axes[:, 0], runs.iterrows(), strict=False):
-        ts = pd.read_csv(sweep / "runs" / r["key"] / "timeseries.csv")
-        ev = pd.read_csv(sweep / "runs" / r["key"] / "events.csv")
+        ts = read_table(sweep / "runs" / r["key"] / "timeseries.csv")
+        ev = read_table(sweep / "runs" / r["key"] / "events.csv")
         ax.plot(ts["t"], ts["mid_height"], lw=1)
         snap_lines(ax, ev)
         if ev.empty:
@@ -203,7 +204,7 @@ def beam_midheight(sweep: Path, out: Path) -> pd.DataFrame:
 
 def beam_regime(sweep: Path, out: Path) -> pd.DataFrame:
     plot_map(sweep, "light.theta_I", "light.intensity", out)
-    res = pd.read_csv(sweep / "results.csv")
+    res = read_table(sweep / "results.csv")
     return res[
         ["light.theta_I", "light.intensity", "regime", "n_snaps", "period", "period_std"]
     ].rename(columns={"light.theta_I": "theta_I", "light.intensity": "Lambda"})
@@ -227,7 +228,7 @@ def _check_sweep(name: str, sweep: Path) -> None:
     """The sweep must exist, be of the recipe's scene, sweep its axes and have ok runs."""
     if not (sweep / "results.csv").exists():
         raise ValueError(f"{sweep}: no results.csv (not a sweep directory, or run the sweep first)")
-    cols = set(pd.read_csv(sweep / "results.csv", nrows=0).columns)
+    cols = set(read_table(sweep / "results.csv", nrows=0).columns)
     scene, marker = _NEEDS[name.split("-")[0]]
     axes = ["light.theta_I", "light.intensity"]
     missing = [c for c in [marker, *axes] if c not in cols]

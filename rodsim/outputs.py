@@ -397,7 +397,16 @@ def _temp_prefix(name: str, kind: str) -> str:
     return f".{name}.{kind}-{os.getpid()}-"
 
 
-_TEMP = re.compile(r"^\.(?P<name>.+)\.(?:new|old)-(?P<pid>\d+)-[^.]+$")
+_TEMP = re.compile(r"^\.(?P<name>.+)\.(?:new|old)-(?P<pid>\d+)-[a-z0-9_]{8}$")
+TEMP_MARKER = ".rodsim-temporary"
+"""Written first into every temporary directory: what marks it as rodsim's to remove."""
+
+
+def _make_temp(out: Path, kind: str) -> Path:
+    """A temporary sibling of ``out`` (``.NAME.KIND-PID-XXXXXXXX``), marked as rodsim's."""
+    tmp = Path(tempfile.mkdtemp(prefix=_temp_prefix(out.name, kind), dir=out.parent))
+    (tmp / TEMP_MARKER).touch()
+    return tmp
 
 
 def _alive(pid: int) -> bool:
@@ -417,7 +426,8 @@ def remove_dead_temporaries(parent: Path, name: str) -> list[str]:
     with contextlib.suppress(OSError):
         for p in parent.glob(f".{glob_escape(name)}.*-*-*"):
             m = _TEMP.match(p.name)
-            if m and m["name"] == name and p.is_dir() and not _alive(int(m["pid"])):
+            ours = m and m["name"] == name and (p / TEMP_MARKER).is_file()
+            if ours and not _alive(int(m["pid"])):
                 shutil.rmtree(p, ignore_errors=True)
                 removed.append(p.name)
     return removed
@@ -441,13 +451,14 @@ def write_atomically(out: Path, files: dict[str, str]) -> None:
     tmp = None
     try:
         remove_dead_temporaries(out.parent, out.name)
-        tmp = Path(tempfile.mkdtemp(prefix=_temp_prefix(out.name, "new"), dir=out.parent))
+        tmp = _make_temp(out, "new")
         tmp.chmod(0o777 & ~_UMASK)  # mkdtemp makes it private; a run is as readable as any file
         for name, text in files.items():
             with open(tmp / name, "w", encoding="utf-8") as fh:
                 fh.write(text)
                 fh.flush()
                 os.fsync(fh.fileno())
+        (tmp / TEMP_MARKER).unlink()  # the run it becomes is not a temporary
         _fsync_dir(tmp)
         tmp, previous = _swap_in(tmp, out)
         if previous is not None:
@@ -489,7 +500,7 @@ def _swap_in(new: Path, out: Path) -> tuple[Path | None, Path | None]:
             raise OutputError(f"{out}: is no longer a rodsim run directory; not replaced")
         if _exchange(new, out):
             return new, new  # now holds the previous run
-        old = Path(tempfile.mkdtemp(prefix=_temp_prefix(out.name, "old"), dir=out.parent))
+        old = _make_temp(out, "old")
         os.rename(out, old / "run")
         os.rename(new, out)
         return old, old / "run"
@@ -544,7 +555,8 @@ def check_file_target(path: Path, is_ours: Callable[[Path], bool]) -> Path:
     return _checked(check, path)
 
 
-_TEMP_MARKS = (".new-", ".old-")
+_LEGACY_TEMP = re.compile(r"^\..+\.(?:new|old)-[a-z0-9_]{8}$")
+"""The temporaries of format 1 (no pid, no marker), removed only under a sweep's lock."""
 
 
 def remove_stale_temporaries(path: Path) -> list[str]:
@@ -553,7 +565,8 @@ def remove_stale_temporaries(path: Path) -> list[str]:
     Returns the names removed."""
     removed = []
     for p in Path(path).glob(".*"):
-        ours = p.name.startswith(".rodsim-probe-") or any(m in p.name for m in _TEMP_MARKS)
+        marked = _TEMP.match(p.name) and (p / TEMP_MARKER).is_file()
+        ours = p.name.startswith(".rodsim-probe-") or marked or _LEGACY_TEMP.match(p.name)
         if ours and p.is_dir():
             shutil.rmtree(p, ignore_errors=True)
             removed.append(p.name)

@@ -33,6 +33,7 @@ __all__ = [
     "plot_branches",
     "plot_map",
     "plot_timeseries",
+    "read_table",
 ]
 
 SOFTWARE = "rodsim"
@@ -150,6 +151,17 @@ def _save(fig, out: Path) -> Path:
     return out
 
 
+def read_table(path: Path, **kw) -> pd.DataFrame:
+    """A table a run or a sweep wrote; ``ValueError`` naming the file when it is missing,
+    empty or not a table (a damaged directory is an error, not a traceback)."""
+    try:
+        return pd.read_csv(path, **kw)
+    except FileNotFoundError:
+        raise ValueError(f"{path}: missing (not a complete rodsim directory)") from None
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot be read as a table ({exc})") from None
+
+
 def run_config(run_dir: Path) -> dict:
     """The resolved config of a run directory (empty if it has none)."""
     import yaml
@@ -174,13 +186,13 @@ def _note(ax, text: str) -> None:
 def plot_timeseries(run_dir: Path, out: Path) -> Path:
     """Time-series figure of one run directory; returns the PNG path."""
     plt = _plt()
-    ts = pd.read_csv(run_dir / "timeseries.csv")
+    ts = read_table(run_dir / "timeseries.csv")
     fig, ax = plt.subplots(figsize=(7, 3.2), dpi=110)
     if ts.empty:
         _note(ax, "static state: no time series (time.t_end = 0)")
     elif "mid_height" in ts:
         ax.plot(ts["t"], ts["mid_height"], lw=1.2, color="C0")
-        ev = pd.read_csv(run_dir / "events.csv")
+        ev = read_table(run_dir / "events.csv")
         snap_lines(ax, ev)
         if ev.empty:
             ax.text(0.98, 0.92, "static: no snaps", transform=ax.transAxes, ha="right")
@@ -233,7 +245,7 @@ def _light_arrow(ax, cfg: dict, corner: tuple[float, float], size: float) -> Non
 def animate_shapes(run_dir: Path, out: Path, fps: int = 10) -> Path:
     """Animated GIF of a run's shapes at uniform times (the ``output.shape_every`` grid)."""
     plt = _plt()
-    sh = pd.read_csv(run_dir / "shapes.csv")
+    sh = read_table(run_dir / "shapes.csv")
     if sh.empty:
         raise ValueError(f"{run_dir / 'shapes.csv'}: no shapes recorded")
     cfg = run_config(run_dir)
@@ -399,7 +411,7 @@ def _velocity_map(fig, ax, res: pd.DataFrame, x: str, y: str) -> None:
 def plot_map(sweep_dir: Path, x: str, y: str, out: Path) -> Path:
     """Regime map (beam) or steady-velocity map (ring) of a sweep over ``x`` and ``y``."""
     plt = _plt()
-    res = pd.read_csv(sweep_dir / "results.csv")
+    res = read_table(sweep_dir / "results.csv")
     for k in (x, y):
         if k not in res:
             raise ValueError(f"{k}: not a column of {sweep_dir / 'results.csv'}")
@@ -422,7 +434,7 @@ def branch_tables(path: Path) -> list[pd.DataFrame]:
     if (path / "branch.csv").exists():
         files = [path / "branch.csv"]
     elif (path / "results.csv").exists():
-        res = pd.read_csv(path / "results.csv")
+        res = read_table(path / "results.csv")
         ok = res[res["status"] == "ok"] if "status" in res else res.iloc[0:0]
         files = [path / "runs" / str(k) / "branch.csv" for k in ok["key"]]
     else:
@@ -434,7 +446,7 @@ def branch_tables(path: Path) -> list[pd.DataFrame]:
         text = f.read_text()
         if text not in seen and text.count("\n") > 1:
             seen.add(text)
-            tables.append(pd.read_csv(f))
+            tables.append(read_table(f))
     if not tables:
         raise ValueError(f"{path}: no branch.csv (branches come from ring.method: steady runs)")
     return tables

@@ -105,6 +105,7 @@ def _estimate_headline_errors(
     )
     if verdict is not None and s["status"] == "ok":
         s["status"], s["reason"] = verdict
+        s["reason"] += cls.headline_note(s)
         result["ok"] = False
 
 

@@ -112,6 +112,7 @@ def _base(cfg: dict[str, Any], branch: Branch | None, model: WaveModel) -> dict[
         "steady": False,
         "steady_velocity": math.nan,
         "window_change": math.nan,
+        "window_scatter": math.nan,
         "time_to_steady": math.nan,
         "direction": 0,
         "wave_velocity": math.nan,

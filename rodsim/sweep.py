@@ -416,19 +416,20 @@ START_TRIES = 5
 
 
 def _start_server(ctx) -> None:
-    """Start the worker server (forkserver) with Ctrl-C blocked, so that the server, which
-    inherits the signal mask and ignores SIGINT once its modules are loaded, never dies of a
-    Ctrl-C while it loads them (the sweep itself handles it, once unblocked)."""
+    """Start the worker server (forkserver) with Ctrl-C ignored, so that the server, which
+    inherits the ignored disposition (Python installs its KeyboardInterrupt handler only over
+    the default one) and ignores SIGINT anyway once its modules are loaded, never dies of a
+    Ctrl-C while it loads them; the sweep handles Ctrl-C again once the server is spawned
+    (a few milliseconds: the spawn does not wait for the modules)."""
     if ctx.get_start_method() != "forkserver":
         return
     from multiprocessing import forkserver
 
-    sigint = {signal.SIGINT}
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, sigint)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         forkserver.ensure_running()
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        signal.signal(signal.SIGINT, old)
 
 
 def _start_worker(ctx, work: list[tuple[dict, str]]):

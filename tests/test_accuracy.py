@@ -17,6 +17,10 @@ from rodsim.runner import HEADLINES, run, simulate
 RING = ["configs/ring_map.yaml", "rod.nodes=41", "time.t_end=20", "ring.window=4"]
 BEAM = ["configs/fig_beam.yaml", "rod.nodes=31", "time.t_end=10", "light.theta_I=pi/4"]
 REFERENCE = ["time.integrator=rk23", "time.rtol=1e-5", "time.atol=1e-7"]
+NODE_SHIFT_REFERENCE = ["ring.contact=continuous", "time.integrator=rk23", "time.rtol=1e-7"]
+NODE_SHIFT_REFERENCE += ["time.atol=1e-9"]
+"""Node-shift contact converges to the continuous contact's velocity as the step goes to 0;
+its own tight run is not steady (its windows hold 10 or 11 node jumps)."""
 
 CASES = {
     # the trust issue's case: reported ok at 0.551 L/tau with a 3.6% kappa0 estimate
@@ -36,6 +40,16 @@ CASES = {
         RING,
         ["light.theta_I=0.6", "light.intensity=3", "time.rtol=1e-3", "time.atol=1e-5"],
     ),
+    # the trust issue's case: ok at 0.0500 +- 0.0005 while the velocity is 0.0527
+    "ring-node-shift-exponential": (
+        RING,
+        ["light.theta_I=0.3", "light.intensity=1", "ring.contact=node-shift"]
+        + ["time.integrator=exponential", "time.dt=0.05"],
+    ),
+    "ring-node-shift-rk23": (
+        RING,
+        ["light.theta_I=0.3", "light.intensity=1", "ring.contact=node-shift"],
+    ),
     "beam-coarse-exponential": (BEAM, ["light.intensity=10", "time.dt=0.2"]),
     "beam-coarse-euler": (BEAM, ["light.intensity=10", "time.dt=0.1", "time.integrator=euler"]),
     "beam-strong-light": (BEAM, ["light.intensity=20", "time.dt=0.05"]),
@@ -46,12 +60,16 @@ CASES = {
 }
 
 
+REFERENCE_OF = {case: NODE_SHIFT_REFERENCE for case in CASES if "node-shift" in case}
+
+
 @pytest.mark.parametrize("case", CASES)
 def test_headline_error_estimate_is_honest(case):
     base, overrides = CASES[case]
     cfg = load_config(base[0], base[1:] + overrides)
     s = run(cfg)["summary"]
-    ref = simulate(load_config(base[0], base[1:] + overrides + REFERENCE))["summary"]
+    ref = simulate(load_config(base[0], base[1:] + overrides + REFERENCE_OF.get(case, REFERENCE)))
+    ref = ref["summary"]
     checked = 0
     for name in HEADLINES[cfg["scene"]]:
         value, stated, exact = s[name], s[f"{name}_error"], ref[name]

@@ -56,7 +56,7 @@ FINE = {  # the reference of each moved case
     "beam-euler": ["time.dt=0.001"],
     "beam-raycast-schedule": ["time.dt=0.001"],
 }
-ADDED = {"t_final", "t_stop", "stop_reason"}
+ADDED = {"t_final", "t_stop", "stop_reason", "window_scatter"}
 """Columns added since capture: t_final (the ring ends with it, as the beam); the beam's t_stop
 and stop_reason (clamped.stop_when_converged)."""
 

@@ -150,6 +150,11 @@ class Scene(Hooks):
         """``max |kappa0|`` beyond which the run has diverged."""
         return 1e6
 
+    @classmethod
+    def headline_note(cls, summary: dict) -> str:
+        """What to add to the reason of an inaccurate headline (what dominates its error)."""
+        return ""
+
     def max_step(self, settings: TimeSettings) -> float:
         """Largest step of an adaptive scheme."""
         return math.inf

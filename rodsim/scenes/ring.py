@@ -372,8 +372,28 @@ class RingScene(Scene):
 
     @classmethod
     def measurement_errors(cls, cfg: dict, summary: dict) -> dict[str, float]:
-        """The change of the mean velocity between the last two windows."""
-        return {"steady_velocity": float(summary.get("window_change", 0.0))}
+        """How well the window mean measures the velocity: the change of the mean velocity
+        between the last two windows, or its scatter over the windows that end within the
+        last one (a velocity that oscillates, or a distance that advances in node-sized
+        jumps, ``ring.contact: node-shift``), whichever is larger; plus, for node-shift
+        contact, the resolution of its jump times (:func:`_node_shift_error`)."""
+        change = float(summary.get("window_change", 0.0))
+        scatter = float(summary.get("window_scatter", 0.0))
+        jumps = float(summary.get("node_shift_error", 0.0))
+        window = max(change, scatter if np.isfinite(scatter) else 0.0)
+        return {"steady_velocity": window + (jumps if np.isfinite(jumps) else 0.0)}
+
+    @classmethod
+    def headline_note(cls, summary: dict) -> str:
+        jumps = float(summary.get("node_shift_error", 0.0))
+        total = float(summary.get("steady_velocity_error", 0.0))
+        if not (np.isfinite(jumps) and jumps > 0.5 * total):
+            return ""
+        return (
+            f"; most of it ({jumps:.2g} L/tau) is node-shift contact, which jumps only at step "
+            "ends, so that its jump times are known to a step: a smaller time.dt (for rk23, "
+            "tighter tolerances), or ring.contact: continuous"
+        )
 
     def initial(self):
         rod = self.problem.rod
@@ -482,6 +502,7 @@ def _steady_summary(
         "steady": False,
         "steady_velocity": float("nan"),
         "window_change": float("nan"),
+        "window_scatter": float("nan"),
         "time_to_steady": float("nan"),
         "direction": 0,
     }
@@ -497,7 +518,24 @@ def _steady_summary(
         if regime == RingRegime.NONE.value:  # too short to measure: no headline, not ok
             out["status"] = RunStatus.INCOMPLETE.value
         return out
-    return {**base, **_velocity(t, np.array([r["distance"] for r in ts]), window, rtol)}
+    out = {**base, **_velocity(t, np.array([r["distance"] for r in ts]), window, rtol)}
+    out["node_shift_error"] = _node_shift_error(t, window, out, tracker)
+    return out
+
+
+def _node_shift_error(t: np.ndarray, window: float, out: dict, tracker: ContactTracker) -> float:
+    """The velocity error of node-shift contact: the contact moves by a whole segment ``h``
+    only at the end of a step, so the time of each jump, and the period ``h / |v|`` of the
+    jumps, is known to a step ``dt`` only: ``|v| dt / (h / |v|) = v^2 dt / h`` (``dt`` the
+    longest step of the last window).  A step-locked rolling is exactly periodic, which the
+    scatter of the windows and a companion at ``2 dt`` do not see.  0 for continuous
+    contact, which moves between the nodes."""
+    v = out.get("steady_velocity", float("nan"))
+    if tracker.method != "node-shift" or not np.isfinite(v):
+        return 0.0
+    last = t[t >= t[-1] - window]
+    dt = float(np.max(np.diff(last))) if len(last) > 1 else 0.0
+    return float(v * v * dt / tracker.rod.h)
 
 
 def _why_not_rolling(t_last: float, window: float, tracker: ContactTracker):
@@ -537,9 +575,12 @@ def _velocity(t: np.ndarray, X: np.ndarray, window: float, rtol: float) -> dict:
     v0 = mean_v(t[-1] - 2 * window, t[-1] - window)
     err = abs(v1 - v0)
     steady = err <= max(rtol * abs(v1), 1e-9)
+    ends = t[t >= t[-1] - window]  # the windows that end within the last one
+    scatter = float(np.max(np.abs(mean_v(ends - window, ends) - v1))) if len(ends) else 0.0
     out = {
         "steady_velocity": float(v1) if steady else float("nan"),
         "window_change": float(err),
+        "window_scatter": scatter,
         "steady": bool(steady),
         "direction": int(np.sign(v1)) if steady and abs(v1) > 1e-9 else 0,
     }

@@ -17,8 +17,8 @@ tolerance that follows from that (:func:`tolerance`):
 * **the lowest eigenvalue before a snap**: within a factor of two (same sign).  It is taken at
   the bracket's left end, where it goes like ``sqrt(t* - t)`` with ``t* - t < snap_xtol``: it
   is determined only to its own size.
-* **error estimates** (``*_error``, ``kappa_rel_error``, ``window_change``): 10% of their
-  value.  An estimate is a difference of two runs, which cancels most digits.
+* **error estimates** (``*_error``, ``kappa_rel_error``, ``window_change``,
+  ``window_scatter``): 10% of their value.  An estimate is a difference of two runs, which cancels most digits.
 * **everything else**: 1e-6 of the column's scale (its largest magnitude), plus 1e-9 absolute.
   Measured round-off differences between BLAS kernels (``OPENBLAS_CORETYPE``) and numba
   targets (``NUMBA_CPU_NAME=generic``) are below 1e-10 of scale; a change of the model at the
@@ -41,6 +41,7 @@ COUNTERS = {"solves", "newton_iterations", "jacobian_products"}
 EVENT_TIMES = {"first_snap_time", "period", "period_std", "t_stop"}
 FOLD_EIGENVALUES = {"lowest_eigenvalue_before"}
 ESTIMATES = {"kappa_error", "kappa_rel_error", "headline_rel_error", "window_change"}
+ESTIMATES |= {"window_scatter"}
 HEADLINE_OF = {"first_snap_time": "first_snap_time_error", "period": "period_error"}
 HEADLINE_OF["steady_velocity"] = "steady_velocity_error"
 GRID_TIMES = {"time_to_steady"}
