@@ -18,7 +18,8 @@ tolerance that follows from that (:func:`tolerance`):
   the bracket's left end, where it goes like ``sqrt(t* - t)`` with ``t* - t < snap_xtol``: it
   is determined only to its own size.
 * **error estimates** (``*_error``, ``kappa_rel_error``, ``window_change``,
-  ``window_scatter``): 10% of their value.  An estimate is a difference of two runs, which cancels most digits.
+  ``window_scatter``): 10% of their value.  An estimate is a difference of two runs, which
+  cancels most digits.
 * **everything else**: 1e-6 of the column's scale (its largest magnitude), plus 1e-9 absolute.
   Measured round-off differences between BLAS kernels (``OPENBLAS_CORETYPE``) and numba
   targets (``NUMBA_CPU_NAME=generic``) are below 1e-10 of scale; a change of the model at the
