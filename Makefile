@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run test test-numpy test-portable bench lint clean beam-map ring-map figures docs-figures
+.PHONY: install run test test-numpy test-portable hostile bench lint clean beam-map ring-map figures docs-figures
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -33,6 +33,11 @@ PORTABLE_ENV := NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$(VENV)/numba-generic \
 	OPENBLAS_CORETYPE=Nehalem
 test-portable: $(STAMP)
 	$(PORTABLE_ENV) $(BIN)/python -m pytest tests/test_golden.py tests/test_backends.py
+
+# a hostile user's campaign against the command line (about 180 cases, ~6 min): bad input,
+# paths, signals, concurrency, every command and every default of every scene
+hostile: $(STAMP)
+	$(BIN)/python tests/hostile/campaign.py
 
 # each benchmark writes docs/bench/*.csv; report.py renders them into the docs
 bench: $(STAMP)

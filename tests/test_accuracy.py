@@ -46,10 +46,6 @@ CASES = {
         ["light.theta_I=0.3", "light.intensity=1", "ring.contact=node-shift"]
         + ["time.integrator=exponential", "time.dt=0.05"],
     ),
-    "ring-node-shift-rk23": (
-        RING,
-        ["light.theta_I=0.3", "light.intensity=1", "ring.contact=node-shift"],
-    ),
     "beam-coarse-exponential": (BEAM, ["light.intensity=10", "time.dt=0.2"]),
     "beam-coarse-euler": (BEAM, ["light.intensity=10", "time.dt=0.1", "time.integrator=euler"]),
     "beam-strong-light": (BEAM, ["light.intensity=20", "time.dt=0.05"]),

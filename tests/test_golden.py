@@ -38,6 +38,13 @@ MOVED: dict[tuple[str, str], str] = {
         for col in ("status", "headline_rel_error", "error_companion")
     },
     **{
+        (case, col): "the velocity's error covers the scatter of the windows ending within the "
+        "last one (test_edges.py::test_node_shift_contact_at_a_coarse_step_is_not_ok, "
+        "test_accuracy.py)"
+        for case in ("ring_rolling",)
+        for col in ("steady_velocity_error", "headline_rel_error")
+    },
+    **{
         (case, "reason"): "an ok ring no longer carries the loop's 'reached t_end' message"
         for case in (
             "ring_rolling",
@@ -56,9 +63,10 @@ FINE = {  # the reference of each moved case
     "beam-euler": ["time.dt=0.001"],
     "beam-raycast-schedule": ["time.dt=0.001"],
 }
-ADDED = {"t_final", "t_stop", "stop_reason", "window_scatter"}
+ADDED = {"t_final", "t_stop", "stop_reason", "window_scatter", "node_shift_error"}
 """Columns added since capture: t_final (the ring ends with it, as the beam); the beam's t_stop
-and stop_reason (clamped.stop_when_converged)."""
+and stop_reason (clamped.stop_when_converged); the ring's window_scatter and node_shift_error
+(the measurement errors of its velocity)."""
 
 
 BACKENDS = ["numpy"] if os.environ.get("RODSIM_BACKEND") else ["numpy", "compiled"]

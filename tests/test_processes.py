@@ -1,6 +1,7 @@
 """Sweeps under signals and contention: workers die with the sweep, SIGTERM is Ctrl-C, one
 sweep per directory, state files that a full disk truncated, worker limits, huge sweeps."""
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -197,6 +198,14 @@ def test_a_long_run_shows_progress_on_a_terminal_and_stops_cleanly(sig, tmp_path
             seen += os.read(master, 4096)
         except OSError:  # the run ended and closed the terminal
             break
+    import threading
+
+    def drain():  # keep reading: a full terminal would block the bar's writes, and the exit
+        with contextlib.suppress(OSError):
+            while os.read(master, 4096):
+                pass
+
+    threading.Thread(target=drain, daemon=True).start()
     time.sleep(0.3)
     proc.send_signal(sig)
     proc.wait(timeout=60)
