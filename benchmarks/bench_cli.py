@@ -44,7 +44,8 @@ def main() -> None:
         for cfg in ("default", "ring_rolling"):
             out = str(Path(tmp) / cfg)
             t, _ = timed(
-                lambda cfg=cfg, out=out: sh(["run", f"configs/{cfg}.yaml", "-o", out]), reps
+                lambda cfg=cfg, out=out: sh(["run", f"configs/{cfg}.yaml", "--force", "-o", out]),
+                reps,
             )
             rows.append(
                 {
