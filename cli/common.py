@@ -62,6 +62,14 @@ RECEIVED: list[int] = []
 its handler raises into an error of its own: this says what it really was)."""
 
 
+def check_interrupt(*_args) -> None:
+    """Raise the interruption a signal asked for, if its own exception was lost: a handler
+    that runs inside a finalizer or a callback of compiled code has its exception ignored or
+    turned into another one.  Cheap: the time loop calls it at every step."""
+    if RECEIVED:
+        raise Interrupted(RECEIVED[-1])
+
+
 def interrupted_by() -> Interrupted | None:
     """The interruption behind an error raised inside compiled code, if there was one."""
     return Interrupted(RECEIVED[-1]) if RECEIVED else None
@@ -72,6 +80,9 @@ def signals_as_interrupts() -> Iterator[None]:
     """Turn SIGTERM (and SIGHUP) into :class:`Interrupted`, like Ctrl-C, inside the block."""
 
     def handler(signum, _frame):
+        if RECEIVED:  # a second signal: the user insists, stop now (temporaries of a dead
+            os.write(2, b"interrupted\n")  # process are removed by the next write)
+            os._exit(128 + int(signum))
         RECEIVED.append(signum)
         raise Interrupted(signum)
 

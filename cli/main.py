@@ -20,6 +20,7 @@ import rodsim  # noqa: E402
 from rodsim.cli.common import (  # noqa: E402
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
+    check_interrupt,
     exit_code_of,
     fail,
     force_option,
@@ -86,15 +87,18 @@ def _describe(cfg: dict, summary: dict, wall: float) -> str:
 
 
 def _progress_bar(cfg: dict):
-    """A bar of the run's progress when stderr is a terminal (None otherwise)."""
+    """A bar of the run's progress when stderr is a terminal (None otherwise), and the
+    callback the run calls as it advances, which also stops it once a signal asked to
+    (:func:`check_interrupt`)."""
     if float(cfg["time"]["t_end"]) <= 0:
-        return None, None
+        return None, check_interrupt
     fmt = "{desc}: {percentage:3.0f}%|{bar}| [{elapsed}<{remaining}]"
     bar = progress_bar(1.0, cfg["scene"], fmt)
     if bar is None:
-        return None, None
+        return None, check_interrupt
 
     def progress(fraction: float) -> None:
+        check_interrupt()
         bar.update(max(0.0, min(fraction, 1.0) - bar.n))
 
     return bar, progress

@@ -12,6 +12,7 @@ import click
 from rodsim.cli.common import (
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
+    check_interrupt,
     exit_code_of,
     fail,
     force_option,
@@ -125,7 +126,8 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> N
 
 
 def _said(row: dict) -> None:
-    """One line per probe on stderr, as the search goes."""
+    """One line per probe on stderr, as the search goes (and a stop, once a signal asked)."""
+    check_interrupt()
     what = "snaps" if row["snaps"] is True else ("static" if row["snaps"] is False else "?")
     note(
         f"probe Lambda L = {row['intensity']:.6g}: {what} ({row['regime']}, {row['n_snaps']} snaps)"

@@ -388,26 +388,21 @@ def test_plot_of_a_damaged_run_is_an_error(tmp_path):
     assert r.exit_code == 2 and "shapes.csv" in r.output
 
 
-def test_a_bad_scheduler_address_is_named(tmp_path):
+def dask_sweep(scheduler: str, out: Path):
     pytest.importorskip("dask.distributed")
-    r = cli(
-        "sweep",
-        STATIC,
-        "rod.nodes=31",
-        "--executor",
-        "dask",
-        "--scheduler",
-        "not-an-address",
-        "-o",
-        tmp_path / "sw",
+    return cli(
+        "sweep", STATIC, "rod.nodes=31", "--executor", "dask", "--scheduler", scheduler, "-o", out
     )
+
+
+def test_a_bad_scheduler_address_is_named(tmp_path):
+    r = dask_sweep("not-an-address", tmp_path / "sw")
     assert r.exit_code == 2 and "not-an-address" in r.output
     assert not (tmp_path / "sw").exists()
 
 
 def test_a_scheduler_address_where_something_else_listens_fails_in_time(tmp_path):
     """An HTTP server accepts the connection and never answers as a scheduler would."""
-    pytest.importorskip("dask.distributed")
     import http.server
     import threading
 
@@ -416,17 +411,7 @@ def test_a_scheduler_address_where_something_else_listens_fails_in_time(tmp_path
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
         t0 = time.monotonic()
-        r = cli(
-            "sweep",
-            STATIC,
-            "rod.nodes=31",
-            "--executor",
-            "dask",
-            "--scheduler",
-            f"tcp://127.0.0.1:{server.server_port}",
-            "-o",
-            tmp_path / "sw",
-        )
+        r = dask_sweep(f"tcp://127.0.0.1:{server.server_port}", tmp_path / "sw")
         assert r.exit_code == 2 and "cannot reach a Dask scheduler" in r.output
         assert time.monotonic() - t0 < 30
     finally:
@@ -502,3 +487,23 @@ def test_ctrl_c_while_the_worker_server_starts(delay, tmp_path):
     said = proc.communicate(timeout=60)[1]
     assert proc.returncode in (0, 130), said
     assert b"Traceback" not in said and b"KeyboardInterrupt" not in said, said
+
+
+def test_plot_on_a_read_only_mount_is_an_error(tmp_path):
+    """The default target of rodsim plot lies inside the run directory: on a read-only mount it
+    cannot be written, which is said (exit 2), not a traceback."""
+    pytest.importorskip("matplotlib")
+    run = tmp_path / "run"
+    assert cli("run", STATIC, "rod.nodes=31", "-o", run).exit_code == 0
+    mnt = tmp_path / "ro"
+    mnt.mkdir()
+    res = subprocess.run(["mount", "--bind", "-o", "ro", str(run), str(mnt)], capture_output=True)
+    if res.returncode != 0:
+        pytest.skip("cannot bind-mount read-only here")
+    try:
+        subprocess.run(["mount", "-o", "remount,ro,bind", str(mnt)], capture_output=True)
+        r = cli("plot", mnt)
+        assert r.exit_code == 2 and "Read-only file system" in r.output, r.output
+        assert r.exception is None or isinstance(r.exception, SystemExit)
+    finally:
+        subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
