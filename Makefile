@@ -22,9 +22,12 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest
 
-# the same suite on the numpy reference backend
+# the same suite on the numpy reference backend, less the tests of files, processes and the
+# command line, which do not depend on the backend (make test runs them)
+NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_outputs.py \
+	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py)
 test-numpy: $(STAMP)
-	RODSIM_BACKEND=numpy $(BIN)/python -m pytest
+	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 
 # the golden cases and the backend agreement under another code-generation target and BLAS
 # kernel than this machine's own: a result that holds on one CPU only fails here first

@@ -256,7 +256,7 @@ def test_concurrent_runs_into_one_directory_leave_one_complete_run(tmp_path):
     cmd = [sys.executable, "-m", "rodsim", "run", "configs/beam_static_elastica.yaml"]
     procs = [
         subprocess.Popen(
-            [*cmd, f"rod.nodes={n}", "-o", str(out)],
+            [*cmd, f"rod.nodes={n}", "-o", str(out), "--force"],  # each may replace another's
             cwd=ROOT,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
