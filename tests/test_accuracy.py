@@ -46,6 +46,12 @@ CASES = {
         ["light.theta_I=0.3", "light.intensity=1", "ring.contact=node-shift"]
         + ["time.integrator=exponential", "time.dt=0.05"],
     ),
+    # keys that change how a headline is measured: the velocity's window, the early stop
+    "ring-short-window": (RING, ["light.theta_I=0.3", "light.intensity=1", "ring.window=2"]),
+    "beam-stopped-early": (
+        BEAM,
+        ["light.intensity=10", "time.dt=0.05", "clamped.stop_when_converged=true"],
+    ),
     "beam-coarse-exponential": (BEAM, ["light.intensity=10", "time.dt=0.2"]),
     "beam-coarse-euler": (BEAM, ["light.intensity=10", "time.dt=0.1", "time.integrator=euler"]),
     "beam-strong-light": (BEAM, ["light.intensity=20", "time.dt=0.05"]),
@@ -57,6 +63,7 @@ CASES = {
 
 
 REFERENCE_OF = {case: NODE_SHIFT_REFERENCE for case in CASES if "node-shift" in case}
+REFERENCE_OF["beam-stopped-early"] = [*REFERENCE, "clamped.stop_when_converged=false"]
 
 
 @pytest.mark.parametrize("case", CASES)
