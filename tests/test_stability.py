@@ -37,7 +37,9 @@ def test_lowest_modes_match_the_dense_gram_schmidt_reference(rng):
     ref = projected_eigenvalues_dense(d, o, a)
     modes = lowest_modes(d, o, a, n=3)
     np.testing.assert_allclose(modes.values, ref[:3], rtol=1e-8, atol=1e-10 * np.max(d))
-    for mu in (0.0, ref[1] * 0.5 + ref[2] * 0.5, ref[5]):
+    # shifts between eigenvalues: at an eigenvalue itself round-off decides the count (the
+    # shift ref[5] counted 6 under another BLAS kernel and numba target, 5 here)
+    for mu in (0.0, ref[1] * 0.5 + ref[2] * 0.5, ref[5] * 0.5 + ref[6] * 0.5):
         assert reduced_count(d, o, a, mu) == int(np.sum(ref < mu))
     # eigenvectors lie in the tangent space
     np.testing.assert_allclose(a @ modes.vectors, 0.0, atol=1e-10)
