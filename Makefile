@@ -35,7 +35,8 @@ test-numpy: $(STAMP)
 PORTABLE_ENV := NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$(VENV)/numba-generic \
 	OPENBLAS_CORETYPE=Nehalem
 test-portable: $(STAMP)
-	$(PORTABLE_ENV) $(BIN)/python -m pytest tests/test_golden.py tests/test_backends.py
+	$(PORTABLE_ENV) $(BIN)/python -m pytest tests/test_golden.py tests/test_backends.py \
+	    tests/test_stability.py
 
 # a hostile user's campaign against the command line (about 180 cases, ~6 min): bad input,
 # paths, signals, concurrency, every command and every default of every scene
