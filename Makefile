@@ -23,9 +23,11 @@ test: $(STAMP)
 	$(BIN)/python -m pytest
 
 # the same suite on the numpy reference backend, less the tests of files, processes and the
-# command line, which do not depend on the backend (make test runs them)
+# command line, which do not depend on the backend, and those that already run each backend
+# by name (the golden cases, the backends' agreement): make test runs them
 NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_outputs.py \
-	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py)
+	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py \
+	test_golden.py test_backends.py)
 test-numpy: $(STAMP)
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 
