@@ -33,6 +33,7 @@ import contextlib
 import ctypes
 import errno
 import functools
+import glob
 import json
 import os
 import platform
@@ -52,7 +53,9 @@ __all__ = [
     "check_run_dir",
     "check_sweep_dir",
     "is_run_dir",
+    "missing_files",
     "open_sweep_dir",
+    "pid_alive",
     "read_json",
     "remove_stale_temporaries",
     "run_files",
@@ -225,9 +228,13 @@ def config_differences(old: dict | None, new: dict, most: int = 3) -> str:
     return text + (f"; and {len(keys) - most} more" if len(keys) > most else "")
 
 
-def _complete(path: Path, meta: dict | None) -> bool:
+def missing_files(path: Path, meta: dict | None) -> list[str] | None:
+    """The files a run directory's ``meta.json`` lists that are not there (None when it
+    lists none: a damaged or foreign ``meta.json``)."""
     files = meta.get("files") if meta else None
-    return isinstance(files, list) and all((path / str(f)).is_file() for f in files)
+    if not isinstance(files, list):
+        return None
+    return [str(f) for f in files if not (path / str(f)).is_file()]
 
 
 def previous_run(
@@ -252,7 +259,7 @@ def previous_run(
             status,
             "made by another model version, or its prescribed table has changed",
         )
-    if not _complete(path, meta):
+    if missing_files(path, meta) != []:
         return RunTarget(path, "stale", status, "some of its files are missing")
     return RunTarget(path, "same", status, "")
 
@@ -409,7 +416,8 @@ def _make_temp(out: Path, kind: str) -> Path:
     return tmp
 
 
-def _alive(pid: int) -> bool:
+def pid_alive(pid: int) -> bool:
+    """True if a process ``pid`` exists (one we may not signal counts as alive)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
@@ -424,17 +432,13 @@ def remove_dead_temporaries(parent: Path, name: str) -> list[str]:
     (an interrupted write); those of a live process are another run's, and are kept."""
     removed = []
     with contextlib.suppress(OSError):
-        for p in parent.glob(f".{glob_escape(name)}.*-*-*"):
+        for p in parent.glob(f".{glob.escape(name)}.*-*-*"):
             m = _TEMP.match(p.name)
             ours = m and m["name"] == name and (p / TEMP_MARKER).is_file()
-            if ours and not _alive(int(m["pid"])):
+            if ours and not pid_alive(int(m["pid"])):
                 shutil.rmtree(p, ignore_errors=True)
                 removed.append(p.name)
     return removed
-
-
-def glob_escape(text: str) -> str:
-    return re.sub(r"([*?\[])", r"[\1]", text)
 
 
 def write_atomically(out: Path, files: dict[str, str]) -> None:

@@ -314,14 +314,7 @@ def _die_with_parent(sweep: int) -> None:  # pragma: no cover - runs in a child 
     except (OSError, AttributeError):
         pass
 
-    def alive(pid: int) -> bool:
-        try:
-            os.kill(pid, 0)
-        except ProcessLookupError:
-            return False
-        except PermissionError:
-            return True
-        return True
+    from rodsim.outputs import pid_alive as alive
 
     def watch() -> None:
         while alive(sweep) and os.getppid() == parent:
@@ -493,12 +486,10 @@ def _not_this_run(rundir: Path, meta: dict, marker: dict, key: str | None) -> st
     stored = marker.get("config_key", meta.get("config_key"))
     if key is not None and stored is not None and stored != key:
         return f"holds the run of another config (key {stored})"
-    files = meta.get("files")
-    if isinstance(files, list):
-        missing = [str(f) for f in files if not (rundir / str(f)).is_file()]
-        if missing:
-            return f"{', '.join(missing[:3])} missing"
-    return None
+    from rodsim.outputs import missing_files
+
+    missing = missing_files(rundir, meta)
+    return f"{', '.join(missing[:3])} missing" if missing else None
 
 
 def _dask_task(job: list[tuple[dict, str]]) -> int:  # pragma: no cover - on a Dask worker
