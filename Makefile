@@ -11,7 +11,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	@echo "compiling the kernels (once; numba caches them)"
-	$(BIN)/python -W ignore -c "from rodsim.backend import warm; warm()"
+	$(BIN)/python -W ignore -m rodsim.warmup
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -27,7 +27,7 @@ test: $(STAMP)
 # by name (the golden cases, the backends' agreement): make test runs them
 NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_outputs.py \
 	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py \
-	test_golden.py test_backends.py)
+	test_golden.py test_backends.py test_layers.py)
 test-numpy: $(STAMP)
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 
@@ -60,6 +60,7 @@ lint: $(STAMP)
 	$(BIN)/ruff check rodsim cli tests benchmarks
 	$(BIN)/ruff format --check rodsim cli tests benchmarks
 	$(BIN)/python tests/test_code_shape.py
+	$(BIN)/python -m pytest -p no:cacheprovider tests/test_layers.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info

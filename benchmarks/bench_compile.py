@@ -2,7 +2,7 @@
 
 * the first call: a new process compiles every kernel a run uses into an empty cache
   (``NUMBA_CACHE_DIR`` set to a fresh directory), the short runs of
-  :func:`rodsim.backend.warm` included;
+  :func:`rodsim.warmup.warm` included;
 * a cached call: the same, in another new process, now loading the cache;
 * for comparison, the same short runs on the numpy backend in a new process.
 
@@ -19,7 +19,7 @@ import tempfile
 
 from common import ROOT, timed, write
 
-WARM = "import warnings; warnings.simplefilter('ignore'); from rodsim.backend import warm; warm()"
+WARM = "import warnings; warnings.simplefilter('ignore'); from rodsim.warmup import warm; warm()"
 
 
 def run(env: dict) -> None:

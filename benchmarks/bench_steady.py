@@ -37,8 +37,8 @@ import pandas as pd  # noqa: E402
 from common import ROOT, timed, write  # noqa: E402
 
 from rodsim.config import load_config, resolve  # noqa: E402
+from rodsim.ring_geometry import ring_problem  # noqa: E402
 from rodsim.runner import run, simulate  # noqa: E402
-from rodsim.scenes.ring import ring_problem  # noqa: E402
 from rodsim.travelling import WaveModel, linear_guess, solve_wave  # noqa: E402
 
 warnings.simplefilter("ignore")

@@ -26,9 +26,10 @@ import numpy as np
 from common import timed, write
 from numba import njit
 
-from rodsim import backend, kernels
+from rodsim import kernels
 from rodsim.config import load_config
 from rodsim.runner import simulate
+from rodsim.warmup import warm
 
 warnings.simplefilter("ignore")
 SIZES = (51, 101, 201, 401, 801, 1601)
@@ -82,7 +83,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     quick = ap.parse_args().quick
     reps = 1 if quick else 5
-    backend.warm()  # the kernels compiled (or loaded) before anything is timed
+    warm()  # the kernels compiled (or loaded) before anything is timed
     rows = []
     for n in (51, 101) if quick else SIZES:
         t_np, t_c = per_step(n, "numpy", reps), per_step(n, "compiled", reps)

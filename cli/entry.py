@@ -3,33 +3,9 @@ at any moment, even while the modules load, an interruption (exit 130, no traceb
 
 from __future__ import annotations
 
-import os
 import signal
-import sys
 
-
-def interrupted(code: int = 130) -> None:
-    """Say so and exit with ``code`` now.  ``os._exit``: by the time an interruption reaches
-    here every ``finally`` has run, and Python's own exit would turn a ``KeyboardInterrupt``
-    raised inside a C extension's code into death by SIGINT (exit -2) whatever we return."""
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            stream.flush()
-        except (OSError, ValueError):
-            pass
-    try:
-        os.write(2, b"interrupted\n")
-    except OSError:
-        pass
-    os._exit(code)
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM (or SIGHUP) before a command handles signals itself: exit 128 + signum."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.exit_code = 128 + int(signum)
+from rodsim.cli.signals import Terminated, interrupted
 
 
 def _terminate(signum, _frame):

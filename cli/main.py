@@ -32,6 +32,7 @@ from rodsim.cli.common import (  # noqa: E402
     run_target,
     signals_as_interrupts,
 )
+from rodsim.cli.signals import interrupted  # noqa: E402
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
 
@@ -45,8 +46,6 @@ class _Main(click.Group):
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt as exc:
-            from rodsim.cli.entry import interrupted
-
             interrupted(exit_code_of(exc))
 
 
@@ -119,7 +118,8 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     Writes summary.csv, timeseries.csv, events.csv, shapes.csv, config.yaml and meta.json
     into the output directory, prints its path on stdout and a one-line summary on stderr.
     """
-    from rodsim.outputs import OutputError, write_run
+    from rodsim.jobs import run_and_write
+    from rodsim.outputs import OutputError
 
     cfg, stem = load(config, list(overrides))
     out = run_target(outdir or Path("outputs") / stem, cfg, force)
@@ -127,7 +127,7 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     t0 = time.perf_counter()
     try:
         with signals_as_interrupts():
-            result = write_run(out, cfg, progress=progress)
+            result = run_and_write(out, cfg, progress=progress)
     except KeyboardInterrupt as exc:
         if bar is not None:
             bar.close()

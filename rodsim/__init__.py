@@ -1,23 +1,27 @@
 """rodsim: discrete elastic rod simulations of light-driven (photo-active LCN) strips.
 
-Library layout (numerics and scenes; no command-line code here).  Data flows one way:
-config -> scene -> time loop -> records -> tables.
+The library is built in layers, each importing only from those below it
+(``docs/architecture.md``; ``tests/test_layers.py`` keeps them):
 
-* :mod:`rodsim.conventions` -- units, signs and angle conventions, in one place;
-* :mod:`rodsim.rod` -- the discrete rod: geometry, bending energy, gradient, Hessian;
-* :mod:`rodsim.constraints` -- end position, ring closure, fixed angles;
-* :mod:`rodsim.linalg` -- O(N) bordered tridiagonal (KKT) solves and inertia counts;
-* :mod:`rodsim.equilibrium` -- constrained Newton solver;
-* :mod:`rodsim.stability` -- reduced-Hessian eigenvalues (supplement, section B);
-* :mod:`rodsim.light`, :mod:`rodsim.prescribed` -- what drives the natural curvature;
-* :mod:`rodsim.dynamics` -- the quasi-static model (an equilibrium per evaluation);
-* :mod:`rodsim.steppers`, :mod:`rodsim.timeloop` -- the schemes and the one time loop;
-* :mod:`rodsim.scenes` -- the Scene protocol (``base``), the clamped beam, the ring;
-* :mod:`rodsim.status` -- status and regime vocabularies;
-* :mod:`rodsim.elastica`, :mod:`rodsim.theory` -- exact and analytic references;
-* :mod:`rodsim.config`, :mod:`rodsim.runner`, :mod:`rodsim.accuracy` -- configs, runs and
-  their error estimates;
-* :mod:`rodsim.outputs`, :mod:`rodsim.sweep` -- files and sweeps.
+* foundations -- :mod:`~rodsim.conventions` (units, signs), :mod:`~rodsim.status`
+  (statuses, regimes), :mod:`~rodsim.registry` (what a config can name),
+  :mod:`~rodsim.records`, :mod:`~rodsim.safeyaml`, :mod:`~rodsim.version`;
+* numerics -- :mod:`~rodsim.rod`, :mod:`~rodsim.constraints`, :mod:`~rodsim.linalg`,
+  :mod:`~rodsim.stability`, :mod:`~rodsim.equilibrium`, :mod:`~rodsim.light`,
+  :mod:`~rodsim.prescribed`, :mod:`~rodsim.kernels` and :mod:`~rodsim.backend`,
+  :mod:`~rodsim.elastica` and :mod:`~rodsim.theory` (exact and analytic references);
+* models -- :mod:`~rodsim.dynamics`, :mod:`~rodsim.steppers`, :mod:`~rodsim.timeloop`,
+  :mod:`~rodsim.accuracy`, :mod:`~rodsim.ring_geometry`, :mod:`~rodsim.travelling`,
+  :mod:`~rodsim.continuation`;
+* scenes -- :mod:`rodsim.scenes` (the protocol, the clamped beam, the ring);
+* runs -- :mod:`~rodsim.config`, :mod:`~rodsim.runner`, :mod:`~rodsim.steady`,
+  :mod:`~rodsim.onset`;
+* files and sweeps -- :mod:`~rodsim.outputs`, :mod:`~rodsim.jobs`, :mod:`~rodsim.sweep`,
+  :mod:`~rodsim.worker`, :mod:`~rodsim.warmup`, :mod:`~rodsim.plots`,
+  :mod:`~rodsim.figures`;
+* front doors -- this package and the command line, :mod:`rodsim.cli`.
 """
 
-__version__ = "0.1.0"
+from rodsim.version import __version__
+
+__all__ = ["__version__"]

@@ -12,23 +12,40 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
-from functools import lru_cache
 
 import numpy as np
+
+from rodsim import registry
+from rodsim import rod as rodmod
+from rodsim.constraints import EndPosition
+from rodsim.equilibrium import (
+    FLOOR_FACTOR,
+    STAGNATION_WINDOW,
+    EquilibriumResult,
+    residual_floor,
+    solve_equilibrium,
+)
+from rodsim.linalg import SingularKKT, solve_kkt
+from rodsim.stability import lowest_modes, reduced_count
+from rodsim.status import SolveStatus
 
 __all__ = [
     "BACKENDS",
     "ENV",
+    "FACE_CODES",
+    "CompiledSolver",
     "choose",
+    "compiled_light_target",
     "kernels",
-    "light_target",
     "lowest_mode",
     "predict",
     "rod_arrays",
     "solve",
 ]
 
-BACKENDS = ("compiled", "numpy")
+BACKENDS = registry.BACKENDS
+BACKENDS.register("compiled", doc="the compiled kernels (numba): the fast path")
+BACKENDS.register("numpy", doc="the numpy reference")
 ENV = "RODSIM_BACKEND"
 
 
@@ -42,6 +59,8 @@ def choose(name: str | None = None) -> str:
 
 def kernels():
     """The compiled kernels (imported, and numba loaded, on first use)."""
+    # deferred: importing the kernels loads numba (a second or more), which a numpy run, a
+    # config check or ``--help`` never needs
     from rodsim import kernels as module
 
     return module
@@ -73,8 +92,6 @@ def rod_arrays(rod) -> dict:
 def _end_constraint(problem):
     """``(n_con, offset)`` if the kernels can take the constraints (none, or one end
     position), else None."""
-    from rodsim.constraints import EndPosition
-
     cons = problem.constraints
     if not cons:
         return 0, np.zeros(2)
@@ -85,8 +102,6 @@ def _end_constraint(problem):
 
 def solve(problem, kappa0, theta0, lam0=None, *, backend: str = "numpy", **options):
     """:func:`rodsim.equilibrium.solve_equilibrium` on the chosen backend."""
-    from rodsim.equilibrium import solve_equilibrium
-
     con = _end_constraint(problem) if backend == "compiled" else None
     if con is None:
         return solve_equilibrium(problem, kappa0, theta0, lam0, **options)
@@ -136,8 +151,6 @@ class CompiledSolver:
         """Newton at ``kappa0`` from ``(theta, lam)``; with ``accepted = (kappa, (wd, off,
         a))`` of that state, from the tangent predictor first.  Returns the result and the
         largest change of ``theta``."""
-        from rodsim.equilibrium import FLOOR_FACTOR, STAGNATION_WINDOW
-
         ra, rod = self.ra, self.rod
         kappa_prev, (wd, off, a) = (
             accepted if accepted is not None else (kappa0, (ra["hdiag"], ra["hoff"], _NO_ROWS))
@@ -181,10 +194,6 @@ class CompiledSolver:
         a KKT point the reduced Hessian's inertia is counted and, in ``minimize`` mode, a
         saddle is left along its unstable mode (``max_escapes`` times), the iteration resumed
         with its penalty and its iteration count."""
-        from rodsim.equilibrium import FLOOR_FACTOR, STAGNATION_WINDOW
-        from rodsim.linalg import SingularKKT
-        from rodsim.stability import reduced_count
-
         rod, k = self.rod, kernels()
         kappa0 = np.asarray(kappa0, dtype=float)
         rho, nit, escapes, residuals = 0.0, 0, 0, []
@@ -231,8 +240,6 @@ class CompiledSolver:
         return res
 
     def _result(self, out):
-        from rodsim.equilibrium import EquilibriumResult
-
         theta, lam, energy, nit, status, wd, a, residuals = out[:8]
         status = self.statuses[int(status)]
         reactions = {
@@ -260,21 +267,11 @@ _NO_ROWS = np.zeros((0, 1))
 
 
 def _floor(rod, theta, kappa0) -> float:
-    from rodsim.equilibrium import residual_floor
-
     return residual_floor(rod, theta, rod.joint_lengths * kappa0)
 
 
 def _solve_statuses():
-    from rodsim.status import SolveStatus
-
     return list(SolveStatus)
-
-
-def _solve_compiled(problem, kappa0, theta0, lam0, con, **options):
-    solver = CompiledSolver(problem, con)
-    lam0 = np.zeros(problem.n_multipliers) if lam0 is None else np.asarray(lam0, dtype=float)
-    return solver.solve(kappa0, np.asarray(theta0, dtype=float), lam0, **options)[0]
 
 
 def predict(problem, wd, off, a, dk, backend: str = "numpy"):
@@ -285,9 +282,6 @@ def predict(problem, wd, off, a, dk, backend: str = "numpy"):
             wd, off, np.ascontiguousarray(a), dk, rod.stiffness, rod_arrays(rod)["ends"]
         )
         return (x, y) if ok else None
-    from rodsim import rod as rodmod
-    from rodsim.linalg import SingularKKT, solve_kkt
-
     try:
         sol = solve_kkt(
             wd, off, a, rodmod.joint_divergence(rod, rod.stiffness * dk), np.zeros(a.shape[0])
@@ -305,12 +299,8 @@ def lowest_mode(wd, off, a, v0=None, backend: str = "numpy") -> tuple[float, np.
             wd, off, np.ascontiguousarray(a, dtype=float), guess, 1e-10
         )
         if count < 0:
-            from rodsim.linalg import SingularKKT
-
             raise SingularKKT("cannot count reduced eigenvalues: shifted matrix singular")
         return float(mu), v, int(count)
-    from rodsim.stability import lowest_modes
-
     md = lowest_modes(wd, off, a, n=1, v0=v0)
     return float(md.values[0]), md.vectors[:, 0], int(md.count_below_zero)
 
@@ -318,12 +308,9 @@ def lowest_mode(wd, off, a, v0=None, backend: str = "numpy") -> tuple[float, np.
 FACE_CODES = {"top": 0, "bottom": 1, "outer": 1, "both": 2}
 
 
-def light_target(rod, light, frame: Callable | None = None, backend: str = "numpy"):
-    """``T(t, kappa0, eq)`` of the light at the joints (:func:`rodsim.dynamics.light_target`)."""
-    from rodsim.dynamics import light_target as numpy_target
-
-    if backend != "compiled" or light.shadowing != "local":
-        return numpy_target(rod, light, frame)
+def compiled_light_target(rod, light, frame: Callable | None = None) -> Callable:
+    """``T(t, kappa0, eq)`` of the light at the joints by the kernels (local shadowing), the
+    compiled twin of :func:`rodsim.dynamics.light_target`."""
     k = kernels()
     ra, nodes = rod_arrays(rod), rod.joint_nodes
     face, gaussian = FACE_CODES[light.faces], light.profile == "gaussian"
@@ -350,41 +337,3 @@ def light_target(rod, light, frame: Callable | None = None, backend: str = "nump
         )
 
     return target
-
-
-@lru_cache(maxsize=16)
-def circle_reference(n_nodes: int, length: float):
-    """The periodic spline of the undeformed ring's polygon, for the contact's wiggle term."""
-    from rodsim import rod as rodmod
-    from rodsim.rod import Rod
-    from rodsim.scenes.ring import centre_of_mass, circle_angles
-
-    rod = Rod.ring(n_nodes, length)
-    x = rodmod.positions(rod, circle_angles(rod))
-    x[-1] = x[0]
-    return x, kernels().periodic_spline(x, rod.h), centre_of_mass(x)
-
-
-def warm() -> None:
-    """Compile (or load from numba's cache) every kernel the runs use: a short beam run with
-    a snap, a short ring run and a steady ring on the compiled backend.  ``make install`` calls
-    this once, and a sweep's worker server before it forks its workers."""
-    from rodsim.config import validate
-    from rodsim.runner import simulate
-
-    beam = {
-        "rod": {"nodes": 21},
-        "light": {"theta_I": 0.8, "intensity": 10.0},
-        "time": {"t_end": 1.2, "dt": 0.05},
-        "solver": {"backend": "compiled"},
-    }
-    ring = {
-        "scene": "ring",
-        "rod": {"nodes": 21},
-        "light": {"theta_I": 0.3, "intensity": 1.0},
-        "time": {"t_end": 0.3, "dt": 0.05},
-        "solver": {"backend": "compiled"},
-    }
-    steady = {**ring, "ring": {"method": "steady"}}  # and the steady method's first calls
-    for raw in (beam, ring, steady):
-        simulate(validate(raw))

@@ -20,21 +20,29 @@ import hashlib
 import json
 import math
 import re
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-from rodsim import safeyaml
-from rodsim.backend import BACKENDS
-from rodsim.light import FACES, PROFILES, SHADOWING
-from rodsim.prescribed import PATCH_SHAPES, PROGRAMS
-from rodsim.rod import CLAMP_SCHEMES
-from rodsim.runner import SCENES
-from rodsim.scenes.ring import CONTACTS, RING_METHODS
-from rodsim.steppers import STEPPERS
+from rodsim import safeyaml, scenes  # noqa: F401 - importing the scenes registers them
+from rodsim.prescribed import Table, TableError
+from rodsim.registry import (
+    BACKENDS,
+    CLAMP_SCHEMES,
+    FACES,
+    PATCH_SHAPES,
+    POSITIVE,
+    PROFILES,
+    PROGRAMS,
+    SCENES,
+    SHADOWING,
+    STEPPERS,
+    Rule,
+    Section,
+    rule,
+)
 
 __all__ = [
     "ConfigError",
@@ -67,15 +75,7 @@ class ConfigError(ValueError):
 DEFAULTS: dict[str, Any] = {
     "scene": "clamped",
     "rod": {"nodes": 101, "length": 1.0, "stiffness": 1.0, "clamp": "second-order"},
-    "clamped": {
-        "end_distance": 0.95,
-        "continuation_steps": 8,
-        "direction": "up",
-        "snap_xtol": 1e-7,
-        "stop_when_converged": False,  # rodsim sweep turns it on unless the config says
-        "period_rtol": 1e-4,
-    },
-    "ring": {"method": "time", "contact": "continuous", "window": 5.0, "steady_rtol": 1e-2},
+    # here: each scene's section (SECTIONS)
     "drive": "light",
     "light": {
         "theta_I": 0.0,
@@ -114,19 +114,25 @@ DEFAULTS: dict[str, Any] = {
 }
 
 
-def _six_windows(cfg: dict[str, Any]) -> float:
-    """6 ring.window (30 tau)"""
-    return 6.0 * cfg["ring"]["window"]
-
-
-SCENE_DEFAULTS: dict[str, dict[str, Any]] = {
-    # the beam's lit face is its top face; the counter-clockwise ring's lit face is its
-    # outer (bottom) face: its top face is the inner one, which light never reaches
-    "clamped": {"light.faces": "top"},
-    # the ring's headline, its steady velocity, is measured over the last two windows after
-    # it has settled: six windows by default (30 tau)
-    "ring": {"light.faces": "outer", "time.t_end": _six_windows},
+SECTIONS: dict[str, Section] = {
+    e.name: e.section for e in SCENES.entries() if e.section is not None
 }
+"""Each scene's config section, as the scene registered it (:mod:`rodsim.registry`)."""
+
+
+def _with_sections(core: dict[str, Any], after: str, parts: dict[str, Any]) -> dict[str, Any]:
+    """``core`` with ``parts`` inserted after the key ``after`` (the order of the tables)."""
+    out: dict[str, Any] = {}
+    for key, value in core.items():
+        out[key] = value
+        if key == after:
+            out.update(parts)
+    return out
+
+
+DEFAULTS = _with_sections(DEFAULTS, "rod", {n: sec.defaults for n, sec in SECTIONS.items()})
+
+SCENE_DEFAULTS: dict[str, dict[str, Any]] = {n: sec.scene_defaults for n, sec in SECTIONS.items()}
 """Defaults that depend on the scene, applied where the config leaves the key unset (a
 callable is given the resolved config)."""
 
@@ -134,164 +140,112 @@ MAX_SHAPE_ROWS = 20_000_000
 """Largest shapes.csv a run may plan to write (rows): about 1 GB."""
 
 
-SNAP_XTOL_MIN = 1e-10
-"""The finest snap bracket: below it, the bisection cannot tell the fold from round-off."""
-
-
-@dataclass(frozen=True)
-class Rule:
-    """What a config key accepts, and what it means (for ``rodsim schema``)."""
-
-    kind: str  # "int", "float", "choice", "str", "bool"
-    lo: float | None = None
-    hi: float | None = None
-    lo_open: bool = False
-    hi_open: bool = False
-    choices: tuple = ()
-    allow_inf: bool = False
-    doc: str = ""
-    unit: str = ""
-
-
-def _r(kind: str, doc: str, unit: str = "", **kw: Any) -> Rule:
-    return Rule(kind, doc=doc, unit=unit, **kw)
-
-
-POS = {"lo": 0.0, "lo_open": True}
-
 RULES: dict[str, Rule] = {
-    "scene": _r(
+    "scene": rule(
         "choice",
         "what is simulated: the doubly clamped beam or the ring",
-        choices=tuple(SCENES),
+        choices=SCENES,
     ),
-    "drive": _r(
+    "drive": rule(
         "choice",
         "what sets the natural curvature: light, or a prescribed program",
         choices=("light", "prescribed"),
     ),
-    "rod.nodes": _r("int", "number of nodes N (N - 1 segments)", lo=11, hi=100001),
-    "rod.length": _r("float", "strip length (the unit of length)", "L", lo=1e-6, hi=1e6),
-    "rod.stiffness": _r("float", "bending stiffness (the unit of B)", "B", lo=1e-6, hi=1e6),
-    "rod.clamp": _r(
+    "rod.nodes": rule("int", "number of nodes N (N - 1 segments)", lo=11, hi=100001),
+    "rod.length": rule("float", "strip length (the unit of length)", "L", lo=1e-6, hi=1e6),
+    "rod.stiffness": rule("float", "bending stiffness (the unit of B)", "B", lo=1e-6, hi=1e6),
+    "rod.clamp": rule(
         "choice",
         "clamp discretisation: second-order (half-length end joint) or "
         "seed (the supplement's frozen end segment, first order)",
         choices=CLAMP_SCHEMES,
     ),
-    "clamped.end_distance": _r("float", "end-to-end distance l_f (< rod.length)", "L", **POS),
-    "clamped.continuation_steps": _r(
-        "int", "steps of the continuation from the straight beam", lo=1, hi=10000
-    ),
-    "clamped.direction": _r("choice", "initial arch", choices=("up", "down")),
-    "clamped.snap_xtol": _r(
-        "float",
-        "width of the bracket locating a snap in time (at least 1e-10: the lowest eigenvalue "
-        "vanishes like sqrt(t* - t), so round-off hides the fold closer than that)",
-        "tau",
-        lo=SNAP_XTOL_MIN,
-    ),
-    "clamped.stop_when_converged": _r(
-        "bool",
-        "stop before t_end once the period (or the relaxed, stable static state) has "
-        "converged; rodsim sweep turns it on unless the config sets it",
-    ),
-    "clamped.period_rtol": _r(
-        "float", "the periods that must agree to stop a periodic run (relative)", **POS
-    ),
-    "ring.method": _r(
-        "choice",
-        "time: step the rolling in time; steady: solve for the steady rolling wave directly "
-        "(Newton, continuation in theta_I from 0; uniform light, always on)",
-        choices=RING_METHODS,
-    ),
-    "ring.contact": _r(
-        "choice",
-        "contact point: continuous (between nodes) or node-shift (the supplement's)",
-        choices=CONTACTS,
-    ),
-    "ring.window": _r("float", "window of the steady-velocity average", "tau", **POS),
-    "ring.steady_rtol": _r(
-        "float",
-        "largest relative change of the velocity between the last two windows for a steady state",
-        **POS,
-    ),
-    "light.theta_I": _r(
+    "light.theta_I": rule(
         "float",
         "light direction from the downward vertical; > 0 propagates toward +x",
         "rad",
         lo=-np.pi / 2,
         hi=np.pi / 2,
     ),
-    "light.intensity": _r(
+    "light.intensity": rule(
         "float",
         "Lambda: > 0 a lit face contracts (bends toward the light), < 0 it expands",
         "1/L",
         lo=-1000.0,
         hi=1000.0,
     ),
-    "light.faces": _r(
+    "light.faces": rule(
         "choice",
         "photo-active face(s); outer is the ring's outer face",
         choices=FACES,
     ),
-    "light.shadowing": _r(
+    "light.shadowing": rule(
         "choice",
         "local (faces turned away are dark; exact for convex "
         "shapes) or raycast (the rod shadows itself)",
         choices=SHADOWING,
     ),
-    "light.profile": _r("choice", "intensity profile along x", choices=PROFILES),
-    "light.center": _r("float", "gaussian profile: centre on the ground", "L"),
-    "light.width": _r("float", "gaussian profile: standard deviation", "L", **POS),
-    "light.t_on": _r("float", "the light switches on", "tau", lo=0.0),
-    "light.t_off": _r(
+    "light.profile": rule("choice", "intensity profile along x", choices=PROFILES),
+    "light.center": rule("float", "gaussian profile: centre on the ground", "L"),
+    "light.width": rule("float", "gaussian profile: standard deviation", "L", **POSITIVE),
+    "light.t_on": rule("float", "the light switches on", "tau", lo=0.0),
+    "light.t_off": rule(
         "float", "the light switches off (inf: never)", "tau", lo=0.0, lo_open=True, allow_inf=True
     ),
-    "prescribed.program": _r(
+    "prescribed.program": rule(
         "choice",
         "kappa0(s, t): a patch, a table (CSV) or a travelling wave",
-        choices=tuple(PROGRAMS),
+        choices=PROGRAMS,
     ),
-    "prescribed.center": _r("float", "patch centre (arc length)", "L"),
-    "prescribed.width": _r("float", "patch width", "L", **POS),
-    "prescribed.amplitude": _r("float", "patch or wave amplitude", "1/L"),
-    "prescribed.rate": _r("float", "patch ramp rate (0: constant amplitude)", "1/(L tau)", lo=0.0),
-    "prescribed.shape": _r("choice", "patch shape", choices=PATCH_SHAPES),
-    "prescribed.file": _r(
+    "prescribed.center": rule("float", "patch centre (arc length)", "L"),
+    "prescribed.width": rule("float", "patch width", "L", **POSITIVE),
+    "prescribed.amplitude": rule("float", "patch or wave amplitude", "1/L"),
+    "prescribed.rate": rule(
+        "float", "patch ramp rate (0: constant amplitude)", "1/(L tau)", lo=0.0
+    ),
+    "prescribed.shape": rule("choice", "patch shape", choices=PATCH_SHAPES),
+    "prescribed.file": rule(
         "str", "table program: CSV with columns t, s, kappa0 (relative to the config file)"
     ),
-    "prescribed.speed": _r("float", "travelling wave speed through the material", "L/tau"),
-    "prescribed.mode": _r("int", "travelling wave mode number", lo=0, hi=1000),
-    "prescribed.base": _r("float", "travelling wave mean", "1/L"),
-    "time.t_end": _r(
+    "prescribed.speed": rule("float", "travelling wave speed through the material", "L/tau"),
+    "prescribed.mode": rule("int", "travelling wave mode number", lo=0, hi=1000),
+    "prescribed.base": rule("float", "travelling wave mean", "1/L"),
+    "time.t_end": rule(
         "float", "end time (0 with the beam: the static buckled state)", "tau", lo=0.0
     ),
-    "time.dt": _r("float", "time step (rk23: the first step and the output cadence)", "tau", **POS),
-    "time.integrator": _r(
+    "time.dt": rule(
+        "float", "time step (rk23: the first step and the output cadence)", "tau", **POSITIVE
+    ),
+    "time.integrator": rule(
         "choice",
         "euler (the supplement's), exponential (any dt) or rk23 (error controlled)",
-        choices=tuple(k for k, v in STEPPERS.items() if v.order),
+        choices=tuple(k for k, v in STEPPERS.items() if v.order),  # program: by the drive
     ),
-    "time.rtol": _r("float", "rk23 relative tolerance", **POS),
-    "time.atol": _r("float", "rk23 absolute tolerance", "1/L", **POS),
-    "time.tolerance": _r(
+    "time.rtol": rule("float", "rk23 relative tolerance", **POSITIVE),
+    "time.atol": rule("float", "rk23 absolute tolerance", "1/L", **POSITIVE),
+    "time.tolerance": rule(
         "float",
         "largest estimated relative error of the headline (period, "
         "snap time, velocity) for status ok",
-        **POS,
+        **POSITIVE,
     ),
-    "time.max_steps": _r("int", "refuse runs of more steps than this", lo=1, hi=10**9),
-    "solver.backend": _r(
+    "time.max_steps": rule("int", "refuse runs of more steps than this", lo=1, hi=10**9),
+    "solver.backend": rule(
         "choice",
         "where the hot path runs: compiled kernels or the numpy reference ($RODSIM_BACKEND "
         "overrides)",
         choices=BACKENDS,
     ),
-    "output.shape_every": _r(
+    "output.shape_every": rule(
         "float", "shape output cadence (0: first, last and snaps)", "tau", lo=0.0
     ),
 }
+
+
+RULES = _with_sections(
+    RULES, "rod.clamp", {k: r for sec in SECTIONS.values() for k, r in sec.rules.items()}
+)
+"""The rule of every config key: the core's and each scene section's."""
 
 
 _PI = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)?)\s*\*?\s*pi\s*(?:/\s*(\d+\.?\d*))?\s*$")
@@ -477,8 +431,6 @@ def _table_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
         return []
     if not pr["file"]:
         return ["prescribed.file: a table program needs a CSV file (t, s, kappa0)"]
-    from rodsim.prescribed import Table, TableError
-
     try:
         Table(pr["file"])
     except TableError as exc:
@@ -717,7 +669,7 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> dict[st
 def json_schema() -> dict[str, Any]:
     """JSON schema (draft 2020-12) of a config, built from :data:`RULES` and the defaults."""
     props: dict = {}
-    for key, rule in RULES.items():
+    for key, key_rule in RULES.items():
         node = props
         parts = key.split(".")
         for p in parts[:-1]:
@@ -725,20 +677,20 @@ def json_schema() -> dict[str, Any]:
                 p, {"type": "object", "properties": {}, "additionalProperties": False}
             )["properties"]
         entry: dict = {"str": {"type": "string"}, "bool": {"type": "boolean"}}.get(
-            rule.kind, {"enum": list(rule.choices)}
+            key_rule.kind, {"enum": list(key_rule.choices)}
         )
-        if rule.kind in ("int", "float"):
-            entry = {"type": "integer" if rule.kind == "int" else "number"}
-            if rule.lo is not None:
-                entry["exclusiveMinimum" if rule.lo_open else "minimum"] = rule.lo
-            if rule.hi is not None:
-                entry["exclusiveMaximum" if rule.hi_open else "maximum"] = rule.hi
+        if key_rule.kind in ("int", "float"):
+            entry = {"type": "integer" if key_rule.kind == "int" else "number"}
+            if key_rule.lo is not None:
+                entry["exclusiveMinimum" if key_rule.lo_open else "minimum"] = key_rule.lo
+            if key_rule.hi is not None:
+                entry["exclusiveMaximum" if key_rule.hi_open else "maximum"] = key_rule.hi
         default: Any = DEFAULTS
         for p in parts:
             default = default.get(p) if isinstance(default, dict) else None
         if default is not None and not (isinstance(default, float) and math.isinf(default)):
             entry["default"] = default
-        desc = rule.doc
+        desc = key_rule.doc
         per_scene = {
             s: getattr(d[key], "__doc__", None) if callable(d[key]) else d[key]
             for s, d in SCENE_DEFAULTS.items()
@@ -747,8 +699,8 @@ def json_schema() -> dict[str, Any]:
         if per_scene:
             desc += "; default per scene: " + ", ".join(f"{v} ({s})" for s, v in per_scene.items())
         entry["description"] = desc
-        if rule.unit:
-            entry["unit"] = rule.unit
+        if key_rule.unit:
+            entry["unit"] = key_rule.unit
         node[parts[-1]] = entry
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",

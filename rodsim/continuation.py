@@ -43,9 +43,9 @@ from rodsim.travelling import (
     NEWTON_TOL,
     Wave,
     WaveModel,
-    _krylov,
-    _residual,
+    gmres,
     linear_guess,
+    residual_norm,
     solve_wave,
     stability,
 )
@@ -190,7 +190,7 @@ class _Arc:
         def precond(r):
             return np.r_[m.precondition(v, r[:-1]), r[-1]]
 
-        return _krylov(n + 2, matvec, rhs, precond, rtol)
+        return gmres(n + 2, matvec, rhs, precond, rtol)
 
     def tangent(self, pt, X: np.ndarray, t_prev: np.ndarray) -> np.ndarray | None:
         """The unit tangent at ``X``, oriented along ``t_prev``."""
@@ -246,7 +246,7 @@ def _corrector(arc: _Arc, X0: np.ndarray, t0: np.ndarray, ds: float, guess, maxi
     lam = arc.split(X)[1]
     for it in range(maxiter + 1):
         h = arc.dot(t0, X - X0) - ds
-        res = max(_residual(pt, lam), abs(h))
+        res = max(residual_norm(pt, lam), abs(h))
         rtol = min(1e-3, max(res, 1e-2 * NEWTON_TOL / max(res, 1e-300)))
         dX, _ = arc.solve(pt, X, t0, -np.r_[pt.F, pt.G, h], rtol)
         if res <= NEWTON_TOL:
@@ -269,7 +269,7 @@ def _point(arc: _Arc, X: np.ndarray, pt, branch: int, check: bool, v_error=0.0) 
         th,
         lam,
         pt.eq,
-        _residual(pt, lam),
+        residual_norm(pt, lam),
         success=True,
         message="converged",
         v_error=v_error,

@@ -23,11 +23,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rodsim import backend
+from rodsim import light as lightmod
 from rodsim import rod as rodmod
+from rodsim.backend import compiled_light_target
 from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult
 from rodsim.status import SolveStatus
 
-__all__ = ["QuasiStatic", "SolverStats"]
+__all__ = ["QuasiStatic", "SolverStats", "light_target"]
 
 
 @dataclass
@@ -142,8 +144,12 @@ class QuasiStatic:
         self.eq = eq
 
 
-def light_target(rod, light, frame: Callable | None = None) -> Callable:
+def light_target(rod, light, frame: Callable | None = None, backend: str = "numpy") -> Callable:
     """Target ``T(t, kappa0, eq)`` of the light at the joints, for a rod.
+
+    The Lambert target of :func:`rodsim.light.target` at the rod's nodes (supplement eq. 35);
+    on the compiled backend with local shadowing, the kernels'
+    (:func:`rodsim.backend.compiled_light_target`, equal to round-off).
 
     Parameters
     ----------
@@ -152,9 +158,10 @@ def light_target(rod, light, frame: Callable | None = None) -> Callable:
     frame : callable ``frame(theta) -> (positions (N, 2), node_tangents (N,))``, optional
         Lab-frame geometry of the rod (default: the rod's own frame, ``x_1 = 0``).  The ring
         scene supplies its rolled pose here.
+    backend : {"numpy", "compiled"}
     """
-    from rodsim import light as lightmod
-
+    if backend == "compiled" and light.shadowing == "local":
+        return compiled_light_target(rod, light, frame)
     nodes_idx = rod.joint_nodes
 
     def geometry(theta):

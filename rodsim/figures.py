@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from rodsim import plots
+from rodsim.outputs import write_file_atomically
 from rodsim.plots import (
-    _plt,
-    _save,
     branch_tables,
     draw_branches,
     label,
@@ -32,7 +32,7 @@ from rodsim.plots import (
     rolling_rows,
     snap_lines,
 )
-from rodsim.scenes.ring import centre_of_mass
+from rodsim.ring_geometry import centre_of_mass
 from rodsim.theory import linear_theory_velocity, steady_profile
 
 __all__ = ["RECIPES", "make_figure"]
@@ -44,7 +44,7 @@ def _runs(sweep: Path) -> pd.DataFrame:
 
 
 def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
-    plt = _plt()
+    plt = plots.pyplot()
     rows = []
     fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
     for _, r in _runs(sweep).iterrows():
@@ -65,12 +65,12 @@ def ring_distance(sweep: Path, out: Path) -> pd.DataFrame:
     ax.set_ylabel("distance rolled / L")
     ax.legend(fontsize=7, ncol=2)
     ax.set_title("rolling ring: distance vs time")
-    _save(fig, out)
+    plots.save_figure(fig, out)
     return pd.concat(rows, ignore_index=True)
 
 
 def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
-    plt = _plt()
+    plt = plots.pyplot()
     res = read_table(sweep / "results.csv")
     steady = "wave_velocity" in res
     if steady:  # ring.method steady: the branches through the points, and their departure
@@ -93,7 +93,7 @@ def ring_velocity(sweep: Path, out: Path) -> pd.DataFrame:
     ax.set_ylabel("steady velocity vτ/L\n(> 0: away from the source)")
     ax.legend(fontsize=7)
     ax.set_title("rolling ring: steady velocity")
-    _save(fig, out)
+    plots.save_figure(fig, out)
     table = res[
         ["light.theta_I", "light.intensity", "steady", "steady_velocity", "steady_velocity_error"]
     ].rename(columns={"light.theta_I": "theta_I", "light.intensity": "Lambda"})
@@ -120,7 +120,7 @@ def _departure(ax, tables: list[pd.DataFrame], nodes: int) -> None:
 
 
 def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:
-    plt = _plt()
+    plt = plots.pyplot()
     rows = []
     fig, ax = plt.subplots(figsize=(6.5, 3.6), dpi=110)
     runs = _runs(sweep)
@@ -162,12 +162,12 @@ def ring_profile(sweep: Path, out: Path) -> pd.DataFrame:
     ax.set_ylabel("κ0 / Λ")
     ax.set_title(f"rolling ring: steady natural curvature, θI = {th:.2f}")
     ax.legend(fontsize=7)
-    _save(fig, out)
+    plots.save_figure(fig, out)
     return pd.concat(rows, ignore_index=True)
 
 
 def beam_midheight(sweep: Path, out: Path) -> pd.DataFrame:
-    plt = _plt()
+    plt = plots.pyplot()
     runs = _runs(sweep).sort_values("light.intensity")
     fig, axes = plt.subplots(
         len(runs),
@@ -198,7 +198,7 @@ def beam_midheight(sweep: Path, out: Path) -> pd.DataFrame:
         f"flapping beam, θI = {th:.3g}: mid-height / L, one scale (red ↓, green ↑ snaps)",
         fontsize=9,
     )
-    _save(fig, out)
+    plots.save_figure(fig, out)
     return pd.concat(rows, ignore_index=True)
 
 
@@ -245,8 +245,6 @@ def _check_sweep(name: str, sweep: Path) -> None:
 
 def make_figure(name: str, sweep: Path, out: Path) -> Path:
     """Draw recipe ``name`` from ``sweep`` into ``out`` (PNG) and ``out.with_suffix('.csv')``."""
-    from rodsim.outputs import write_file_atomically
-
     if name not in RECIPES:
         raise ValueError(f"unknown figure {name!r}: expected one of {sorted(RECIPES)}")
     _check_sweep(name, sweep)

@@ -56,11 +56,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rodsim import registry
+
 __all__ = ["FACES", "SHADOWING", "PROFILES", "Light", "lit_cosine", "raycast_visible", "target"]
 
-FACES = ("top", "bottom", "both", "outer")
-SHADOWING = ("local", "raycast")
-PROFILES = ("uniform", "gaussian")
+FACES = registry.FACES
+for _name, _doc in (
+    ("top", "the face on the left of the tangent (the beam's upper face)"),
+    ("bottom", "the face on the right of the tangent"),
+    ("both", "both faces (each lit where it faces the light)"),
+    ("outer", "the outer face of a counter-clockwise ring (its bottom face)"),
+):
+    FACES.register(_name, doc=_doc)
+
+SHADOWING = registry.SHADOWING
+SHADOWING.register("local", doc="a face turned away from the light is dark (exact when convex)")
+SHADOWING.register("raycast", doc="rays from the light: the rod shadows itself")
+
+PROFILES = registry.PROFILES
+PROFILES.register("uniform", doc="the same intensity everywhere")
+PROFILES.register("gaussian", doc="a gaussian spot on the ground (light.center, light.width)")
 
 
 @dataclass(frozen=True)

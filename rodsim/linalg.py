@@ -30,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import lapack
+from scipy.linalg import eigh_tridiagonal, lapack
 
 __all__ = [
     "KKTSolution",
@@ -154,6 +154,4 @@ def sturm_count(diag: np.ndarray, off: np.ndarray, mu: float = 0.0) -> int:
 
 def lowest_eigenvalue(diag: np.ndarray, off: np.ndarray) -> float:
     """Smallest eigenvalue of the symmetric tridiagonal ``W`` (LAPACK bisection, ``O(N)``)."""
-    from scipy.linalg import eigh_tridiagonal
-
     return float(eigh_tridiagonal(diag, off, eigvals_only=True, select="i", select_range=(0, 0))[0])

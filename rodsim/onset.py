@@ -26,6 +26,7 @@ from typing import Any
 
 import pandas as pd
 
+from rodsim import runner
 from rodsim.status import BeamRegime
 
 __all__ = ["ONSET_COLUMNS", "Onset", "find_onset", "onset_result"]
@@ -93,7 +94,7 @@ def find_onset(
         static up to ``max_intensity``) or ``failed`` (a probe failed or was undecided).
     """
     if simulate is None:
-        from rodsim.runner import simulate
+        simulate = runner.simulate
     out = Onset()
 
     def probe(lam: float) -> bool | None:

@@ -1,4 +1,5 @@
-"""Where rodsim writes, and how (records -> tables -> files).  No numerics here.
+"""Where rodsim writes, and how (records -> tables -> files).  No numerics here, and no runs:
+:mod:`rodsim.jobs` runs a config and hands its result to :func:`run_files`.
 
 rodsim deletes or replaces only what it wrote itself, and recognises what it wrote by the
 markers it writes, never by file names:
@@ -46,6 +47,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import pandas as pd
+import scipy
+import yaml
+
+from rodsim.config import config_key, flatten
+from rodsim.version import __version__
+
 __all__ = [
     "OutputError",
     "RUN_FILES",
@@ -61,7 +70,6 @@ __all__ = [
     "run_files",
     "write_atomically",
     "write_file_atomically",
-    "write_run",
 ]
 
 RUN_FILES = (
@@ -207,8 +215,6 @@ class RunTarget:
 
 
 def _config_of(path: Path) -> dict | None:
-    import yaml
-
     try:
         data = yaml.safe_load((path / "config.yaml").read_text())
     except (OSError, yaml.YAMLError, UnicodeDecodeError):
@@ -218,8 +224,6 @@ def _config_of(path: Path) -> dict | None:
 
 def config_differences(old: dict | None, new: dict, most: int = 3) -> str:
     """The keys in which two resolved configs differ, as ``key: old -> new`` (a few)."""
-    from rodsim.config import flatten
-
     if old is None:
         return "its config.yaml is missing or unreadable"
     a, b = flatten(old), flatten(new)
@@ -242,8 +246,6 @@ def previous_run(
 ) -> RunTarget:
     """What the run directory ``path`` holds, compared with the run of ``cfg`` (and the
     command's ``options``, such as the onset's ``--tol``)."""
-    from rodsim.config import config_key
-
     marker, meta = run_marker(path) or {}, read_json(path / "meta.json")
     status = meta.get("status") if meta else None
     old_cfg = _config_of(path)
@@ -617,7 +619,7 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
 
 
 @functools.cache
-def _git_commit() -> str | None:
+def git_commit() -> str | None:
     """The commit of the code this process loaded (asked once: a sweep's worker server asks it
     before it forks the runs)."""
     try:
@@ -646,25 +648,17 @@ def run_files(
 ) -> dict[str, str]:
     """The text of each file of a run directory (``meta.json`` last); ``options``: the
     command's own settings that shaped the result (the onset's search), kept in the marker."""
-    import numpy as np
-    import pandas as pd
-    import scipy
-    import yaml
-
-    import rodsim
-    from rodsim.config import config_key, flatten
-
     summary = pd.DataFrame([{**flatten(cfg), **result["summary"]}])
     key = config_key(cfg)
     meta = {
         "rodsim_run": FORMAT,
         "config_key": key,
-        "rodsim_version": rodsim.__version__,
+        "rodsim_version": __version__,
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
         "pandas": pd.__version__,
-        "git_commit": _git_commit(),
+        "git_commit": git_commit(),
         "wall_time_s": wall,
         "status": result["summary"]["status"],
         "solver": {
@@ -688,33 +682,3 @@ def run_files(
         + "\n",
         "meta.json": json.dumps(meta, indent=2) + "\n",
     }
-
-
-def write_steady_runs(outs: list[Path], cfgs: list[dict[str, Any]]) -> None:
-    """Solve steady rings of one branch together (:func:`rodsim.steady.solve_branch`) and
-    write each run atomically; a run's ``wall_time_s`` is its share of the branch's."""
-    import time
-
-    from rodsim.steady import solve_branch
-
-    t0 = time.perf_counter()
-    results = solve_branch(cfgs)
-    wall = (time.perf_counter() - t0) / len(cfgs)
-    for out, cfg, result in zip(outs, cfgs, results, strict=True):
-        write_atomically(out, run_files(cfg, result, wall))
-
-
-def write_run(out: Path, cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]:
-    """Run ``cfg`` and write its outputs atomically into ``out``; returns the runner's result.
-
-    ``progress(t, t_end)``, if given, is called as the simulation advances.
-    """
-    import time
-
-    from rodsim.runner import run as run_config
-
-    t0 = time.perf_counter()
-    result = run_config(cfg, progress=progress)
-    wall = time.perf_counter() - t0
-    write_atomically(out, run_files(cfg, result, wall))
-    return result

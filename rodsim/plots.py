@@ -21,6 +21,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import yaml
+
+from rodsim.outputs import write_file_atomically
 
 __all__ = [
     "LABELS",
@@ -33,6 +36,8 @@ __all__ = [
     "plot_branches",
     "plot_map",
     "plot_timeseries",
+    "pyplot",
+    "save_figure",
     "read_table",
 ]
 
@@ -72,7 +77,9 @@ def label(key: str) -> str:
     return LABELS.get(key, key)
 
 
-def _plt():
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg canvas (matplotlib is optional: imported here, on the
+    first figure, with a clear error where it is missing)."""
     try:
         import matplotlib
     except ImportError as exc:  # pragma: no cover - optional extra
@@ -137,17 +144,15 @@ def is_rodsim_figure(path: Path) -> bool:
     return False
 
 
-def _save(fig, out: Path) -> Path:
+def save_figure(fig, out: Path) -> Path:
     """Lay out, write (atomically, in the format of the suffix, stamped with
     :data:`SOFTWARE`) and close a figure."""
-    from rodsim.outputs import write_file_atomically
-
     fmt = figure_format(out)
     fig.tight_layout()
     write_file_atomically(
         out, lambda p: fig.savefig(p, format=fmt, metadata={_METADATA[fmt]: SOFTWARE})
     )
-    _plt().close(fig)
+    pyplot().close(fig)
     return out
 
 
@@ -164,8 +169,6 @@ def read_table(path: Path, **kw) -> pd.DataFrame:
 
 def run_config(run_dir: Path) -> dict:
     """The resolved config of a run directory (empty if it has none)."""
-    import yaml
-
     try:
         return yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
     except (OSError, yaml.YAMLError):
@@ -185,7 +188,7 @@ def _note(ax, text: str) -> None:
 
 def plot_timeseries(run_dir: Path, out: Path) -> Path:
     """Time-series figure of one run directory; returns the PNG path."""
-    plt = _plt()
+    plt = pyplot()
     ts = read_table(run_dir / "timeseries.csv")
     fig, ax = plt.subplots(figsize=(7, 3.2), dpi=110)
     if ts.empty:
@@ -203,7 +206,7 @@ def plot_timeseries(run_dir: Path, out: Path) -> Path:
         ax.set_ylabel("distance rolled / L")
         ax.set_title("rolling ring (distance counted once the ring is no longer round)")
     ax.set_xlabel(r"t / $\tau$")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _uniform_frames(shapes: pd.DataFrame, every: float) -> np.ndarray:
@@ -244,7 +247,7 @@ def _light_arrow(ax, cfg: dict, corner: tuple[float, float], size: float) -> Non
 
 def animate_shapes(run_dir: Path, out: Path, fps: int = 10) -> Path:
     """Animated GIF of a run's shapes at uniform times (the ``output.shape_every`` grid)."""
-    plt = _plt()
+    plt = pyplot()
     sh = read_table(run_dir / "shapes.csv")
     if sh.empty:
         raise ValueError(f"{run_dir / 'shapes.csv'}: no shapes recorded")
@@ -283,8 +286,6 @@ def _save_gif(fig, draw, n_frames: int, out: Path, fps: int) -> None:
     """Render ``draw(i)`` for each frame on the Agg canvas and write an animated GIF
     (atomically, with the :data:`SOFTWARE` comment)."""
     from PIL import Image
-
-    from rodsim.outputs import write_file_atomically
 
     fig.tight_layout()
     frames = []
@@ -410,7 +411,7 @@ def _velocity_map(fig, ax, res: pd.DataFrame, x: str, y: str) -> None:
 
 def plot_map(sweep_dir: Path, x: str, y: str, out: Path) -> Path:
     """Regime map (beam) or steady-velocity map (ring) of a sweep over ``x`` and ``y``."""
-    plt = _plt()
+    plt = pyplot()
     res = read_table(sweep_dir / "results.csv")
     for k in (x, y):
         if k not in res:
@@ -425,7 +426,7 @@ def plot_map(sweep_dir: Path, x: str, y: str, out: Path) -> Path:
         ax.set_title(rf"clamped beam: regime (numbers: period / $\tau$)" f"\n{fixed}", fontsize=9)
     else:
         raise ValueError(f"{sweep_dir}: its results.csv has neither regimes nor velocities")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def branch_tables(path: Path) -> list[pd.DataFrame]:
@@ -486,7 +487,7 @@ def _widen(mask: np.ndarray) -> np.ndarray:
 
 def plot_branches(path: Path, out: Path) -> Path:
     """The branches of steady waves of a run or sweep directory (:func:`draw_branches`)."""
-    plt = _plt()
+    plt = pyplot()
     tables = branch_tables(path)
     fig, ax = plt.subplots(figsize=(6.5, 4.0), dpi=110)
     draw_branches(ax, tables)
@@ -495,4 +496,4 @@ def plot_branches(path: Path, out: Path) -> Path:
     ax.set_ylabel(r"wave velocity $v\,\tau / L$ (> 0: toward +x)")
     ax.legend(fontsize=7)
     ax.set_title("rolling ring: branches of steady waves", fontsize=9)
-    return _save(fig, out)
+    return save_figure(fig, out)

@@ -24,6 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
+
+from rodsim import registry
 
 __all__ = [
     "PROGRAMS",
@@ -124,8 +127,6 @@ class Table:
     """Bilinear interpolation of a ``t, s, kappa0`` CSV on a full grid."""
 
     def __init__(self, path: str | Path):
-        import pandas as pd
-
         p = Path(path)
         try:
             df = pd.read_csv(p)
@@ -179,7 +180,13 @@ def program_from_config(cfg: dict):
     )
 
 
-PROGRAMS = {"patch": Patch, "table": Table, "travelling": Travelling}
+PROGRAMS = registry.PROGRAMS
 """The programs by name (a config's ``prescribed.program``)."""
+PROGRAMS.register("patch", Patch, "a patch of natural curvature, constant or ramped")
+PROGRAMS.register("table", Table, "kappa0(s, t) interpolated in a CSV table")
+PROGRAMS.register("travelling", Travelling, "a travelling wave of natural curvature")
 
-PATCH_SHAPES = ("tophat", "cosine", "gaussian")
+PATCH_SHAPES = registry.PATCH_SHAPES
+PATCH_SHAPES.register("tophat", doc="constant inside the patch")
+PATCH_SHAPES.register("cosine", doc="a cos^2 bump of total width prescribed.width")
+PATCH_SHAPES.register("gaussian", doc="a gaussian of standard deviation prescribed.width")

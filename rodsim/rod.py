@@ -39,6 +39,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rodsim import registry
 from rodsim.conventions import DEFAULT_LENGTH, DEFAULT_STIFFNESS
 
 __all__ = [
@@ -265,8 +266,10 @@ class Rod:
         return np.asarray(kappa0_of_s(self.joint_s), dtype=float) * np.ones(self.n_joints)
 
 
-CLAMP_SCHEMES = ("second-order", "seed")
+CLAMP_SCHEMES = registry.CLAMP_SCHEMES
 """The clamp discretisations (a config's ``rod.clamp``)."""
+CLAMP_SCHEMES.register("second-order", doc="a half-length end joint (second order)")
+CLAMP_SCHEMES.register("seed", doc="the supplement's frozen end segment (first order)")
 
 
 def _end_for_scheme(scheme: str) -> End:

@@ -1,8 +1,9 @@
 """Run one resolved config: config -> scene -> the time loop -> records and tables.
 
-:data:`SCENES` is the registry of scenes; :func:`simulate` runs a config's scene once, and
-:func:`run` adds the error estimate of its headline quantities by a companion run
-(:mod:`rodsim.accuracy`).  No printing and no files here; :mod:`rodsim.outputs` writes them.
+:data:`SCENES` is the registry of scenes (:mod:`rodsim.registry`); :func:`simulate` runs a
+config's scene once, and :func:`run` adds the error estimate of its headline quantities by a
+companion run (:mod:`rodsim.accuracy`).  No printing and no files here: :mod:`rodsim.outputs`
+writes them.
 """
 
 from __future__ import annotations
@@ -14,17 +15,13 @@ from typing import Any
 
 import pandas as pd
 
-from rodsim import accuracy, steady
+from rodsim import accuracy, scenes, steady  # noqa: F401 - importing scenes registers them
+from rodsim.records import EVENT_COLUMNS
+from rodsim.registry import SCENES
 from rodsim.scenes.base import TimeSettings, run_scene
-from rodsim.scenes.clamped import ClampedScene
-from rodsim.scenes.ring import RingScene
 
 __all__ = ["EVENT_COLUMNS", "HEADLINES", "SCENES", "run", "simulate"]
 
-SCENES = {"clamped": ClampedScene, "ring": RingScene}
-"""The scenes by name (a config's ``scene``)."""
-
-EVENT_COLUMNS = ClampedScene.EVENT_COLUMNS
 HEADLINES = {name: cls.HEADLINES for name, cls in SCENES.items()}
 """The headline quantities of each scene, whose errors each run estimates."""
 

@@ -25,8 +25,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from rodsim.backend import choose
 from rodsim.continuation import Branch, BranchPoint, follow, start_wave
 from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_records
+from rodsim.ring_geometry import ring_problem
+from rodsim.scenes.ring import RingScene
 from rodsim.status import RingRegime
 from rodsim.travelling import WaveModel
 
@@ -51,9 +54,6 @@ def branch_key(cfg: dict[str, Any]) -> str | None:
 
 
 def _model(cfg: dict[str, Any]) -> WaveModel:
-    from rodsim.backend import choose
-    from rodsim.scenes.ring import ring_problem
-
     r = cfg["rod"]
     problem = ring_problem(r["nodes"], r["length"], r["stiffness"])
     return WaveModel(problem, cfg["light"]["faces"], choose(cfg["solver"]["backend"]))
@@ -251,6 +251,4 @@ def _shape(model: WaveModel, bp: BranchPoint) -> pd.DataFrame:
 
 
 def _timeseries_columns() -> list[str]:
-    from rodsim.scenes.ring import RingScene
-
     return RingScene.TIMESERIES_COLUMNS

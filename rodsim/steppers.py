@@ -33,6 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rodsim import registry
 from rodsim.status import StepStatus
 
 __all__ = ["STEPPERS", "Controller", "State", "Step", "Stepper", "make_stepper"]
@@ -273,11 +274,11 @@ class Program(Stepper):
         return 0.0
 
 
-STEPPERS: dict[str, type[Stepper]] = {
-    s.name: s for s in (ForwardEuler, ExponentialEuler, BogackiShampine, Program)
-}
+STEPPERS = registry.STEPPERS
 """The schemes by name; a config's ``time.integrator`` is one of those with a time-step
 error (``program`` is chosen by a prescribed drive)."""
+for _scheme in (ForwardEuler, ExponentialEuler, BogackiShampine, Program):
+    STEPPERS.register(_scheme.name, _scheme, _scheme.description)
 
 
 def make_stepper(name: str, model, **kwargs) -> Stepper:

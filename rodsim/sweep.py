@@ -33,10 +33,12 @@ import json
 import math
 import multiprocessing as mp
 import multiprocessing.connection
+import multiprocessing.forkserver
 import os
 import re
 import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -47,6 +49,15 @@ from typing import Any
 import yaml
 
 from rodsim.config import MODEL_VERSION, config_key
+from rodsim.jobs import run_and_write, steady_runs_and_write
+from rodsim.outputs import (
+    missing_files,
+    pid_alive,
+    read_json,
+    run_marker,
+    write_file_atomically,
+)
+from rodsim.steady import branch_key
 
 __all__ = [
     "MODEL_VERSION",
@@ -215,8 +226,6 @@ class Task:
 
 def _record_failure(outdir: str, exc: BaseException) -> None:
     """Write ``failed.json`` for a run that raised (atomically: a full disk leaves none)."""
-    from rodsim.outputs import write_file_atomically
-
     text = json.dumps(
         {
             "status": "error",
@@ -239,10 +248,8 @@ def _stop(signum, _frame):  # pragma: no cover - runs in a child process
 
 def _attempt(cfg: dict, outdir: str) -> bool:
     """Run ``cfg`` into ``outdir``; on an exception record it and return False."""
-    from rodsim.outputs import write_run
-
     try:
-        write_run(Path(outdir), cfg)
+        run_and_write(Path(outdir), cfg)
     except Exception as exc:  # the run's own failure, recorded for the parent
         _failed(exc, [outdir])
         return False
@@ -263,10 +270,8 @@ def _failed(exc: BaseException, outdirs: list[str]) -> None:
 def _attempt_branch(cfgs: list[dict], outdirs: list[str]) -> bool:
     """Solve steady rings of one branch together (:func:`rodsim.steady.solve_branch`) and
     write each run; on an exception record it in every run and return False."""
-    from rodsim.outputs import write_steady_runs
-
     try:
-        write_steady_runs([Path(o) for o in outdirs], cfgs)
+        steady_runs_and_write([Path(o) for o in outdirs], cfgs)
     except Exception as exc:
         _failed(exc, outdirs)
         return False
@@ -282,8 +287,6 @@ def _attempt_job(job: list[tuple[dict, str]]) -> bool:
 def jobs(tasks: list[Task]) -> list[list[Task]]:
     """Tasks grouped into jobs, each run by one process: the steady rings of one branch
     together (:func:`rodsim.steady.branch_key`), every other run alone."""
-    from rodsim.steady import branch_key
-
     out: list[list[Task]] = []
     groups: dict[str, list[Task]] = {}
     for t in tasks:
@@ -305,8 +308,6 @@ def _die_with_parent(sweep: int) -> None:  # pragma: no cover - runs in a child 
     kills the worker then (``PR_SET_PDEATHSIG``).  A watchdog thread also checks the sweep
     itself, wherever the death signal is not available.
     """
-    import threading
-
     parent = os.getppid()
     try:
         libc = ctypes.CDLL(None, use_errno=True)
@@ -314,15 +315,13 @@ def _die_with_parent(sweep: int) -> None:  # pragma: no cover - runs in a child 
     except (OSError, AttributeError):
         pass
 
-    from rodsim.outputs import pid_alive as alive
-
     def watch() -> None:
-        while alive(sweep) and os.getppid() == parent:
+        while pid_alive(sweep) and os.getppid() == parent:
             time.sleep(0.5)
         os._exit(1)
 
     threading.Thread(target=watch, daemon=True).start()
-    if not alive(sweep) or os.getppid() != parent:  # gone before the watch was armed
+    if not pid_alive(sweep) or os.getppid() != parent:  # gone before the watch was armed
         os._exit(1)
 
 
@@ -416,11 +415,9 @@ def _start_server(ctx) -> None:
     (a few milliseconds: the spawn does not wait for the modules)."""
     if ctx.get_start_method() != "forkserver":
         return
-    from multiprocessing import forkserver
-
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        forkserver.ensure_running()
+        mp.forkserver.ensure_running()
     finally:
         signal.signal(signal.SIGINT, old)
 
@@ -442,7 +439,6 @@ def _start_worker(ctx, work: list[tuple[dict, str]]):
 
 
 def _status_of(rundir: Path, exitcode: int | None) -> tuple[str, str]:
-    from rodsim.outputs import read_json
 
     meta = read_json(rundir / "meta.json")
     if meta is not None:
@@ -466,7 +462,6 @@ def cached_status(rundir: Path, key: str | None = None) -> tuple[str, str] | Non
     complete result (another config's run, or one with files missing): treat both as not run,
     and say so.  ``key``: the run's key (:func:`run_key`), checked against the run's marker.
     """
-    from rodsim.outputs import read_json, run_marker
 
     present = [n for n in ("meta.json", "failed.json") if (rundir / n).exists()]
     if not present:
@@ -486,7 +481,6 @@ def _not_this_run(rundir: Path, meta: dict, marker: dict, key: str | None) -> st
     stored = marker.get("config_key", meta.get("config_key"))
     if key is not None and stored is not None and stored != key:
         return f"holds the run of another config (key {stored})"
-    from rodsim.outputs import missing_files
 
     missing = missing_files(rundir, meta)
     return f"{', '.join(missing[:3])} missing" if missing else None
@@ -528,8 +522,6 @@ def connect_dask(scheduler: str | None, workers: int = 2):
             box["client"] = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT)
         except BaseException as exc:  # reported below, in the sweep's own thread
             box["error"] = exc
-
-    import threading
 
     thread = threading.Thread(target=connect, daemon=True)
     thread.start()

@@ -23,11 +23,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-__all__ = ["linear_theory_velocity", "steady_profile"]
+__all__ = ["light_modes", "linear_theory_velocity", "steady_profile"]
 
 
-def _light_modes(n: int = 8192) -> np.ndarray:
-    """Fourier coefficients of ``min(0, cos psi)`` on ``n`` points."""
+def light_modes(n: int = 8192) -> np.ndarray:
+    """Fourier coefficients of ``min(0, cos psi)`` on ``n`` points: ``f_m`` for the FFT's
+    ``m`` (``m mod n``), the lit outer face's target ``Lambda f(psi)`` in modes."""
     psi = np.linspace(0, 2 * np.pi, n, endpoint=False)
     return np.fft.fft(np.minimum(0.0, np.cos(psi))) / n
 
@@ -52,7 +53,7 @@ def linear_theory_velocity(theta_I: float, length: float = 1.0, modes: int = 400
     """
     if theta_I == 0.0:
         return 0.0
-    f0 = _light_modes()
+    f0 = light_modes()
     m = np.arange(2, modes)
 
     def g(om: float) -> float:
@@ -76,7 +77,7 @@ def steady_profile(
     The periodic solution of ``-omega k' + k = F(psi)``:
     ``k = sum_m F_m e^{i m psi} / (1 - i m omega)``, ``omega = 2 pi velocity / L``.
     """
-    f0 = _light_modes()
+    f0 = light_modes()
     om = 2 * np.pi * velocity / length
     m = np.arange(-modes, modes + 1)
     cm = f0[m % f0.size] * np.exp(-1j * m * theta_I) / (1 - 1j * m * om)

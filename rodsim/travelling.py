@@ -38,14 +38,19 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import lapack, solve_triangular
 
 from rodsim import backend
 from rodsim import rod as rodmod
+from rodsim.ring_geometry import centre_of_mass, circle_angles, rest_angle
+from rodsim.theory import light_modes, linear_theory_velocity
 
 __all__ = [
     "NEWTON_TOL",
     "Wave",
     "WaveModel",
+    "gmres",
+    "residual_norm",
     "linear_guess",
     "linearisation",
     "solve_wave",
@@ -109,7 +114,7 @@ class WaveModel:
     Parameters
     ----------
     problem : EquilibriumProblem
-        From :func:`rodsim.scenes.ring.ring_problem`.
+        From :func:`rodsim.ring_geometry.ring_problem`.
     faces : {"outer", "bottom", "both"}
         The photo-active face (local shadowing: the lit part of that face).
     backend_name : {"numpy", "compiled"}
@@ -165,8 +170,8 @@ class WaveModel:
         th_all = rodmod.segment_angles(rod, eq.theta)
         x = rodmod.positions(rod, eq.theta)
         x[-1] = x[0]
-        c = 0.5 * (x[:-1] + x[1:]).mean(axis=0)
-        alpha = 0.5 * np.pi - np.arctan2(c[1] - x[0, 1], c[0] - x[0, 0])
+        c = centre_of_mass(x)
+        alpha = rest_angle(c, x[0])
         tangents = rodmod.node_tangents(rod, eq.theta)
         phi = tangents[self.nodes] + alpha
         T, lit = self._target(phi, theta_I, intensity)
@@ -179,7 +184,7 @@ class WaveModel:
     def pose(self, p: _Point) -> tuple[np.ndarray, np.ndarray]:
         """Lab positions ``(N, 2)`` and tangent angles ``(N,)`` of the ring resting on its
         contact at the origin (node 0), the centre of mass straight above it."""
-        alpha = 0.5 * np.pi - np.arctan2(p.c[1] - p.x[0, 1], p.c[0] - p.x[0, 0])
+        alpha = rest_angle(p.c, p.x[0])
         ca, sa = np.cos(alpha), np.sin(alpha)
         rel = p.x - p.x[0]
         lab = np.column_stack([ca * rel[:, 0] - sa * rel[:, 1], sa * rel[:, 0] + ca * rel[:, 1]])
@@ -276,8 +281,6 @@ class WaveModel:
 
     def start(self):
         """``(theta, lam)`` of the circle: the equilibrium solves' first guess."""
-        from rodsim.scenes.ring import circle_angles
-
         return circle_angles(self.rod), np.zeros(self.problem.n_multipliers)
 
 
@@ -290,7 +293,7 @@ than the few tens of Jacobian products, each a Python-level KKT solve, of GMRES 
 ``benchmarks/bench_steady.py``); above it GMRES's ``O(N)`` products win."""
 
 
-def _krylov(n: int, matvec, rhs, precond, rtol: float, maxiter: int = 100):
+def gmres(n: int, matvec, rhs, precond, rtol: float, maxiter: int = 100):
     """GMRES on ``matvec x = rhs``, right-preconditioned by ``precond``; ``(x, converged)``.
 
     Arnoldi with classical Gram-Schmidt applied twice (CGS2), Givens rotations on the
@@ -344,8 +347,6 @@ def col_norm(w: np.ndarray) -> float:
 
 
 def _back_substitute(R: np.ndarray, g: np.ndarray) -> np.ndarray:
-    from scipy.linalg import solve_triangular
-
     return solve_triangular(R, g)
 
 
@@ -371,10 +372,12 @@ def newton_correction(model: WaveModel, p: _Point, v, theta_I, intensity, rtol):
         dF, dG = model.jvp(p, v, theta_I, intensity, u[:n], u[n])
         return np.r_[dF, dG]
 
-    return _krylov(n + 1, matvec, -p.vector, lambda u: model.precondition(v, u), rtol)
+    return gmres(n + 1, matvec, -p.vector, lambda u: model.precondition(v, u), rtol)
 
 
-def _residual(p: _Point, intensity: float) -> float:
+def residual_norm(p: _Point, intensity: float) -> float:
+    """Newton's measure of a residual: ``max(|F|_inf / max(1, |Lambda|), |G|)`` (the norm
+    :data:`NEWTON_TOL` bounds)."""
     return max(float(np.max(np.abs(p.F))) / max(1.0, abs(intensity)), abs(p.G))
 
 
@@ -413,7 +416,7 @@ def solve_wave(
     p = model.evaluate(K, v, theta_I, intensity, guess or model.start())
     if p is None:
         return Wave(K, v, theta_I, intensity, message="no equilibrium for the first guess")
-    res = _residual(p, intensity)
+    res = residual_norm(p, intensity)
     for it in range(maxiter + 1):
         du, _ = newton_correction(model, p, v, theta_I, intensity, _forcing(res, tol))
         if res <= tol:
@@ -425,7 +428,7 @@ def solve_wave(
         if step is None:
             return _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, "line")
         K, v, p = step
-        res = _residual(p, intensity)
+        res = residual_norm(p, intensity)
     return _failed(model, K, v, theta_I, intensity, p, res, maxiter, jvps0, "maxiter")
 
 
@@ -461,7 +464,7 @@ def _full_step(model, K, v, p, du, theta_I, intensity, res):
     n = model.n
     Kt, vt = K + du[:n], v + du[n]
     pt = model.evaluate(Kt, vt, theta_I, intensity, (p.eq.theta, p.eq.multipliers))
-    if pt is None or not _residual(pt, intensity) <= 0.5 * res:
+    if pt is None or not residual_norm(pt, intensity) <= 0.5 * res:
         return None
     return Kt, vt, pt
 
@@ -488,13 +491,11 @@ def linear_guess(model: WaveModel, theta_I: float, intensity: float, modes: int 
     summed by one inverse FFT over the ring's ``N - 1`` joints (``min(modes, (N - 2) / 2)``
     Fourier modes): O(N log N), whatever ``N``.
     """
-    from rodsim.theory import _light_modes, linear_theory_velocity
-
     rod, n = model.rod, model.n
     v = linear_theory_velocity(theta_I, rod.length)
     if not np.isfinite(v):
         return None
-    f0 = _light_modes()
+    f0 = light_modes()
     m = np.arange(-min(modes, (n - 1) // 2), min(modes, (n - 1) // 2) + 1)
     omega = 2 * np.pi * v / rod.length
     coeffs = np.zeros(n, dtype=complex)
@@ -536,8 +537,6 @@ def fourier_basis(n: int, m: int) -> np.ndarray:
 def _kkt_columns(wd, off, a, R: np.ndarray) -> np.ndarray:
     """``x`` of ``[W A^T; A 0] [x; y] = [R; 0]`` for every column of ``R`` (one banded LU with
     ``n + k`` right-hand sides, :func:`rodsim.linalg.solve_kkt`)."""
-    from scipy.linalg import lapack
-
     m = R.shape[1]
     *_, sol, info = lapack.dgtsv(off, wd, off, np.hstack([R, a.T]))
     if info != 0:

@@ -16,13 +16,20 @@ from scipy.linalg import lapack
 
 from rodsim import backend, kernels
 from rodsim.config import load_config
+from rodsim.dynamics import light_target
 from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
 from rodsim.light import Light
 from rodsim.linalg import solve_kkt, sturm_count
+from rodsim.ring_geometry import (
+    circle_angles,
+    circle_reference,
+    find_contact,
+    lab_pose,
+    ring_problem,
+)
 from rodsim.rod import Rod
 from rodsim.runner import simulate
 from rodsim.scenes.clamped import buckled_state, clamped_problem
-from rodsim.scenes.ring import circle_angles, find_contact, lab_pose, ring_problem
 from rodsim.stability import lowest_modes
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "golden"))
@@ -120,8 +127,8 @@ def test_light_target_agrees(faces, profile):
     prob, eq, _ = _beam_blocks()
     light = Light(theta_I=0.6, intensity=-7.0, faces=faces, profile=profile, center=0.4)
     k0 = np.zeros(prob.rod.n_joints)
-    ref = backend.light_target(prob.rod, light, backend="numpy")(0.5, k0, eq)
-    got = backend.light_target(prob.rod, light, backend="compiled")(0.5, k0, eq)
+    ref = light_target(prob.rod, light, backend="numpy")(0.5, k0, eq)
+    got = light_target(prob.rod, light, backend="compiled")(0.5, k0, eq)
     np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-13)
 
 
@@ -134,7 +141,7 @@ def test_ring_contact_and_pose_agree(method, rng):
     ref = find_contact(rod, eq.theta, 0.3, method)
     lab_ref, tang_ref, _ = lab_pose(rod, eq.theta, ref.s, ref.point, ref.com, 0.7)
     ra = backend.rod_arrays(rod)
-    y, m2, c0 = backend.circle_reference(rod.n_nodes, rod.length)
+    y, m2, c0 = circle_reference(rod.n_nodes, rod.length)
     lab, tang, s, ok, jumped, _ = kernels.ring_frame(
         eq.theta,
         ra["ends"],

@@ -7,9 +7,9 @@ from rodsim import rod as R
 from rodsim.constraints import EndPosition, FixedAngle
 from rodsim.elastica import clamped_first_mode
 from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.ring_geometry import circle_angles, ring_problem
 from rodsim.rod import Rod
 from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height
-from rodsim.scenes.ring import circle_angles, ring_problem
 
 RATIOS = [0.99, 0.95, 0.8, 0.65, 0.5]
 

@@ -74,14 +74,14 @@ def captured(monkeypatch):
     from rodsim import plots
 
     figs = []
-    real = plots._save
+    real = plots.save_figure
 
     def keep(fig, out):
         figs.append(fig)
         fig.canvas.draw()
         return real.__wrapped__(fig, out) if hasattr(real, "__wrapped__") else out
 
-    monkeypatch.setattr(plots, "_save", keep)
+    monkeypatch.setattr(plots, "save_figure", keep)
     return figs
 
 

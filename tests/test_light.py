@@ -5,8 +5,8 @@ import pytest
 
 from rodsim import rod as R
 from rodsim.light import Light, lit_cosine, raycast_visible, target
+from rodsim.ring_geometry import circle_angles
 from rodsim.rod import Rod
-from rodsim.scenes.ring import circle_angles
 
 PI = np.pi
 

@@ -92,7 +92,7 @@ def test_node_tangents(rng):
     assert t[0] == 0.0 and t[-1] == 0.0
     np.testing.assert_allclose(t[1:-1], 0.5 * (theta[:-1] + theta[1:]))
     ring = Rod.ring(11)
-    from rodsim.scenes.ring import circle_angles
+    from rodsim.ring_geometry import circle_angles
 
     tr = R.node_tangents(ring, circle_angles(ring))
     # a circle: node n sits at arc length n h, its tangent is (n h - h/2)/R... averaged = n h / R

@@ -6,8 +6,8 @@ import pytest
 
 from rodsim.config import resolve
 from rodsim.continuation import follow, start_wave
+from rodsim.ring_geometry import ring_problem
 from rodsim.runner import run, simulate
-from rodsim.scenes.ring import ring_problem
 from rodsim.theory import linear_theory_velocity
 from rodsim.travelling import (
     DENSE_STABILITY_MAX,

@@ -22,7 +22,10 @@ import pandas as pd
 from rodsim.accuracy import kappa_verdict
 from rodsim.backend import choose
 from rodsim.dynamics import QuasiStatic
+from rodsim.light import Light
+from rodsim.prescribed import program_from_config
 from rodsim.records import SHAPE_COLUMNS, shape_records
+from rodsim.rod import node_tangents, positions
 from rodsim.status import RunStatus
 from rodsim.steppers import STEPPERS, State, make_stepper
 from rodsim.timeloop import ErrorLog, Hooks, LoopResult, integrate
@@ -126,9 +129,6 @@ class Scene(Hooks):
     @staticmethod
     def drive_from_config(cfg: dict[str, Any]):
         """``(light, program)`` of a config: one of them, as its ``drive`` says."""
-        from rodsim.light import Light
-        from rodsim.prescribed import program_from_config
-
         if cfg["drive"] == "light":
             return Light.from_config(cfg["light"]), None
         return None, program_from_config(cfg)
@@ -168,8 +168,6 @@ class Scene(Hooks):
 
     def lab_shape(self, state: State) -> tuple[np.ndarray, np.ndarray]:
         """Lab-frame node positions and tangent angles of ``state``."""
-        from rodsim.rod import node_tangents, positions
-
         return positions(self.problem.rod, state.eq.theta), node_tangents(
             self.problem.rod, state.eq.theta
         )

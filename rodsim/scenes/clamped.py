@@ -23,12 +23,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from rodsim import backend
+from rodsim import backend, registry
 from rodsim.constraints import EndPosition
+from rodsim.dynamics import light_target
 from rodsim.elastica import clamped_first_mode
-from rodsim.equilibrium import EquilibriumProblem, EquilibriumResult
+from rodsim.equilibrium import (
+    FLOOR_FACTOR,
+    STAGNATION_WINDOW,
+    EquilibriumProblem,
+    EquilibriumResult,
+)
 from rodsim.prescribed import discretize
 from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS
+from rodsim.registry import POSITIVE, Section, rule
 from rodsim.rod import Rod, moments, node_tangents, positions
 from rodsim.scenes import snap
 from rodsim.scenes.base import Scene, TimeSettings
@@ -37,7 +44,57 @@ from rodsim.status import RunStatus
 from rodsim.steppers import State
 from rodsim.timeloop import Block, BranchEnd, ErrorLog, LoopResult, Resolution
 
-__all__ = ["ClampedScene", "buckled_state", "clamped_problem", "mid_height"]
+__all__ = [
+    "SECTION",
+    "SNAP_XTOL_MIN",
+    "ClampedScene",
+    "buckled_state",
+    "clamped_problem",
+    "mid_height",
+]
+
+SNAP_XTOL_MIN = 1e-10
+"""The finest snap bracket: below it, the bisection cannot tell the fold from round-off."""
+
+SECTION = Section(
+    "clamped",
+    defaults={
+        "end_distance": 0.95,
+        "continuation_steps": 8,
+        "direction": "up",
+        "snap_xtol": 1e-7,
+        "stop_when_converged": False,  # rodsim sweep turns it on unless the config says
+        "period_rtol": 1e-4,
+    },
+    rules={
+        "clamped.end_distance": rule(
+            "float", "end-to-end distance l_f (< rod.length)", "L", **POSITIVE
+        ),
+        "clamped.continuation_steps": rule(
+            "int", "steps of the continuation from the straight beam", lo=1, hi=10000
+        ),
+        "clamped.direction": rule("choice", "initial arch", choices=("up", "down")),
+        "clamped.snap_xtol": rule(
+            "float",
+            "width of the bracket locating a snap in time (at least 1e-10: the lowest "
+            "eigenvalue vanishes like sqrt(t* - t), so round-off hides the fold closer than "
+            "that)",
+            "tau",
+            lo=SNAP_XTOL_MIN,
+        ),
+        "clamped.stop_when_converged": rule(
+            "bool",
+            "stop before t_end once the period (or the relaxed, stable static state) has "
+            "converged; rodsim sweep turns it on unless the config sets it",
+        ),
+        "clamped.period_rtol": rule(
+            "float", "the periods that must agree to stop a periodic run (relative)", **POSITIVE
+        ),
+    },
+    # the beam's lit face is its top face
+    scene_defaults={"light.faces": "top"},
+)
+"""The config section ``clamped`` and the defaults the beam gives other sections."""
 
 
 def clamped_problem(
@@ -237,7 +294,7 @@ class ClampedScene(Scene):
     def target(self):
         if self.light is None:
             return None
-        return backend.light_target(self.problem.rod, self.light, backend=self.backend)
+        return light_target(self.problem.rod, self.light, backend=self.backend)
 
     def model_options(self, eq) -> dict[str, Any]:
         # branch following: plain Newton to the nearby KKT point; the stability is checked
@@ -352,8 +409,6 @@ class ClampedScene(Scene):
             light.width,
         )
         wd, off, a = self.problem.lagrangian_hessian(state.eq.theta, state.eq.multipliers, state.eq)
-        from rodsim.equilibrium import FLOOR_FACTOR, STAGNATION_WINDOW
-
         n, stop, rows, logs, end, nit_total = backend.kernels().beam_block(
             stepper.name == "exponential",
             state.t,
@@ -496,3 +551,8 @@ class ClampedScene(Scene):
             columns=SHAPE_COLUMNS,
         )
         return {"summary": summary, "shapes": shapes}
+
+
+registry.SCENES.register(
+    "clamped", ClampedScene, "a doubly clamped buckled beam that snaps under light", SECTION
+)
