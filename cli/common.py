@@ -46,13 +46,14 @@ def note(text: str) -> None:
 
 def load(config: str, overrides: list[str]) -> tuple[dict, str]:
     """Resolved config from a file or ``-`` (stdin), and a name for default outputs."""
-    from rodsim.config import ConfigError, load_config, parse_config_bytes, read_bounded, resolve
+    from rodsim.api import configure
+    from rodsim.config import ConfigError, parse_config_bytes, read_bounded, resolve
 
     try:
         if config == "-":
             raw = parse_config_bytes(read_bounded(sys.stdin.buffer, "<stdin>"), "<stdin>")
             return resolve(raw, overrides, "<stdin>", Path.cwd()), "stdin"
-        return load_config(config, overrides), Path(config).stem
+        return configure(Path(config), overrides), Path(config).stem
     except ConfigError as err:
         fail(err.problems)
 

@@ -118,7 +118,7 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     Writes summary.csv, timeseries.csv, events.csv, shapes.csv, config.yaml and meta.json
     into the output directory, prints its path on stdout and a one-line summary on stderr.
     """
-    from rodsim.jobs import run_and_write
+    from rodsim.api import run as api_run
     from rodsim.outputs import OutputError
 
     cfg, stem = load(config, list(overrides))
@@ -127,7 +127,7 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     t0 = time.perf_counter()
     try:
         with signals_as_interrupts():
-            result = run_and_write(out, cfg, progress=progress)
+            result = api_run(cfg, output=out, force=True, progress=progress)
     except KeyboardInterrupt as exc:
         if bar is not None:
             bar.close()
@@ -145,12 +145,12 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
         if bar is not None:
             bar.close()
     click.echo(str(out))
-    summary = result.get("summary", {})
+    summary = result.summary.to_dict()
     note(_describe(cfg, summary, time.perf_counter() - t0))
-    why = _why(summary, result["ok"])
+    why = _why(summary, result.ok)
     if why:
         note(why)
-    sys.exit(0 if result["ok"] else 1)
+    sys.exit(0 if result.ok else 1)
 
 
 NO_HEADLINE_REGIMES = ("other", "tumbling", "not-steady", "no-wave", "unstable-wave", "-")

@@ -1,4 +1,4 @@
-"""``rodsim onset``: the clamped beam's flapping onset in ``Lambda`` (:mod:`rodsim.onset`)."""
+"""``rodsim onset``: the clamped beam's flapping onset in ``Lambda`` (:mod:`rodsim.snap_onset`)."""
 
 from __future__ import annotations
 
@@ -25,30 +25,6 @@ from rodsim.cli.common import (
 )
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
-RESOLUTION = 1e-14
-"""The smallest --tol, relative to --max: a few units of round-off of Lambda."""
-
-
-def _check(cfg: dict, sign: str, max_intensity: float, tol: float, scan: int) -> None:
-    """Exit 2 on a config or an option the search cannot use."""
-    if cfg["scene"] != "clamped" or cfg["drive"] != "light":
-        fail(
-            f"scene: onset needs a clamped beam driven by light (scene: clamped, drive: light); "
-            f"got scene {cfg['scene']}, drive {cfg['drive']}"
-        )
-    if float(cfg["time"]["t_end"]) <= 0:
-        fail("time.t_end: onset needs a time run (t_end > 0) to see whether the beam snaps")
-    if not (math.isfinite(max_intensity) and 0 < max_intensity <= 1000):
-        fail(f"--max {max_intensity:g}: must be in (0, 1000] (1/L)")
-    if not (math.isfinite(tol) and 0 < tol < max_intensity / 2):
-        fail(f"--tol {tol:g}: must be > 0 and below half of --max")
-    if tol < RESOLUTION * max_intensity:
-        fail(
-            f"--tol {tol:g}: below the floating-point resolution of Lambda up to --max "
-            f"{max_intensity:g} (at least {RESOLUTION * max_intensity:.3g})"
-        )
-    if not 1 <= scan <= 100:
-        fail(f"--scan {scan}: must be from 1 to 100")
 
 
 @click.command(context_settings=CONTEXT, epilog=f"{OVERRIDES_HELP}\n\n{EXIT_CODES_HELP}")
@@ -93,22 +69,31 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> N
     Writes onset.csv (the probes), summary.csv (onset_intensity, onset_error, the bracket),
     config.yaml and meta.json, prints the directory on stdout and the onset on stderr.
     """
-    from rodsim.onset import find_onset, onset_result
-    from rodsim.outputs import OutputError, run_files, write_atomically
+    from rodsim.api import check_onset
+    from rodsim.api import onset as api_onset
+    from rodsim.config import ConfigError
+    from rodsim.outputs import OutputError
 
     cfg, stem = load(config, list(overrides))
-    _check(cfg, sign, max_intensity, tol, scan)
+    try:
+        check_onset(cfg, 1 if sign == "+" else -1, max_intensity, tol, scan)
+    except ConfigError as err:
+        fail(err.problems)
     options = {"sign": sign, "max": max_intensity, "tol": tol, "scan": scan}
     out = run_target(outdir or Path("outputs") / f"{stem}-onset", cfg, force, options)
     t0 = time.perf_counter()
     try:
         with signals_as_interrupts():
-            found = find_onset(
-                cfg, 1 if sign == "+" else -1, max_intensity, tol, scan, progress=_said
+            found = api_onset(
+                cfg,
+                sign=1 if sign == "+" else -1,
+                max_intensity=max_intensity,
+                tol=tol,
+                scan=scan,
+                output=out,
+                force=True,
+                progress=_said,
             )
-            wall = time.perf_counter() - t0
-            result = onset_result(found, max_intensity, tol)
-            write_atomically(out, run_files(cfg, result, wall, options))
     except KeyboardInterrupt as exc:
         note(f"interrupted: nothing written to {out}")
         sys.exit(exit_code_of(exc))
@@ -122,7 +107,7 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> N
         fail(f"onset failed: {type(exc).__name__}: {exc}", code=1)
     click.echo(str(out))
     note(_describe(found, time.perf_counter() - t0))
-    sys.exit(0 if found.status == "ok" else 1)
+    sys.exit(0 if found.ok else 1)
 
 
 def _said(row: dict) -> None:
@@ -135,12 +120,14 @@ def _said(row: dict) -> None:
 
 
 def _describe(found, wall: float) -> str:
-    n = len(found.probes)
-    if found.status != "ok":
-        return f"onset: status {found.status}: {found.reason} ({n} probes, {wall:.2f} s)"
-    if math.isnan(found.intensity):
-        return f"onset: {found.reason} ({n} probes, {wall:.2f} s)"
+    """The stderr line of an onset (a :class:`rodsim.Run`)."""
+    n = len(found.tables["onset"])
+    lam, err = found.headline["onset_intensity"], found.errors["onset_intensity"]
+    if not found.ok:
+        return f"onset: status {found.status}: {found.message} ({n} probes, {wall:.2f} s)"
+    if math.isnan(lam):
+        return f"onset: {found.message} ({n} probes, {wall:.2f} s)"
     return (
-        f"onset: Lambda L = {found.intensity:.6g} +- {found.error:.2g} (static below, snaps "
-        f"above; {n} probes, {wall:.2f} s)"
+        f"onset: Lambda L = {lam:.6g} +- {err:.2g} (static below, snaps above; {n} probes, "
+        f"{wall:.2f} s)"
     )

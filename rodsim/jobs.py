@@ -1,6 +1,6 @@
 """A job: run a config and write its run directory (runs -> files).
 
-The runner computes (:mod:`rodsim.runner`, :mod:`rodsim.steady`) and :mod:`rodsim.outputs`
+The runner computes (:mod:`rodsim.runner`, :mod:`rodsim.steady_ring`) and :mod:`rodsim.outputs`
 writes; a job does one and then the other, so that neither layer does both.  ``rodsim run``
 and each run of a sweep are jobs.
 """
@@ -14,7 +14,7 @@ from typing import Any
 
 from rodsim.outputs import run_files, write_atomically
 from rodsim.runner import run
-from rodsim.steady import solve_branch
+from rodsim.steady_ring import solve_branch
 
 __all__ = ["run_and_write", "steady_runs_and_write"]
 

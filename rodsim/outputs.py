@@ -637,7 +637,7 @@ def git_commit() -> str | None:
 
 EXTRA_TABLES = ("branch", "onset")
 """Tables some results add to a run directory, as ``<name>.csv``: a steady ring's branch
-(:mod:`rodsim.steady`), a flapping onset's probes (:mod:`rodsim.onset`)."""
+(:mod:`rodsim.steady_ring`), a flapping onset's probes (:mod:`rodsim.snap_onset`)."""
 
 
 def run_files(

@@ -15,7 +15,8 @@ from typing import Any
 
 import pandas as pd
 
-from rodsim import accuracy, scenes, steady  # noqa: F401 - importing scenes registers them
+from rodsim import accuracy, scenes, steady_ring  # noqa: F401 - importing scenes registers them
+from rodsim.config import DEFAULTS, ConfigError
 from rodsim.records import EVENT_COLUMNS
 from rodsim.registry import SCENES
 from rodsim.scenes.base import TimeSettings, run_scene
@@ -24,6 +25,18 @@ __all__ = ["EVENT_COLUMNS", "HEADLINES", "SCENES", "run", "simulate"]
 
 HEADLINES = {name: cls.HEADLINES for name, cls in SCENES.items()}
 """The headline quantities of each scene, whose errors each run estimates."""
+
+
+def _check_resolved(cfg: Any) -> None:
+    """A config the runner can take: resolved (:func:`rodsim.config.validate`), not raw."""
+    missing = [k for k in DEFAULTS if not isinstance(cfg, dict) or k not in cfg]
+    if missing:
+        raise ConfigError(
+            [
+                f"not a resolved config (no {', '.join(missing[:3])}): pass it through "
+                "rodsim.configure or rodsim.config.validate first, or call rodsim.run"
+            ]
+        )
 
 
 def simulate(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]:
@@ -36,8 +49,9 @@ def simulate(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str,
         ``summary`` (dict), ``timeseries``, ``events``, ``shapes`` (DataFrames with stable
         columns) and ``ok`` (bool).
     """
-    if steady.is_steady(cfg):  # the steady rolling wave, solved directly
-        return steady.solve_branch([cfg])[0]
+    _check_resolved(cfg)
+    if steady_ring.is_steady(cfg):  # the steady rolling wave, solved directly
+        return steady_ring.solve_branch([cfg])[0]
     cls = SCENES[cfg["scene"]]
     scene = cls.from_config(cfg)
     if cfg["time"]["t_end"] == 0 and hasattr(scene, "static"):
@@ -117,9 +131,10 @@ def run(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]
         As :func:`simulate`, the summary completed with ``<headline>_error``,
         ``headline_rel_error`` and ``error_companion``.
     """
+    _check_resolved(cfg)
     t_end = float(cfg["time"]["t_end"])
     result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3))
-    if t_end > 0 and not steady.is_steady(cfg):  # a steady wave carries Newton's estimate
+    if t_end > 0 and not steady_ring.is_steady(cfg):  # a steady wave carries Newton's estimate
         _estimate_headline_errors(cfg, result, progress)
     if progress is not None:
         progress(1.0)

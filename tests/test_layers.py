@@ -65,17 +65,18 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.scenes.clamped",
         "rodsim.scenes.ring",
     ),
-    "runs": ("rodsim.config", "rodsim.runner", "rodsim.steady", "rodsim.onset"),
+    "runs": ("rodsim.config", "rodsim.runner", "rodsim.steady_ring", "rodsim.snap_onset"),
     "files and sweeps": (
         "rodsim.outputs",
         "rodsim.jobs",
-        "rodsim.sweep",
+        "rodsim.campaign",
+        "rodsim.executors",
         "rodsim.worker",
         "rodsim.warmup",
         "rodsim.plots",
         "rodsim.figures",
     ),
-    "front doors": ("rodsim", "rodsim.__main__", "rodsim.cli", "rodsim.cli.*"),
+    "front doors": ("rodsim.api", "rodsim", "rodsim.__main__", "rodsim.cli", "rodsim.cli.*"),
 }
 """The layers, from the bottom up; a module imports only from its own layer or below."""
 
@@ -86,6 +87,7 @@ DEFERRABLE: dict[str, str] = {
     "dask": "optional (rodsim[dask])",
     "distributed": "optional (rodsim[dask])",
     "fcntl": "POSIX only",
+    "rodsim.api": "the package's face loads the API on first use: import rodsim stays fast",
 }
 """What may be imported inside a function, and why."""
 

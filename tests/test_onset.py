@@ -7,8 +7,8 @@ import pytest
 from click.testing import CliRunner
 
 from rodsim.config import load_config
-from rodsim.onset import find_onset
 from rodsim.runner import simulate
+from rodsim.snap_onset import find_onset
 
 BEAM = load_config("configs/default.yaml")
 

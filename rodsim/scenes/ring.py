@@ -43,7 +43,7 @@ __all__ = ["RING_METHODS", "SECTION", "RingScene"]
 
 RING_METHODS = registry.RING_METHODS
 """How the steady velocity is found (a config's ``ring.method``): time stepping, or the
-travelling wave directly (:mod:`rodsim.steady`)."""
+travelling wave directly (:mod:`rodsim.steady_ring`)."""
 RING_METHODS.register("time", doc="step the rolling in time")
 RING_METHODS.register("steady", doc="solve for the steady rolling wave directly")
 

@@ -57,7 +57,7 @@ from rodsim.outputs import (
     run_marker,
     write_file_atomically,
 )
-from rodsim.steady import branch_key
+from rodsim.steady_ring import branch_key
 
 __all__ = [
     "MODEL_VERSION",
@@ -158,12 +158,20 @@ def parse_axis(item: str, limit: int = MAX_RUNS) -> tuple[str, list[Any]]:
 def expand(
     axes: list[str], zip_keys: list[str] | None = None, max_runs: int = MAX_RUNS
 ) -> tuple[list[str], list[dict]]:
-    """Expand axes into a stable list of override dicts; returns ``(keys, points)``.
+    """Expand ``KEY=EXPR`` axes into a stable list of override dicts; returns
+    ``(keys, points)`` (see :func:`expand_axes`)."""
+    return expand_axes([parse_axis(a, max_runs) for a in axes], zip_keys, max_runs)
+
+
+def expand_axes(
+    parsed: list[tuple[str, list]], zip_keys: list[str] | None = None, max_runs: int = MAX_RUNS
+) -> tuple[list[str], list[dict]]:
+    """Expand ``[(key, values), ...]`` into a stable list of override dicts; returns
+    ``(keys, points)``: the product of the axes, the ``zip_keys`` advancing together.
 
     Raises :class:`SweepError` when the product would exceed ``max_runs`` (checked on the axis
     lengths, before any point is built).
     """
-    parsed = [parse_axis(a, max_runs) for a in axes]
     keys = [k for k, _ in parsed]
     if len(set(keys)) != len(keys):
         raise SweepError(

@@ -1,0 +1,663 @@
+"""rodsim from Python: :func:`run`, :func:`load`, :func:`sweep`, :func:`steady`,
+:func:`onset`, and their result objects.
+
+The command line is a thin layer over these functions: ``rodsim run`` is :func:`run` then
+:meth:`Run.save`, ``rodsim sweep`` is :func:`sweep`.  A config is given as a path, a YAML
+string or a dict; overrides as a dict of dotted keys (``{"light.intensity": -6}``) or of
+sections (``{"light": {"intensity": -6}}``), or as the command line's ``KEY=VALUE`` strings.
+Invalid input raises one :class:`ConfigError` (a ``ValueError``) listing every problem, with
+the command line's messages.
+
+>>> import rodsim
+>>> r = rodsim.run("configs/default.yaml", {"time.t_end": 5})     # doctest: +SKIP
+>>> r.ok, r.headline                                                 # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+from tqdm.auto import tqdm
+
+from rodsim import campaign
+from rodsim.config import (
+    ConfigError,
+    load_config,
+    parse_config_bytes,
+    parse_overrides,
+    read_raw,
+    resolve,
+)
+from rodsim.executors import MAX_RUNS, SweepError, connect_dask
+from rodsim.jobs import run_and_write
+from rodsim.outputs import (
+    EXTRA_TABLES,
+    OutputError,
+    check_run_dir,
+    check_sweep_dir,
+    is_run_dir,
+    is_sweep_dir,
+    read_json,
+    run_files,
+    write_atomically,
+)
+from rodsim.registry import SCENES
+from rodsim.runner import run as run_config
+from rodsim.snap_onset import find_onset, onset_result
+from rodsim.steady_ring import solve_branch
+
+__all__ = [
+    "ConfigError",
+    "OutputError",
+    "Run",
+    "SteadyBranch",
+    "Sweep",
+    "SweepError",
+    "configure",
+    "load",
+    "onset",
+    "run",
+    "steady",
+    "sweep",
+]
+
+LOCAL_WORKER_LIMIT = 2
+"""The local pool runs at most this many workers (and at most one per core)."""
+
+
+# ----------------------------------------------------------------------------- configs
+
+
+def _split_overrides(overrides: Any) -> tuple[list[str], dict[str, Any]]:
+    """``(KEY=VALUE strings, {dotted key or section: value})`` of the overrides given."""
+    if overrides is None:
+        return [], {}
+    if isinstance(overrides, Mapping):
+        bad = [k for k in overrides if not isinstance(k, str) or not k]
+        if bad:
+            raise ConfigError([f"{k!r}: an override key must be a dotted config key" for k in bad])
+        return [], dict(overrides)
+    if isinstance(overrides, str):
+        return [overrides], {}
+    if isinstance(overrides, Sequence) and all(isinstance(o, str) for o in overrides):
+        return list(overrides), {}
+    raise ConfigError(
+        [
+            f"overrides: {type(overrides).__name__} given; expected a dict of config keys "
+            "or a list of KEY=VALUE strings"
+        ]
+    )
+
+
+def _source(config: Any) -> tuple[dict, str, Path | None]:
+    """``(raw mapping, source name, folder a table file is relative to)`` of a config."""
+    if isinstance(config, Mapping):
+        if not config:
+            raise ConfigError(["config: config is empty (start from `rodsim init`)"])
+        return copy.deepcopy(dict(config)), "config", Path.cwd()
+    if isinstance(config, Path) or (
+        isinstance(config, str) and "\n" not in config and not _looks_like_yaml(config)
+    ):
+        p = Path(config)
+        return read_raw(p), str(p), p.parent
+    if isinstance(config, str):
+        return parse_config_bytes(config.encode(), "<string>"), "<string>", Path.cwd()
+    raise ConfigError(
+        [f"config: {type(config).__name__} given; expected a path, a YAML string or a dict"]
+    )
+
+
+def _looks_like_yaml(text: str) -> bool:
+    """A one-line string is YAML (``"scene: ring"``) rather than a path if it holds ``: ``
+    or a flow mapping and names no file."""
+    return (": " in text or text.strip().startswith("{")) and not Path(text).exists()
+
+
+def configure(config: Any, overrides: Any = None) -> dict[str, Any]:
+    """The resolved config: defaults filled in, overrides applied, everything validated.
+
+    Parameters
+    ----------
+    config : str, Path or dict
+        A YAML file, a YAML document (``"scene: ring\\nlight: {intensity: 1}"``) or a
+        mapping.
+    overrides : dict or list of str, optional
+        Dotted keys (``{"light.intensity": -6}``), sections (``{"light": {...}}``, merged)
+        or ``KEY=VALUE`` strings.
+
+    Raises
+    ------
+    ConfigError
+        Listing every problem (dotted key, value, rule).
+    """
+    strings, values = _split_overrides(overrides)
+    if isinstance(config, (str, Path)) and not values and not strings and Path(config).is_file():
+        return load_config(config)
+    raw, source, base = _source(config)
+    return resolve(raw, strings, source, base, values=values)
+
+
+# ----------------------------------------------------------------------------- one run
+
+
+def _headline_text(name: str, value: Any, error: Any) -> str:
+    unit = {"steady_velocity": " L/tau", "first_snap_time": " tau", "period": " tau"}
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or math.isnan(value):
+        return f"{name} = -"
+    err = f" +- {error:.2g}" if isinstance(error, float) and error == error else ""
+    return f"{name} = {value:.6g}{err}{unit.get(name, '')}"
+
+
+@dataclass(repr=False)
+class Run:
+    """The result of one run, in the manner of scipy's ``OptimizeResult``.
+
+    Attributes
+    ----------
+    config : dict
+        The resolved config.
+    summary : pandas.Series
+        One value per column of ``summary.csv`` (status, regime, headline, errors, counters).
+    timeseries, events, shapes : pandas.DataFrame
+        The run's tables (``timeseries.csv``, ``events.csv``, ``shapes.csv``).
+    tables : dict of DataFrame
+        Tables some runs add (``branch`` for a steady ring, ``onset`` for an onset search).
+    meta : dict
+        ``meta.json`` (versions, work counters, wall time), once saved or loaded.
+    wall_time : float
+        Seconds the run took.
+    path : Path or None
+        Where it was saved or loaded from.
+    """
+
+    config: dict[str, Any]
+    summary: pd.Series
+    timeseries: pd.DataFrame
+    events: pd.DataFrame
+    shapes: pd.DataFrame
+    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+    wall_time: float = math.nan
+    path: Path | None = None
+    options: dict[str, Any] | None = None
+
+    @classmethod
+    def from_result(cls, cfg: dict, result: dict, wall: float, options: dict | None = None) -> Run:
+        tables = {k: result[k] for k in EXTRA_TABLES if k in result}
+        return cls(
+            copy.deepcopy(cfg),
+            pd.Series(result["summary"], dtype=object),
+            result["timeseries"],
+            result["events"],
+            result["shapes"],
+            tables,
+            {},
+            wall,
+            None,
+            options,
+        )
+
+    # ------------------------------------------------------------------ what it says
+    @property
+    def status(self) -> str:
+        """``ok``, ``inaccurate``, ``incomplete``, ``failed``, ..."""
+        return str(self.summary.get("status", ""))
+
+    @property
+    def ok(self) -> bool:
+        """True when the run succeeded and its estimated error is within tolerance."""
+        return self.status == "ok"
+
+    @property
+    def message(self) -> str:
+        """Why the run ended as it did (empty when there is nothing to say)."""
+        reason = self.summary.get("reason", "")
+        return reason if isinstance(reason, str) else ""
+
+    @property
+    def regime(self) -> str:
+        return str(self.summary.get("regime", ""))
+
+    @property
+    def headline(self) -> dict[str, float]:
+        """The scene's headline quantities (the beam's first snap time and period, the ring's
+        steady velocity); NaN where the run has none."""
+        names = self._headline_names()
+        return {k: _number(self.summary.get(k)) for k in names}
+
+    @property
+    def errors(self) -> dict[str, float]:
+        """The estimated error of each headline quantity (its units)."""
+        err = {"onset_intensity": "onset_error"}
+        return {
+            k: _number(self.summary.get(err.get(k, f"{k}_error"))) for k in self._headline_names()
+        }
+
+    def _headline_names(self) -> tuple[str, ...]:
+        if "onset_intensity" in self.summary:
+            return ("onset_intensity",)
+        scene = self.config.get("scene", "clamped")
+        return tuple(SCENES[scene].HEADLINES) if scene in SCENES else ()
+
+    def result(self) -> dict[str, Any]:
+        """The run as :func:`rodsim.runner.run` returns it (for :mod:`rodsim.outputs`)."""
+        return {
+            "summary": self.summary.to_dict(),
+            "timeseries": self.timeseries,
+            "events": self.events,
+            "shapes": self.shapes,
+            **self.tables,
+            "ok": self.ok,
+        }
+
+    def save(self, directory: str | Path, force: bool = False) -> Path:
+        """Write the run's directory (the files of ``rodsim run -o``), atomically.
+
+        ``directory`` must be new, empty or an earlier rodsim run: a run of another config is
+        replaced only with ``force``; anything else raises :class:`OutputError`.
+        """
+        target = check_run_dir(Path(directory), self.config, force, self.options)
+        files = run_files(self.config, self.result(), self.wall_time, self.options)
+        write_atomically(target.path, files)
+        self.path = target.path
+        self.meta = read_json(target.path / "meta.json") or {}
+        return target.path
+
+    def __repr__(self) -> str:
+        scene = self.config.get("scene", "?")
+        parts = [f"status {self.status}"]
+        if self.regime not in ("", "-"):
+            parts.append(f"regime {self.regime}")
+        errs = self.errors
+        parts += [_headline_text(k, v, errs.get(k)) for k, v in self.headline.items()]
+        if self.message and not self.ok:
+            parts.append(f"reason: {self.message}")
+        where = f", {self.path}" if self.path is not None else ""
+        return f"<rodsim.Run {scene}: {', '.join(parts)}{where}>"
+
+
+def _number(v: Any) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def run(
+    config: Any,
+    overrides: Any = None,
+    *,
+    output: str | Path | None = None,
+    force: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> Run:
+    """Run one simulation, with the error estimate of its headline quantities.
+
+    Parameters
+    ----------
+    config, overrides
+        As :func:`configure`.
+    output : str or Path, optional
+        Also write the run's directory there (as :meth:`Run.save`, checked before the run
+        starts).
+    force : bool
+        With ``output``: replace a run of another config.
+    progress : callable, optional
+        ``progress(fraction)`` as the run advances (0 to 1).
+
+    Returns
+    -------
+    Run
+    """
+    cfg = configure(config, overrides)
+    if output is not None:
+        target = check_run_dir(Path(output), cfg, force)
+        t0 = time.perf_counter()
+        result = run_and_write(target.path, cfg, progress)
+        out = Run.from_result(cfg, result, time.perf_counter() - t0)
+        out.path = target.path
+        out.meta = read_json(target.path / "meta.json") or {}
+        return out
+    t0 = time.perf_counter()
+    result = run_config(cfg, progress=progress)
+    return Run.from_result(cfg, result, time.perf_counter() - t0)
+
+
+# ----------------------------------------------------------------------------- reading back
+
+
+def _read_table(path: Path) -> pd.DataFrame:
+    try:
+        return pd.read_csv(path)
+    except (FileNotFoundError, pd.errors.EmptyDataError):
+        return pd.DataFrame()
+
+
+def _load_run(path: Path) -> Run:
+    cfg = yaml.safe_load((path / "config.yaml").read_text()) or {}
+    summary = _read_table(path / "summary.csv")
+    row = summary.iloc[0] if len(summary) else pd.Series(dtype=object)
+    keep = [c for c in row.index if "." not in c]  # the config's columns are in .config
+    tables = {
+        k: _read_table(path / f"{k}.csv") for k in EXTRA_TABLES if (path / f"{k}.csv").exists()
+    }
+    meta = read_json(path / "meta.json") or {}
+    marker = read_json(path / ".rodsim-run") or {}
+    return Run(
+        cfg,
+        row[keep].astype(object),
+        _read_table(path / "timeseries.csv"),
+        _read_table(path / "events.csv"),
+        _read_table(path / "shapes.csv"),
+        tables,
+        meta,
+        _number(meta.get("wall_time_s")),
+        path,
+        marker.get("options"),
+    )
+
+
+def load(directory: str | Path) -> Run | Sweep:
+    """Read a run directory (-> :class:`Run`) or a sweep directory (-> :class:`Sweep`) back.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``directory`` is neither.
+    """
+    path = Path(directory)
+    if is_sweep_dir(path):
+        return Sweep(path)
+    if is_run_dir(path):
+        return _load_run(path)
+    raise FileNotFoundError(f"{path}: not a rodsim run or sweep directory")
+
+
+# ----------------------------------------------------------------------------- sweeps
+
+
+class Sweep:
+    """A sweep directory: ``results`` (one row per run), ``events`` (every snap, with its
+    ``run_id``), and each run by :meth:`run`."""
+
+    def __init__(self, path: Path, interrupted: bool = False) -> None:
+        self.path = Path(path)
+        self.interrupted = interrupted
+        self.results = _read_table(self.path / "results.csv")
+        self.events = _read_table(self.path / "events.csv")
+
+    @property
+    def ok(self) -> bool:
+        """True when every run is ``ok``."""
+        return bool(len(self.results)) and bool((self.results["status"] == "ok").all())
+
+    @property
+    def tally(self) -> dict[str, int]:
+        """How many runs have each status."""
+        if not len(self.results):
+            return {}
+        return {str(k): int(v) for k, v in self.results["status"].value_counts().items()}
+
+    def run(self, which: int | str) -> Run:
+        """A run of the sweep, by ``run_id`` or ``key``."""
+        res = self.results
+        rows = res[res["run_id"] == which] if isinstance(which, int) else res[res["key"] == which]
+        if not len(rows):
+            raise KeyError(f"{self.path}: no run {which!r}")
+        return _load_run(self.path / "runs" / str(rows.iloc[0]["key"]))
+
+    def __len__(self) -> int:
+        return len(self.results)
+
+    def __repr__(self) -> str:
+        tally = ", ".join(f"{n} {s}" for s, n in self.tally.items()) or "no runs"
+        note = ", interrupted" if self.interrupted else ""
+        return f"<rodsim.Sweep {self.path}: {len(self)} runs ({tally}){note}>"
+
+
+def local_workers(requested: int | None) -> int:
+    """The workers of the local pool: ``requested`` capped at ``min(2, cores)``."""
+    cap = max(1, min(LOCAL_WORKER_LIMIT, os.cpu_count() or 1))
+    if requested is None:
+        return cap
+    if requested < 1:
+        raise SweepError(f"workers {requested}: must be at least 1")
+    return min(requested, cap)
+
+
+def sweep(
+    config: Any,
+    grid: Mapping[str, Any],
+    *,
+    overrides: Any = None,
+    workers: int | None = None,
+    output: str | Path | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
+    zip_keys: Sequence[str] = (),
+    force: bool = False,
+    retry_failed: bool = False,
+    max_runs: int = MAX_RUNS,
+    progress: bool | Callable = True,
+) -> Sweep:
+    """Run ``config`` over a grid of parameters, each run in its own process.
+
+    Parameters
+    ----------
+    config, overrides
+        As :func:`configure` (the overrides apply to every run).
+    grid : dict
+        Dotted keys -> values: a list, one value, or an expression as on the command line
+        (``"linspace(0.1, 1.4, 27)"``).
+    workers : int, optional
+        Processes of the local pool (default and limit: ``min(2, cores)``).
+    output : str or Path, optional
+        The sweep directory (default ``outputs/<config stem>-sweep``); an earlier sweep there
+        is resumed: its finished runs are not run again.
+    executor : {"local", "dask"}
+        The local process pool, or a Dask cluster (``scheduler``: its address; default a
+        local cluster).
+    zip_keys : list of str
+        Swept keys that advance together instead of in a product.
+    force, retry_failed : bool
+        Rerun every run / the runs that failed before.
+    max_runs : int
+        Refuse grids of more runs.
+    progress : bool or callable
+        A progress bar (a notebook's or a terminal's), or ``on_done(task, status, error)``.
+
+    Returns
+    -------
+    Sweep
+        Also when interrupted (``Sweep.interrupted``): what finished is kept.
+    """
+    if executor not in ("local", "dask"):
+        raise SweepError(f"executor {executor!r}: expected local or dask")
+    if scheduler and executor != "dask":
+        raise SweepError("scheduler: only with executor dask")
+    tasks, keys, out = plan_sweep(config, grid, overrides, zip_keys, max_runs, output)
+    nworkers = local_workers(workers)
+    todo, status = campaign.split_cached(tasks, out, force, retry_failed, _warn)
+    dask = connect_dask(scheduler, nworkers) if executor == "dask" and todo else (None, None)
+    bar, on_done = _progress(progress, len(todo))
+    try:
+        _, stop = campaign.run_planned(out, tasks, keys, todo, status, nworkers, dask, on_done)
+    finally:
+        if bar is not None:
+            bar.close()
+    return Sweep(out, interrupted=stop is not None)
+
+
+def plan_sweep(config, grid, overrides=None, zip_keys=(), max_runs=MAX_RUNS, output=None):
+    """``(tasks, swept keys, checked sweep directory)`` of a sweep, before anything runs."""
+    strings, values = _split_overrides(overrides)
+    raw, source, base = _source(config)
+    values = {**parse_overrides(strings), **values}
+    axes = grid if isinstance(grid, list) else campaign.axes_of_grid(grid, max_runs)
+    tasks, keys = campaign.plan(raw, source, base, axes, zip_keys, max_runs, values)
+    stem = Path(source).stem if source not in ("config", "<string>") else "sweep"
+    out = check_sweep_dir(Path(output) if output is not None else Path("outputs") / f"{stem}-sweep")
+    return tasks, keys, out
+
+
+def _warn(text: str) -> None:
+    print(text, file=sys.stderr)
+
+
+def _progress(progress: bool | Callable, total: int):
+    """``(bar, on_done)`` of a sweep's progress."""
+    if callable(progress):
+        return None, progress
+    if not progress or not total:
+        return None, None
+    bar = tqdm(total=total, desc="runs")
+
+    def on_done(task, st, err):
+        bar.set_postfix_str(f"run {task.run_id}: {st}")
+        bar.update(1)
+
+    return bar, on_done
+
+
+# ----------------------------------------------------------------------------- ring, beam
+
+
+@dataclass(repr=False)
+class SteadyBranch:
+    """A ring's branch of steady rolling waves in ``theta_I``: ``runs`` (one :class:`Run`
+    per ``theta_I`` asked for), ``branch`` (every point the continuation took: theta_I, v,
+    stability) and where steady rolling ends (``end_theta_I``, ``end_reason``)."""
+
+    runs: list[Run]
+    branch: pd.DataFrame
+    wall_time: float
+
+    @property
+    def end_theta_I(self) -> float:
+        return _number(self.runs[0].summary.get("end_theta_I")) if self.runs else math.nan
+
+    @property
+    def end_reason(self) -> str:
+        return str(self.runs[0].summary.get("end_reason", "")) if self.runs else ""
+
+    def __repr__(self) -> str:
+        lam = self.runs[0].config["light"]["intensity"] if self.runs else math.nan
+        return (
+            f"<rodsim.SteadyBranch Lambda L = {lam:g}: {len(self.branch)} branch points, "
+            f"{len(self.runs)} runs, ends at theta_I = {self.end_theta_I:.6g} "
+            f"({self.end_reason or '-'})>"
+        )
+
+
+def steady(
+    config: Any, overrides: Any = None, theta_I: float | Sequence[float] | None = None
+) -> SteadyBranch:
+    """The steady rolling of a ring, solved directly (``ring.method: steady``): one
+    continuation in ``theta_I`` from 0 through every ``theta_I`` asked for (default: the
+    config's) and on to where steady rolling ends.
+
+    Returns
+    -------
+    SteadyBranch
+    """
+    strings, values = _split_overrides(overrides)
+    values = {**parse_overrides(strings), **values, "ring.method": "steady"}
+    thetas = [None] if theta_I is None else _as_list(theta_I)
+    cfgs = []
+    for th in thetas:
+        point = values if th is None else {**values, "light.theta_I": th}
+        cfgs.append(configure(config, point))
+    if any(c["scene"] != "ring" for c in cfgs):
+        raise ConfigError(["scene: steady needs a ring (scene: ring)"])
+    t0 = time.perf_counter()
+    results = solve_branch(cfgs)
+    wall = (time.perf_counter() - t0) / len(cfgs)
+    runs = [Run.from_result(c, r, wall) for c, r in zip(cfgs, results, strict=True)]
+    return SteadyBranch(runs, results[0]["branch"], wall * len(cfgs))
+
+
+def _as_list(x: Any) -> list[float]:
+    try:
+        return [float(v) for v in x]
+    except TypeError:
+        return [float(x)]
+
+
+ONSET_RESOLUTION = 1e-14
+"""The smallest ``tol``, relative to ``max_intensity``: a few units of round-off of Lambda."""
+
+
+def check_onset(cfg: dict, sign: int, max_intensity: float, tol: float, scan: int) -> None:
+    """Raise :class:`ConfigError` on a config or a search the onset cannot use."""
+    problems = []
+    if cfg["scene"] != "clamped" or cfg["drive"] != "light":
+        problems.append(
+            f"scene: onset needs a clamped beam driven by light (scene: clamped, drive: light); "
+            f"got scene {cfg['scene']}, drive {cfg['drive']}"
+        )
+    elif float(cfg["time"]["t_end"]) <= 0:
+        problems.append(
+            "time.t_end: onset needs a time run (t_end > 0) to see whether the beam snaps"
+        )
+    if sign not in (1, -1):
+        problems.append(f"sign {sign!r}: must be +1 or -1")
+    if not (math.isfinite(max_intensity) and 0 < max_intensity <= 1000):
+        problems.append(f"--max {max_intensity:g}: must be in (0, 1000] (1/L)")
+    elif not (math.isfinite(tol) and 0 < tol < max_intensity / 2):
+        problems.append(f"--tol {tol:g}: must be > 0 and below half of --max")
+    elif tol < ONSET_RESOLUTION * max_intensity:
+        problems.append(
+            f"--tol {tol:g}: below the floating-point resolution of Lambda up to --max "
+            f"{max_intensity:g} (at least {ONSET_RESOLUTION * max_intensity:.3g})"
+        )
+    if not (isinstance(scan, int) and 1 <= scan <= 100):
+        problems.append(f"--scan {scan}: must be from 1 to 100")
+    if problems:
+        raise ConfigError(problems)
+
+
+def onset(
+    config: Any,
+    overrides: Any = None,
+    *,
+    sign: int = +1,
+    max_intensity: float = 20.0,
+    tol: float = 1e-3,
+    scan: int = 8,
+    output: str | Path | None = None,
+    force: bool = False,
+    progress: Callable[[dict], None] | None = None,
+) -> Run:
+    """The ``|Lambda|`` at which the static beam of ``config`` starts to snap
+    (:func:`rodsim.onset.find_onset`: a scan up to ``max_intensity``, then bisection to
+    ``tol``).
+
+    Returns
+    -------
+    Run
+        Its ``headline`` is ``onset_intensity`` (1/L, signed), its error the bracket's
+        half-width; ``tables["onset"]`` lists the probes.
+    """
+    cfg = configure(config, overrides)
+    check_onset(cfg, sign, max_intensity, tol, scan)
+    options = {"sign": "+" if sign > 0 else "-", "max": max_intensity, "tol": tol, "scan": scan}
+    target = check_run_dir(Path(output), cfg, force, options) if output is not None else None
+    t0 = time.perf_counter()
+    found = find_onset(cfg, sign, max_intensity, tol, scan, progress=progress)
+    result = onset_result(found, max_intensity, tol)
+    out = Run.from_result(cfg, result, time.perf_counter() - t0, options)
+    if target is not None:
+        write_atomically(target.path, run_files(cfg, result, out.wall_time, options))
+        out.path = target.path
+        out.meta = read_json(target.path / "meta.json") or {}
+    return out
