@@ -32,7 +32,6 @@ from tqdm.auto import tqdm
 from rodsim import campaign
 from rodsim.config import (
     ConfigError,
-    load_config,
     parse_config_bytes,
     parse_overrides,
     read_raw,
@@ -120,7 +119,12 @@ def _source(config: Any) -> tuple[dict, str, Path | None]:
 def _looks_like_yaml(text: str) -> bool:
     """A one-line string is YAML (``"scene: ring"``) rather than a path if it holds ``: ``
     or a flow mapping and names no file."""
-    return (": " in text or text.strip().startswith("{")) and not Path(text).exists()
+    if not (": " in text or text.strip().startswith("{")):
+        return False
+    try:
+        return not Path(text).exists()
+    except OSError:  # not a possible file name (too long): text
+        return True
 
 
 def configure(config: Any, overrides: Any = None) -> dict[str, Any]:
@@ -141,8 +145,6 @@ def configure(config: Any, overrides: Any = None) -> dict[str, Any]:
         Listing every problem (dotted key, value, rule).
     """
     strings, values = _split_overrides(overrides)
-    if isinstance(config, (str, Path)) and not values and not strings and Path(config).is_file():
-        return load_config(config)
     raw, source, base = _source(config)
     return resolve(raw, strings, source, base, values=values)
 

@@ -70,6 +70,7 @@ def test_overrides_as_dotted_keys_sections_or_strings():
         ({}, None, ["config is empty"]),
         ("no/such/file.yaml", None, ["no/such/file.yaml: file not found"]),
         ("scene: [", None, ["<string>: not valid YAML"]),
+        ("y" * 400, None, ["cannot read file"]),  # no file can have this name
     ],
 )
 def test_bad_input_raises_one_config_error_with_the_cli_messages(config, overrides, words):
