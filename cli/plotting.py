@@ -1,4 +1,5 @@
-"""``rodsim plot`` and ``rodsim figure``: figures from run and sweep directories."""
+"""``rodsim plot`` and ``rodsim figure``: a thin layer over :func:`rodsim.plot`,
+:func:`rodsim.animate` and :func:`rodsim.figure`."""
 
 from __future__ import annotations
 
@@ -9,6 +10,8 @@ import click
 from rodsim.cli.common import fail
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
+
+DPI_HELP = "Resolution of a PNG or GIF, in dots per inch (default 150; a PDF or SVG is vector)."
 
 
 def _target(out: Path | None, default: Path, animation: bool = False, table: bool = False) -> Path:
@@ -28,27 +31,34 @@ def _target(out: Path | None, default: Path, animation: bool = False, table: boo
     return target
 
 
-def _draw(draw, *args) -> None:
+def _draw(draw, *args, **kw) -> None:
     """Draw a figure; a table that cannot be read or a file that cannot be written is an
     error with the path and the reason (exit 2), not a traceback."""
     try:
-        draw(*args)
-    except (ValueError, RuntimeError, KeyError) as err:
-        fail(str(err))
+        draw(*args, **kw)
+    except (ValueError, RuntimeError, KeyError, FileNotFoundError) as err:
+        fail(str(err).strip("'\""))
     except OSError as err:
-        where = err.filename or args[-1]
+        where = err.filename or kw.get("output") or args[-1]
         fail(f"{where}: {err.strerror or err}")
 
 
-def _run_dir(path: Path, run_id: int | None) -> Path:
-    import pandas as pd
+def _result(path: Path, run_id: int | None):
+    """The run or sweep of ``path`` (``--run``: one run of a sweep)."""
+    import rodsim
 
+    try:
+        result = rodsim.load(path)
+    except (FileNotFoundError, ValueError) as err:
+        fail(str(err))
     if run_id is None:
-        return path
-    res = pd.read_csv(path / "results.csv") if (path / "results.csv").exists() else None
-    if res is None or run_id not in set(res["run_id"]):
+        return result
+    if not isinstance(result, rodsim.Sweep):
+        fail(f"--run {run_id}: {path} is a run, not a sweep directory")
+    try:
+        return result.run(run_id)
+    except KeyError:
         fail(f"--run {run_id}: no such run in {path / 'results.csv'}")
-    return path / "runs" / res.loc[res["run_id"] == run_id, "key"].iloc[0]
 
 
 @click.command(context_settings=CONTEXT)
@@ -60,6 +70,13 @@ def _run_dir(path: Path, run_id: int | None) -> Path:
     default=None,
     metavar="X Y",
     help="A sweep's map over two swept keys (regime or steady velocity).",
+)
+@click.option(
+    "--y",
+    "column",
+    default=None,
+    metavar="COLUMN",
+    help="The timeseries.csv column to draw against t (default: mid_height or distance).",
 )
 @click.option("--gif", is_flag=True, help="Animated GIF of a run's shapes.")
 @click.option(
@@ -74,6 +91,7 @@ def _run_dir(path: Path, run_id: int | None) -> Path:
     default=None,
     help="With a sweep directory: plot run RUN_ID of the sweep.",
 )
+@click.option("--dpi", type=click.IntRange(10, 2400), default=None, help=DPI_HELP)
 @click.option(
     "-o",
     "--output",
@@ -83,35 +101,44 @@ def _run_dir(path: Path, run_id: int | None) -> Path:
     help="Output file (default: inside PATH): .png, .pdf or .svg, or .gif with --gif. An "
     "existing file is replaced only if rodsim wrote it.",
 )
-def plot(path: Path, map_keys, gif: bool, branches: bool, run_id, out: Path | None) -> None:
-    """Figures from a run directory (time series, --gif), a sweep directory (--map X Y) or
-    either of steady rings (--branches)."""
-    from rodsim import plots
+def plot(path: Path, map_keys, column, gif: bool, branches: bool, run_id, dpi, out) -> None:
+    """Figures of a run or a sweep directory.
 
-    path = _run_dir(path, run_id)
-    if sum([bool(map_keys), gif, branches]) > 1:
-        fail("--map, --gif and --branches: choose one")
+    A run: its time series (--y COLUMN), the wave of a steady ring, the shape of a static
+    state, or --gif its shapes.  A sweep: every run's time series, --map X Y, or one run
+    with --run.  A steady ring, run or sweep: --branches.
+    """
+    import rodsim
+
+    chosen = [n for n, on in (("--map", map_keys), ("--gif", gif), ("--branches", branches)) if on]
+    if len(chosen) > 1 or (column and chosen):
+        fail(f"{', '.join(chosen + (['--y'] if column else []))}: choose one")
+    result = _result(path, run_id)
+    where = result.path
     if branches:
-        target = _target(out, path / "branches.png")
-        _draw(plots.plot_branches, path, target)
+        kind, name, options = "branches", "branches.png", {}
     elif map_keys:
-        if not (path / "results.csv").exists():
-            fail(f"{path}: no results.csv (not a sweep directory)")
-        target = _target(out, path / "map.png")
-        _draw(plots.plot_map, path, map_keys[0], map_keys[1], target)
+        if not isinstance(result, rodsim.Sweep):
+            fail(f"{path}: --map needs a sweep directory (with results.csv)")
+        kind, name, options = "map", "map.png", {"map": tuple(map_keys)}
+    elif gif:
+        if isinstance(result, rodsim.Sweep):
+            fail(f"{path}: --gif animates one run: add --run RUN_ID")
+        target = _target(out, where / "shapes.gif", animation=True)
+        _draw(rodsim.animate, result, target, dpi=dpi)
+        click.echo(str(target))
+        return
     else:
-        needs = ["timeseries.csv", "events.csv"] if not gif else ["shapes.csv"]
-        missing = [n for n in needs if not (path / n).is_file()]
-        if missing:
-            fail(f"{path}: no {', '.join(missing)} (not a complete run directory)")
-        target = _target(out, path / ("shapes.gif" if gif else "timeseries.png"), animation=gif)
-        _draw(plots.animate_shapes if gif else plots.plot_timeseries, path, target)
+        kind, name, options = None, "timeseries.png", {"y": column}
+    target = _target(out, where / name)
+    _draw(rodsim.plot, result, kind=kind, output=target, dpi=dpi, **options)
     click.echo(str(target))
 
 
 @click.command(context_settings=CONTEXT)
 @click.argument("name")
 @click.argument("sweep_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
+@click.option("--dpi", type=click.IntRange(10, 2400), default=None, help=DPI_HELP)
 @click.option(
     "-o",
     "--output",
@@ -121,11 +148,13 @@ def plot(path: Path, map_keys, gif: bool, branches: bool, run_id, out: Path | No
     help="Figure to write: .png, .pdf or .svg (the tidy CSV goes next to it, as NAME.csv). An "
     "existing file is replaced only if rodsim wrote it.",
 )
-def figure(name: str, sweep_dir: Path, out: Path) -> None:
+def figure(name: str, sweep_dir: Path, dpi, out: Path) -> None:
     """Draw the paper figure NAME (ring-distance, ring-velocity, ring-profile,
     beam-midheight, beam-regime) from SWEEP_DIR."""
-    from rodsim.figures import make_figure
+    import rodsim
 
     target = _target(out, out, table=True)
-    _draw(make_figure, name, sweep_dir, target)
+    if not (sweep_dir / "results.csv").exists():
+        fail(f"{sweep_dir}: no results.csv (not a sweep directory, or run the sweep first)")
+    _draw(rodsim.figure, name, _result(sweep_dir, None), output=target, dpi=dpi)
     click.echo(str(target))

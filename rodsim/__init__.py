@@ -13,7 +13,11 @@ From Python (the command line is a thin layer over these; see ``docs/tutorial.md
 * :func:`steady` -- a ring's branch of steady rolling waves (-> :class:`SteadyBranch`);
 * :func:`onset` -- the light at which a beam starts to snap (-> :class:`Run`);
 * :func:`load` -- a run or sweep directory read back;
-* :func:`configure` -- a resolved config; :class:`ConfigError` for any invalid input.
+* :func:`configure` -- a resolved config; :class:`ConfigError` for any invalid input;
+  :func:`show`, :func:`schema`, :func:`examples`, :func:`init` -- what ``rodsim show``,
+  ``schema`` and ``init`` print or write;
+* :func:`plot`, :func:`figure`, :func:`animate`, :func:`savefig` -- figures of runs and
+  sweeps that return the matplotlib figure (:mod:`rodsim.drawing`).
 
 The library is built in layers, each importing only from those below it
 (``docs/architecture.md``; ``tests/test_layers.py`` keeps them):
@@ -30,11 +34,12 @@ The library is built in layers, each importing only from those below it
   :mod:`~rodsim.continuation`;
 * scenes -- :mod:`rodsim.scenes` (the protocol, the clamped beam, the ring);
 * runs -- :mod:`~rodsim.config`, :mod:`~rodsim.runner`, :mod:`~rodsim.steady_ring`,
-  :mod:`~rodsim.snap_onset`;
+  :mod:`~rodsim.snap_onset`, :mod:`~rodsim.schema_table`, :mod:`~rodsim.example_configs`;
 * files and sweeps -- :mod:`~rodsim.outputs`, :mod:`~rodsim.jobs`, :mod:`~rodsim.campaign`,
   :mod:`~rodsim.executors`, :mod:`~rodsim.worker`, :mod:`~rodsim.warmup`, :mod:`~rodsim.plots`,
-  :mod:`~rodsim.figures`;
-* front doors -- :mod:`~rodsim.api` (re-exported here) and the command line,
+  :mod:`~rodsim.run_plots`, :mod:`~rodsim.sweep_plots`, :mod:`~rodsim.figures`;
+* front doors -- :mod:`~rodsim.api` and :mod:`~rodsim.drawing` (re-exported here) and the
+  command line,
   :mod:`rodsim.cli`.
 """
 
@@ -42,12 +47,19 @@ from rodsim.version import __version__
 
 API = (
     *("run", "sweep", "steady", "onset", "load", "configure"),
+    *("show", "schema", "examples", "init"),
     *("Run", "Sweep", "SteadyBranch", "ConfigError", "OutputError", "SweepError"),
 )
 """The names of :mod:`rodsim.api` this package offers, loaded on first use (the same as
 ``rodsim.api.__all__``: ``tests/test_api.py`` checks it)."""
 
-__all__ = ["__version__", *API]
+DRAWING = (
+    *("plot", "figure", "animate", "savefig", "FIGURES"),
+    *("plot_timeseries", "plot_shape", "plot_wave", "plot_map", "plot_branches"),
+)
+"""The names of :mod:`rodsim.drawing` (figures) this package offers, loaded on first use."""
+
+__all__ = ["__version__", *API, *DRAWING]
 
 
 def __getattr__(name: str):
@@ -57,8 +69,12 @@ def __getattr__(name: str):
         from rodsim import api  # deferred: see the docstring
 
         return getattr(api, name)
+    if name in DRAWING:
+        from rodsim import drawing  # deferred: see the docstring
+
+        return getattr(drawing, name)
     raise AttributeError(f"module 'rodsim' has no attribute {name!r}")
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *API})
+    return sorted({*globals(), *API, *DRAWING})

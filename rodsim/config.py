@@ -47,10 +47,13 @@ from rodsim.registry import (
 __all__ = [
     "ConfigError",
     "DEFAULTS",
+    "DRIVES",
     "SCENE_DEFAULTS",
     "MODEL_VERSION",
     "apply_overrides",
     "config_key",
+    "config_yaml",
+    "describe",
     "flatten",
     "json_schema",
     "load_config",
@@ -59,7 +62,9 @@ __all__ = [
     "read_bounded",
     "read_raw",
     "resolve",
+    "scene_view",
     "set_values",
+    "used_keys",
     "validate",
 ]
 
@@ -136,6 +141,10 @@ SCENE_DEFAULTS: dict[str, dict[str, Any]] = {n: sec.scene_defaults for n, sec in
 """Defaults that depend on the scene, applied where the config leaves the key unset (a
 callable is given the resolved config)."""
 
+DRIVES: tuple[str, ...] = ("light", "prescribed")
+"""What may set the natural curvature (the key ``drive``); each drive reads the section of its
+name, and a run never reads the other drives' sections (:func:`scene_view`)."""
+
 MAX_SHAPE_ROWS = 20_000_000
 """Largest shapes.csv a run may plan to write (rows): about 1 GB."""
 
@@ -149,7 +158,7 @@ RULES: dict[str, Rule] = {
     "drive": rule(
         "choice",
         "what sets the natural curvature: light, or a prescribed program",
-        choices=("light", "prescribed"),
+        choices=DRIVES,
     ),
     "rod.nodes": rule("int", "number of nodes N (N - 1 segments)", lo=11, hi=100001),
     "rod.length": rule("float", "strip length (the unit of length)", "L", lo=1e-6, hi=1e6),
@@ -666,6 +675,79 @@ def load_config(path: str | Path, overrides: list[str] | None = None) -> dict[st
     return resolve(read_raw(p), overrides, str(p), p.parent)
 
 
+def describe(key: str) -> str:
+    """What a config key means: its rule's text, the defaults the scenes give it, and the
+    scenes that do not read it (``rodsim schema``, :func:`json_schema`).
+
+    Raises
+    ------
+    KeyError
+        ``key`` is not a config key.
+    """
+    desc = RULES[key].doc
+    per_scene = {
+        s: getattr(d[key], "__doc__", None) if callable(d[key]) else d[key]
+        for s, d in SCENE_DEFAULTS.items()
+        if key in d
+    }
+    if per_scene:
+        desc += "; default per scene: " + ", ".join(f"{v} ({s})" for s, v in per_scene.items())
+    ignored = [n for n, sec in SECTIONS.items() if _listed(key, sec.unused)]
+    if ignored:
+        desc += "; not read by the " + " or the ".join(ignored) + " scene"
+    return desc
+
+
+def _listed(key: str, names: tuple[str, ...] | set[str]) -> bool:
+    """Whether a dotted key, or a section above it, is one of ``names``."""
+    parts = key.split(".")
+    return any(".".join(parts[: i + 1]) in names for i in range(len(parts)))
+
+
+def used_keys(cfg: dict[str, Any]) -> list[str]:
+    """The dotted keys of a resolved config that its run reads, in the config's order.
+
+    A run reads the core config but the keys its scene declares ``unused``
+    (:class:`rodsim.registry.Section`), its scene's section and not another scene's, and the
+    section of its drive (:data:`DRIVES`) and not another drive's.
+    """
+    scene = cfg.get("scene", DEFAULTS["scene"])
+    drive = cfg.get("drive", DEFAULTS["drive"])
+    own = SECTIONS.get(scene)
+    skip = {n for n in SECTIONS if n != scene} | {d for d in DRIVES if d != drive}
+    skip |= set(own.unused if own is not None else ())
+    return [k for k in flatten(cfg) if not _listed(k, skip)]
+
+
+def scene_view(cfg: dict[str, Any]) -> dict[str, Any]:
+    """A resolved config restricted to what its run reads (:func:`used_keys`): a ring's
+    config without the ``clamped`` section, a light-driven one without ``prescribed``.
+
+    The view is a config: resolving it gives the same view again, and the same resolved
+    config when ``cfg`` set none of the keys left out (those take their defaults).
+    """
+    keep = set(used_keys(cfg))
+
+    def part(node: dict, prefix: str) -> dict:
+        out: dict[str, Any] = {}
+        for k, v in node.items():
+            if isinstance(v, dict):
+                sub = part(v, f"{prefix}{k}.")
+                if sub:
+                    out[k] = sub
+            elif f"{prefix}{k}" in keep:
+                out[k] = copy.deepcopy(v)
+        return out
+
+    return part(cfg, "")
+
+
+def config_yaml(cfg: dict[str, Any], all: bool = False) -> str:
+    """The YAML text of a resolved config (``rodsim show``): its :func:`scene_view`, or every
+    key with ``all``.  Valid YAML that reads back as the same config."""
+    return yaml.safe_dump(cfg if all else scene_view(cfg), sort_keys=False)
+
+
 def json_schema() -> dict[str, Any]:
     """JSON schema (draft 2020-12) of a config, built from :data:`RULES` and the defaults."""
     props: dict = {}
@@ -690,15 +772,7 @@ def json_schema() -> dict[str, Any]:
             default = default.get(p) if isinstance(default, dict) else None
         if default is not None and not (isinstance(default, float) and math.isinf(default)):
             entry["default"] = default
-        desc = key_rule.doc
-        per_scene = {
-            s: getattr(d[key], "__doc__", None) if callable(d[key]) else d[key]
-            for s, d in SCENE_DEFAULTS.items()
-            if key in d
-        }
-        if per_scene:
-            desc += "; default per scene: " + ", ".join(f"{v} ({s})" for s, v in per_scene.items())
-        entry["description"] = desc
+        entry["description"] = describe(key)
         if key_rule.unit:
             entry["unit"] = key_rule.unit
         node[parts[-1]] = entry

@@ -98,12 +98,20 @@ class Section:
         Defaults this scene gives keys of other sections where the config leaves them unset,
         by dotted key; a callable is given the resolved config, and its docstring says what
         it computes (for the schema).
+    unused : tuple of str
+        Keys (dotted) or whole sections of the core config that this scene never reads
+        (``rod.clamp`` for the ring, which has no clamps).
+
+    What a scene reads follows from these declarations: the core config but its ``unused``
+    keys, and its own section, never another scene's.  ``rodsim show`` prints only that
+    (:func:`rodsim.config.scene_view`).
     """
 
     name: str
     defaults: dict[str, Any]
     rules: dict[str, Rule]
     scene_defaults: dict[str, Any | Callable[[dict], Any]] = field(default_factory=dict)
+    unused: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,10 @@ def test_the_package_offers_the_api_without_loading_the_library():
     assert callable(rodsim.sweep) and callable(rodsim.onset) and callable(rodsim.steady)
     from rodsim import api
 
+    from rodsim import drawing
+
     assert sorted(rodsim.API) == sorted(api.__all__)
+    assert sorted(rodsim.DRAWING) == sorted(drawing.__all__)
 
 
 @pytest.mark.parametrize(

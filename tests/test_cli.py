@@ -137,7 +137,7 @@ def test_run_ring_config(tmp_path):
 def test_schema_and_show(tmp_path):
     import json
 
-    r = CliRunner().invoke(main, ["schema"])
+    r = CliRunner().invoke(main, ["schema", "--json"])
     assert r.exit_code == 0
     doc = json.loads(r.output)
     assert doc["additionalProperties"] is False

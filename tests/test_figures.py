@@ -67,32 +67,15 @@ def test_reduced_figure_pipeline(tmp_path):
     assert reg["regime"].nunique() > 1  # static at Lambda = 4, periodic at Lambda = 10
 
 
-@pytest.fixture
-def captured(monkeypatch):
-    """The figures rodsim draws, kept open for inspection instead of closed."""
-    pytest.importorskip("matplotlib")
-    from rodsim import plots
-
-    figs = []
-    real = plots.save_figure
-
-    def keep(fig, out):
-        figs.append(fig)
-        fig.canvas.draw()
-        return real.__wrapped__(fig, out) if hasattr(real, "__wrapped__") else out
-
-    monkeypatch.setattr(plots, "save_figure", keep)
-    return figs
-
-
 def _sweep_dir(tmp_path, config, *axes):
     out = tmp_path / "sw"
     sweep(config, *axes, "-o", str(out))
     return out
 
 
-def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_path, captured):
-    from rodsim.plots import plot_map
+def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_path):
+    pytest.importorskip("matplotlib")
+    import rodsim
 
     out = _sweep_dir(
         tmp_path,
@@ -102,8 +85,9 @@ def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_pa
         "rod.nodes=31",
         "time.t_end=8",
     )
-    plot_map(out, "light.theta_I", "light.intensity", tmp_path / "m.png")
-    ax = captured[-1].axes[0]
+    fig = rodsim.plot(out, map=("light.theta_I", "light.intensity"))
+    fig.canvas.draw()
+    ax = fig.axes[0]
     assert "theta_I" in ax.get_xlabel() and "(rad)" in ax.get_xlabel()
     assert r"\Lambda L" in ax.get_ylabel()
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
@@ -113,39 +97,46 @@ def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_pa
     assert len(ax.patches) == 6
     assert [t.get_text() for t in ax.get_yticklabels()] == ["-10", "6", "10"]
     assert "N = 31" in ax.get_title() and "l_f/L" in ax.get_title()
-    assert not captured[-1].axes[1:]  # a legend, not a continuous colour bar
+    assert not fig.axes[1:]  # a legend, not a continuous colour bar
+    with pytest.raises(ValueError, match="two different keys"):
+        rodsim.plot(out, map=("light.theta_I", "light.theta_I"))
 
 
-def test_ring_map_shows_velocities_not_a_blank_regime_map(tmp_path, captured):
-    from rodsim.plots import plot_map
+def test_ring_map_shows_velocities_not_a_blank_regime_map(tmp_path):
+    pytest.importorskip("matplotlib")
+    import rodsim
 
     out = _sweep_dir(
         tmp_path,
         "configs/ring_map.yaml",
-        "light.theta_I=0.1,0.3",
+        "light.theta_I=0,0.3",
         "light.intensity=0.5,2",
         "rod.nodes=31",
         "time.t_end=12",
         "ring.window=3",
     )
-    plot_map(out, "light.theta_I", "light.intensity", tmp_path / "m.png")
-    fig = captured[-1]
+    fig = rodsim.plot(rodsim.load(out), map=("light.theta_I", "light.intensity"))
     img = fig.axes[0].images[0].get_array()
-    assert img.count() == 4 and (img > 0).all()  # four finite, positive velocities
+    assert img.count() == 4
+    assert (img[:, 1] > 0).all()  # theta_I = 0.3: positive velocities
+    assert (img[:, 0] == 0).all()  # theta_I = 0: no rolling, drawn and printed as 0
+    cells = {t.get_text() for t in fig.axes[0].texts}
+    assert "0" in cells and not any("e-" in c for c in cells)  # not 1e-16
     assert "velocity" in fig.axes[1].get_ylabel()  # the colour bar says what it shows
 
 
-def test_static_run_says_so_and_gif_has_axes_and_light(tmp_path, captured):
-    from rodsim.plots import animate_shapes, plot_timeseries
+def test_static_run_says_so_and_gif_has_axes_and_light(tmp_path):
+    pytest.importorskip("matplotlib")
+    import rodsim
 
     run_dir = tmp_path / "run"
     args = ["configs/beam_static.yaml", "rod.nodes=31", "time.t_end=2", "output.shape_every=0.5"]
     r = CliRunner().invoke(main, ["run", *args, "-o", str(run_dir)])
     assert r.exit_code == 0, r.output
-    plot_timeseries(run_dir, tmp_path / "ts.png")
-    texts = [t.get_text() for t in captured[-1].axes[0].texts]
+    fig = rodsim.plot(run_dir)
+    texts = [t.get_text() for t in fig.axes[0].texts]
     assert "static: no snaps" in texts
-    animate_shapes(run_dir, tmp_path / "a.gif")
+    rodsim.animate(run_dir, tmp_path / "a.gif")
     from PIL import Image
 
     with Image.open(tmp_path / "a.gif") as im:

@@ -65,7 +65,14 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.scenes.clamped",
         "rodsim.scenes.ring",
     ),
-    "runs": ("rodsim.config", "rodsim.runner", "rodsim.steady_ring", "rodsim.snap_onset"),
+    "runs": (
+        "rodsim.config",
+        "rodsim.schema_table",
+        "rodsim.example_configs",
+        "rodsim.runner",
+        "rodsim.steady_ring",
+        "rodsim.snap_onset",
+    ),
     "files and sweeps": (
         "rodsim.outputs",
         "rodsim.jobs",
@@ -74,9 +81,18 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.worker",
         "rodsim.warmup",
         "rodsim.plots",
+        "rodsim.run_plots",
+        "rodsim.sweep_plots",
         "rodsim.figures",
     ),
-    "front doors": ("rodsim.api", "rodsim", "rodsim.__main__", "rodsim.cli", "rodsim.cli.*"),
+    "front doors": (
+        "rodsim.api",
+        "rodsim.drawing",
+        "rodsim",
+        "rodsim.__main__",
+        "rodsim.cli",
+        "rodsim.cli.*",
+    ),
 }
 """The layers, from the bottom up; a module imports only from its own layer or below."""
 
@@ -88,6 +104,7 @@ DEFERRABLE: dict[str, str] = {
     "distributed": "optional (rodsim[dask])",
     "fcntl": "POSIX only",
     "rodsim.api": "the package's face loads the API on first use: import rodsim stays fast",
+    "rodsim.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
 }
 """What may be imported inside a function, and why."""
 

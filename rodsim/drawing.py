@@ -1,0 +1,162 @@
+"""rodsim's figures from Python: :func:`plot`, :func:`figure`, :func:`animate`,
+:func:`savefig`, and the figure kinds behind them.
+
+Each takes a result -- a :class:`rodsim.Run`, a :class:`rodsim.Sweep`, or the path of a run
+or sweep directory -- and an optional matplotlib ``ax``, and returns the matplotlib figure,
+so a notebook can restyle it, add to it or lay several out.  Given ``output``, the figure is
+also written, in the format of the suffix (``.pdf`` and ``.svg`` as vectors, ``.png`` at
+``dpi``), atomically and stamped as rodsim's; a file rodsim did not write is never replaced
+(:class:`rodsim.OutputError`).  ``rodsim plot`` and ``rodsim figure`` are these functions.
+
+>>> import rodsim
+>>> fig = rodsim.plot(rodsim.run("configs/default.yaml"))          # doctest: +SKIP
+>>> fig, table = rodsim.figure("beam-regime", "outputs/beam-map")  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from rodsim.api import Sweep, load
+from rodsim.figures import RECIPES, draw_figure, write_figure
+from rodsim.outputs import check_file_target
+from rodsim.plots import check_dpi, figure_format, is_rodsim_figure, save_figure
+from rodsim.run_plots import (
+    animate_shapes,
+    plot_result,
+    plot_shape,
+    plot_timeseries,
+    plot_wave,
+)
+from rodsim.sweep_plots import plot_branches, plot_map
+
+__all__ = [
+    "FIGURES",
+    "animate",
+    "figure",
+    "plot",
+    "plot_branches",
+    "plot_map",
+    "plot_shape",
+    "plot_timeseries",
+    "plot_wave",
+    "savefig",
+]
+
+FIGURES = tuple(RECIPES)
+"""The names of the paper's figures (:func:`figure`)."""
+
+
+def _result(result: Any) -> Any:
+    """A run or sweep, read from its directory when given a path."""
+    return load(result) if isinstance(result, (str, Path)) else result
+
+
+def savefig(fig: Any, output: str | Path, dpi: int | None = None) -> Path:
+    """Write ``fig`` to ``output`` in the format of its suffix (``.png`` at ``dpi``, default
+    150; ``.pdf`` and ``.svg`` as vectors), atomically, stamped as rodsim's.  An existing
+    file is replaced only if rodsim wrote it (:class:`rodsim.OutputError` otherwise)."""
+    out = Path(output)
+    figure_format(out)
+    check_dpi(out, dpi)
+    out = check_file_target(out, is_rodsim_figure)
+    return save_figure(fig, out, dpi, close=False)
+
+
+def _kind(result: Any, kind: str | None, y: str | None, map: tuple[str, str] | None) -> Callable:
+    kinds: dict[str, Callable] = {
+        "timeseries": lambda r, ax: plot_timeseries(r, y, ax),
+        "shape": plot_shape,
+        "wave": lambda r, ax: plot_wave(r, None if ax is None else [ax]),
+        "branches": plot_branches,
+        "map": lambda r, ax: plot_map(r, *map, ax=ax),
+    }
+    if map is not None and kind in (None, "map"):
+        if len(map) != 2:
+            raise ValueError(f"map={map!r}: give two swept keys (x, y)")
+        return kinds["map"]
+    if kind is None:
+        return lambda r, ax: plot_result(r, y, ax)
+    if kind not in kinds:
+        raise ValueError(f"kind {kind!r}: expected one of {', '.join(kinds)}")
+    if kind == "map":
+        raise ValueError("kind 'map': give map=(x, y), the two swept keys")
+    return kinds[kind]
+
+
+def plot(
+    result: Any,
+    kind: str | None = None,
+    *,
+    y: str | None = None,
+    map: tuple[str, str] | None = None,
+    ax: Any = None,
+    output: str | Path | None = None,
+    dpi: int | None = None,
+) -> Any:
+    """Draw a run or a sweep; returns the matplotlib figure.
+
+    Parameters
+    ----------
+    result : Run, Sweep, str or Path
+        A result, or the directory of one.
+    kind : {None, "timeseries", "shape", "wave", "branches", "map"}
+        None: what suits the result (a run's time series, a steady ring's wave, a static
+        state's shape, a sweep's runs overlaid).  ``"map"`` needs ``map``.
+    y : str, optional
+        The ``timeseries`` column to draw against t (default mid-height or distance).
+    map : (str, str), optional
+        The two swept keys of a sweep's map (the beam's regimes, the ring's velocities).
+    ax : matplotlib Axes, optional
+        Draw there instead of on a new figure.
+    output, dpi
+        Also write the figure (:func:`savefig`).
+
+    Raises
+    ------
+    ValueError
+        For a result that has nothing of that kind (a column it does not have, a map of a
+        run, a map over a key the sweep does not vary, branches of a time-stepping run).
+    """
+    result = _result(result)
+    if output is not None:  # refuse a bad target before drawing
+        figure_format(Path(output))
+        check_dpi(Path(output), dpi)
+    if (map is not None or kind == "map") and not isinstance(result, Sweep):
+        raise ValueError("a map is drawn from a sweep, not from a single run")
+    fig = _kind(result, kind, y, map)(result, ax)
+    if output is not None:
+        savefig(fig, output, dpi)
+    return fig
+
+
+def figure(
+    name: str, sweep: Any, output: str | Path | None = None, dpi: int | None = None
+) -> tuple[Any, pd.DataFrame]:
+    """The paper's figure ``name`` (one of :data:`FIGURES`) of a sweep: ``(figure, table)``,
+    the table holding exactly what the figure plots.  Given ``output``, both are written
+    (the table as ``output`` with the suffix ``.csv``)."""
+    sweep = _result(sweep)
+    if output is None:
+        return draw_figure(name, sweep)
+    out = Path(output)
+    figure_format(out)
+    check_dpi(out, dpi)
+    out = check_file_target(out, is_rodsim_figure)
+    check_file_target(out.with_suffix(".csv"), is_rodsim_figure)
+    fig, table = draw_figure(name, sweep)
+    write_figure(fig, table, out, dpi, close=False)
+    return fig, table
+
+
+def animate(run: Any, output: str | Path, fps: int = 10, dpi: int | None = None) -> Path:
+    """Write a run's shapes (recorded every ``output.shape_every``) as an animated GIF at
+    ``fps`` frames per second; returns its path."""
+    out = Path(output)
+    figure_format(out, animation=True)
+    out = check_file_target(out, is_rodsim_figure)
+    return animate_shapes(_result(run), out, fps, dpi)

@@ -1,0 +1,254 @@
+"""Figures of a sweep: maps over two swept keys and the branches of steady waves.
+
+* :func:`plot_map` -- the beam's regime or the ring's steady velocity in each sampled cell.
+* :func:`plot_branches` -- ``v(theta_I)`` of the branches of steady waves (``ring.method:
+  steady``), stable and unstable, with the end of steady rolling marked.
+
+Each takes a :class:`rodsim.Sweep` (:func:`plot_branches` also a steady :class:`rodsim.Run`)
+and an optional matplotlib ``ax``, and returns the figure (see :mod:`rodsim.plots`).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from rodsim.plots import (
+    REGIME_COLOURS,
+    colours,
+    is_sweep,
+    label,
+    new_axes,
+    note,
+    ok_runs,
+    read_table,
+    sweep_title,
+    swept_keys,
+    tidy,
+)
+
+__all__ = ["branch_tables", "draw_branches", "plot_branches", "plot_map", "rolling_rows"]
+
+
+def _cells(res: pd.DataFrame, x: str, y: str):
+    """Index positions of each row on the sampled values of ``x`` and ``y``."""
+    xs, ys = np.unique(res[x].to_numpy(float)), np.unique(res[y].to_numpy(float))
+    ix = np.searchsorted(xs, res[x].to_numpy(float))
+    iy = np.searchsorted(ys, res[y].to_numpy(float))
+    return xs, ys, ix, iy
+
+
+def _index_axes(ax, xs, ys, x: str, y: str) -> None:
+    """Label index axes with the sampled values (the grid may be non-uniform)."""
+    ax.set_xticks(range(xs.size), [tidy(v) for v in xs], rotation=45 if xs.size > 8 else 0)
+    ax.set_yticks(range(ys.size), [tidy(v) for v in ys])
+    ax.set_xlim(-0.5, xs.size - 0.5)
+    ax.set_ylim(-0.5, ys.size - 0.5)
+    ax.set_xlabel(label(x) + "  (sampled values)")
+    ax.set_ylabel(label(y) + "  (sampled values)")
+
+
+def _regime_of(row: pd.Series) -> str:
+    if row.get("status") != "ok" or not isinstance(row.get("regime"), str):
+        return "not ok"
+    return row["regime"]
+
+
+def _regime_map(ax, res: pd.DataFrame, x: str, y: str) -> None:
+    from matplotlib.patches import Patch, Rectangle
+
+    xs, ys, ix, iy = _cells(res, x, y)
+    present = []
+    for (_, r), i, j in zip(res.iterrows(), ix, iy, strict=True):
+        reg = _regime_of(r)
+        colour = REGIME_COLOURS.get(reg, REGIME_COLOURS["other"])
+        hatch = "//" if reg == "not ok" else None
+        ax.add_patch(
+            Rectangle(
+                (i - 0.5, j - 0.5), 1, 1, facecolor=colour, hatch=hatch, edgecolor="white", lw=1
+            )
+        )
+        if reg == "periodic" and np.isfinite(r.get("period", np.nan)):
+            ax.text(i, j, f"{r['period']:.2f}", ha="center", va="center", fontsize=7, color="w")
+        present.append(reg)
+    order = [k for k in REGIME_COLOURS if k in present]
+    handles = [
+        Patch(facecolor=REGIME_COLOURS[k], label=k, hatch="//" if k == "not ok" else None)
+        for k in order
+    ]
+    ax.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=8,
+        title="regime",
+        title_fontsize=8,
+        frameon=False,
+    )
+    _index_axes(ax, xs, ys, x, y)
+
+
+def _velocity_map(fig, ax, res: pd.DataFrame, x: str, y: str) -> None:
+    from matplotlib.colors import TwoSlopeNorm
+
+    xs, ys, ix, iy = _cells(res, x, y)
+    grid = np.full((ys.size, xs.size), np.nan)
+    for (_, r), i, j in zip(res.iterrows(), ix, iy, strict=True):
+        if r.get("status") == "ok" and r.get("regime") in ("rolling", "resting"):
+            v, err = r["steady_velocity"], r.get("steady_velocity_error", math.nan)
+            grid[j, i] = 0.0 if tidy(v, err) == "0" else v
+            ax.text(i, j, tidy(v, err), ha="center", va="center", fontsize=7)
+        else:
+            text = "not ok" if r.get("status") != "ok" else str(r.get("regime"))
+            ax.text(i, j, text, ha="center", va="center", fontsize=6, color="0.3", rotation=30)
+    vmax = float(np.nanmax(np.abs(grid))) if np.isfinite(grid).any() else 1.0
+    norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax or -1.0, vmax=vmax or 1.0)
+    im = ax.imshow(
+        grid,
+        origin="lower",
+        cmap="RdBu_r",
+        norm=norm,
+        aspect="auto",
+        extent=(-0.5, xs.size - 0.5, -0.5, ys.size - 0.5),
+    )
+    fig.colorbar(im, ax=ax, label=r"steady velocity $v\,\tau / L$ (> 0: toward +x)")
+    _index_axes(ax, xs, ys, x, y)
+
+
+def _check_map_keys(sweep: Any, x: str, y: str) -> pd.DataFrame:
+    res = sweep.results
+    where = Path(sweep.path) / "results.csv"
+    if x == y:
+        raise ValueError(f"--map {x} {y}: a map needs two different keys")
+    for k in (x, y):
+        if k not in res:
+            raise ValueError(f"{k}: not a column of {where}")
+    other = [k for k in swept_keys(res) if k not in (x, y)]
+    if other:
+        raise ValueError(
+            f"--map {x} {y}: the sweep also varies {', '.join(other)}; one map cannot show it "
+            "(plot a sweep over two keys, or one value of the others)"
+        )
+    return res
+
+
+def plot_map(sweep: Any, x: str, y: str, ax=None):
+    """A sweep over the keys ``x`` and ``y``: the regime of each beam run (categories with a
+    legend, the period in each periodic cell), or the steady velocity of each ring run.
+    Each sampled point gets one cell on axes labelled by the sampled values, so no cell claims
+    ground that was not sampled.  A sweep that varies a third key is refused."""
+    res = _check_map_keys(sweep, x, y)
+    fig, ax = new_axes(ax, (7, 4.2))
+    fixed = sweep_title(sweep, {x, y})
+    if "steady_velocity" in res:
+        _velocity_map(fig, ax, res, x, y)
+        ax.set_title(f"rolling ring: steady velocity\n{fixed}", fontsize=9)
+    elif "n_snaps" in res:
+        _regime_map(ax, res, x, y)
+        ax.set_title(rf"clamped beam: regime (numbers: period / $\tau$)" f"\n{fixed}", fontsize=9)
+    else:
+        raise ValueError(f"{sweep.path}: its results.csv has neither regimes nor velocities")
+    return fig
+
+
+def branch_tables(result: Any) -> list[pd.DataFrame]:
+    """The distinct branches of steady waves (``branch.csv``) of a steady run, or of the ok
+    runs of a sweep, each once."""
+    if not is_sweep(result):
+        tables = [result.tables["branch"]] if "branch" in result.tables else []
+    else:
+        tables, seen = [], set()
+        for key in ok_runs(result)["key"]:
+            f = Path(result.path) / "runs" / str(key) / "branch.csv"
+            text = f.read_text() if f.exists() else ""
+            if text not in seen and text.count("\n") > 1:
+                seen.add(text)
+                tables.append(read_table(f))
+    tables = [t for t in tables if len(t)]
+    if not tables:
+        raise ValueError("no branch of steady waves (branches come from ring.method: steady)")
+    return tables
+
+
+def rolling_rows(tb: pd.DataFrame) -> pd.Series:
+    """The points of a ``branch.csv`` table that roll steadily: stable, resting on their
+    contact."""
+    return (tb["stable"].astype(str) == "True") & (tb["rest_margin"] > 0)
+
+
+def draw_branches(ax, tables: list[pd.DataFrame]) -> None:
+    """``v(theta_I)`` of each branch: solid where stable and resting on its contact, dashed
+    where unstable (or tumbling); a cross where steady rolling ends.  The velocity axis spans
+    the rolling parts (and 0); an unstable part that leaves it is clipped, and the figure says
+    how far it goes."""
+    lams = sorted({float(t["intensity"].iloc[0]) for t in tables})
+    palette = dict(zip(lams, colours(len(lams)), strict=True))
+    for tb in sorted(tables, key=lambda t: float(t["intensity"].iloc[0])):
+        lam = float(tb["intensity"].iloc[0])
+        good = rolling_rows(tb)
+        colour = palette[lam]
+        th, v = tb["theta_I"].to_numpy(float), tb["wave_velocity"].to_numpy(float)
+        for mask, style in ((good.to_numpy(), "-"), (~good.to_numpy(), "--")):
+            ax.plot(th, np.where(_widen(mask), v, np.nan), style, color=colour, lw=1.2)
+        ends = _ends(tb)
+        ax.plot(ends["theta_I"], ends["wave_velocity"], "x", color=colour, ms=7, mew=1.6)
+        ax.plot([], [], "-", color=colour, label=rf"$\Lambda L$ = {lam:g}")
+    ax.plot([], [], "k--", lw=1, label="unstable / tumbling")
+    ax.plot([], [], "kx", label="steady rolling ends")
+    _clip_to_rolling(ax, tables)
+
+
+def _ends(tb: pd.DataFrame) -> pd.DataFrame:
+    """The first point of a branch where steady rolling ends (fold, Hopf, tumbling)."""
+    return tb[tb["event"].isin(["fold", "hopf", "unstable", "tumbling"])].head(1)
+
+
+def _clip_to_rolling(ax, tables: list[pd.DataFrame]) -> None:
+    """Limit the velocity axis to the rolling waves and where they end (and 0), when the
+    unstable parts reach more than twice as far; say so on the figure."""
+    every = np.concatenate([t["wave_velocity"].to_numpy(float) for t in tables])
+    kept = np.concatenate(
+        [t.loc[rolling_rows(t), "wave_velocity"].to_numpy(float) for t in tables]
+        + [_ends(t)["wave_velocity"].to_numpy(float) for t in tables]
+    )
+    kept, every = kept[np.isfinite(kept)], every[np.isfinite(every)]
+    if not kept.size:
+        return
+    lo, hi = min(kept.min(), 0.0), max(kept.max(), 0.0)
+    span = hi - lo or 1.0
+    if every.min() >= lo - span and every.max() <= hi + span:
+        return
+    lo, hi = lo - 0.15 * span, hi + 0.15 * span
+    far = every[np.argmax(np.abs(every))]
+    ax.set_ylim(lo, hi)
+    note(
+        ax,
+        f"axis clipped to the rolling waves: an unstable branch reaches v = {far:.3g}",
+        (0.5, 0.04),
+        fontsize=7,
+    )
+
+
+def _widen(mask: np.ndarray) -> np.ndarray:
+    """``mask`` grown by one point each way, so that solid and dashed pieces meet."""
+    out = mask.copy()
+    out[1:] |= mask[:-1]
+    out[:-1] |= mask[1:]
+    return out
+
+
+def plot_branches(result: Any, ax=None):
+    """The branches of steady waves of a steady ring run or sweep (:func:`draw_branches`)."""
+    tables = branch_tables(result)
+    fig, ax = new_axes(ax, (6.5, 4.0))
+    draw_branches(ax, tables)
+    ax.axhline(0.0, color="0.7", lw=0.6)
+    ax.set_xlabel(label("light.theta_I"))
+    ax.set_ylabel(r"wave velocity $v\,\tau / L$ (> 0: toward +x)")
+    ax.legend(fontsize=7)
+    ax.set_title("rolling ring: branches of steady waves", fontsize=9)
+    return fig

@@ -1,0 +1,178 @@
+"""Figures from Python (rodsim.plot, figure, animate, savefig) and through the CLI on top of
+them: what each draws, the formats and resolutions, and that no figure claims more than its
+data (issue 22)."""
+
+import importlib
+import pkgutil
+import types
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+import rodsim
+from rodsim.cli.main import main
+
+pytest.importorskip("matplotlib")
+
+BEAM = "configs/beam_periodic.yaml"
+RING = "configs/ring_rolling.yaml"
+
+
+def cli(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def beam(tmp_path_factory):
+    out = tmp_path_factory.mktemp("beam") / "run"
+    return rodsim.run(BEAM, {"rod.nodes": 21, "time.t_end": 4}, output=out)
+
+
+@pytest.fixture(scope="module")
+def wave(tmp_path_factory):
+    out = tmp_path_factory.mktemp("wave") / "run"
+    return rodsim.run(RING, {"rod.nodes": 31, "ring.method": "steady"}, output=out)
+
+
+@pytest.fixture(scope="module")
+def beam_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "sw"
+    grid = {"light.theta_I": [0.3, 1.0], "light.intensity": [-10, 10]}
+    over = {"rod.nodes": 21, "time.t_end": 3}
+    return rodsim.sweep(BEAM, grid, overrides=over, output=out, progress=False)
+
+
+def test_every_name_of_the_package_is_its_function_not_a_module():
+    """A submodule named like an API function would shadow it once imported."""
+    for info in pkgutil.walk_packages(rodsim.__path__, "rodsim."):
+        if not info.name.startswith(("rodsim.cli", "rodsim.__main__")):
+            importlib.import_module(info.name)
+    for name in rodsim.__all__:
+        assert not isinstance(getattr(rodsim, name), types.ModuleType), name
+
+
+def test_a_run_draws_its_time_series_on_a_given_axes_and_any_column(beam):
+    plt = pytest.importorskip("matplotlib.pyplot")
+    fig, ax = plt.subplots()
+    assert rodsim.plot(beam, ax=ax) is fig
+    line = ax.lines[0]
+    assert np.allclose(line.get_ydata(), beam.timeseries["mid_height"])
+    n_snaps = int(beam.summary["n_snaps"])
+    assert n_snaps > 0 and f"{n_snaps} snaps" in ax.get_title()
+    assert len(ax.lines) == 1 + n_snaps  # the curve and one line per snap
+    energy = rodsim.plot(beam, y="energy").axes[0]
+    assert np.allclose(energy.lines[0].get_ydata(), beam.timeseries["energy"])
+    with pytest.raises(ValueError, match="mid_height"):  # the columns it has are listed
+        rodsim.plot(beam, y="nope")
+    with pytest.raises(ValueError, match="sweep"):
+        rodsim.plot(beam, map=("light.theta_I", "light.intensity"))
+    plt.close("all")
+
+
+def test_a_steady_ring_draws_its_wave_and_its_branch(wave):
+    fig = rodsim.plot(wave)
+    shape, profile = fig.axes
+    frame = wave.shapes
+    lam = wave.config["light"]["intensity"]
+    drawn = np.sort(profile.lines[0].get_ydata())
+    assert np.allclose(drawn, np.sort(frame["kappa0"] / lam))  # kappa0 / Lambda, every node
+    assert "v τ/L = " in shape.get_title()
+    branch = rodsim.plot(wave, "branches").axes[0]  # --branches on a single steady run
+    v = wave.tables["branch"]["wave_velocity"].to_numpy()
+    drawn = np.concatenate([ln.get_ydata() for ln in branch.lines if len(ln.get_ydata()) > 1])
+    assert np.nanmax(drawn) == pytest.approx(np.nanmax(v))
+
+
+def test_formats_and_resolution(tmp_path, beam):
+    from PIL import Image
+
+    fig = rodsim.plot(beam)
+    for suffix, magic in ((".pdf", b"%PDF"), (".svg", b"<?xml")):
+        assert rodsim.savefig(fig, tmp_path / f"f{suffix}").read_bytes().startswith(magic)
+    width_in = fig.get_size_inches()[0]
+    for dpi in (50, 200):
+        with Image.open(rodsim.savefig(fig, tmp_path / f"f{dpi}.png", dpi=dpi)) as im:
+            assert abs(im.size[0] - width_in * dpi) <= 2
+    with pytest.raises(ValueError, match="vector"):
+        rodsim.savefig(fig, tmp_path / "g.pdf", dpi=300)
+    mine = tmp_path / "mine.png"
+    mine.write_bytes(b"\x89PNG a user's picture")
+    with pytest.raises(rodsim.OutputError):
+        rodsim.savefig(fig, mine)
+    assert mine.read_bytes() == b"\x89PNG a user's picture"
+
+
+def test_cli_plot_takes_dpi_y_and_refuses_nonsense(tmp_path, beam):
+    from PIL import Image
+
+    r = cli("plot", beam.path, "--y", "energy", "--dpi", "40", "-o", tmp_path / "e.png")
+    assert r.exit_code == 0, r.output
+    with Image.open(tmp_path / "e.png") as im:
+        assert im.size[0] == pytest.approx(7 * 40, abs=2)
+    bad = {
+        ("--y", "nope"): "columns",
+        ("--dpi", "300", "-o", tmp_path / "x.pdf"): "vector",
+        ("--map", "light.theta_I", "light.theta_I"): "sweep",
+        ("--y", "energy", "--gif"): "choose one",
+    }
+    for args, words in bad.items():
+        r = cli("plot", beam.path, *args)
+        assert r.exit_code == 2 and words in r.output, (args, r.output)
+        assert r.exception is None or isinstance(r.exception, SystemExit)
+
+
+def test_no_two_curves_share_a_style():
+    from rodsim.plots import series_styles
+
+    rows = pd.DataFrame(
+        [(t, lam) for t in (0.1, 0.2, 0.3, 0.4) for lam in (-6, -3, 3, 6)],
+        columns=["light.theta_I", "light.intensity"],
+    )
+    styles = series_styles(rows, ["light.theta_I", "light.intensity"])
+    looks = {(tuple(np.round(s["color"], 6)), s["ls"], s["marker"]) for s in styles}
+    assert len(looks) == len(rows) == 16
+
+
+def test_zeros_print_as_zero():
+    from rodsim.plots import tidy
+
+    assert tidy(2e-16, 1e-9) == "0"
+    assert tidy(-3e-17) == "0"
+    assert tidy(0.012345, 1e-6) == "0.0123"
+    assert tidy(3e-9, 1e-12) == "3e-09"  # small but above its error: kept
+    assert tidy(float("nan")) == "-"
+
+
+def test_a_two_key_beam_sweep_labels_every_panel_by_both_keys(beam_sweep, tmp_path):
+    fig, table = rodsim.figure("beam-midheight", beam_sweep, output=tmp_path / "m.svg")
+    assert (tmp_path / "m.svg").read_bytes().startswith(b"<?xml")
+    assert len(fig.axes) == 4
+    labels = [t.get_text() for ax in fig.axes for t in ax.texts if "=" in t.get_text()]
+    assert len(labels) == 4 and all("theta_I" in s and "Lambda" in s for s in labels)
+    assert len(set(labels)) == 4
+    title = fig.axes[0].get_title()
+    assert "theta_I" not in title and "Lambda" not in title  # neither is fixed
+    assert {"theta_I", "intensity", "t", "mid_height"} <= set(table.columns)
+    overlay = rodsim.plot(beam_sweep).axes[0]  # a sweep's runs overlaid, one legend entry each
+    assert len(overlay.get_legend().get_texts()) == 4
+    with pytest.raises(ValueError, match="sweep"):
+        rodsim.figure("beam-regime", beam_sweep.run(0))
+
+
+def test_show_schema_examples_and_init_from_python(tmp_path):
+    text = rodsim.show(RING)
+    assert "clamped:" not in text and "ring:" in text
+    assert rodsim.configure(text) == rodsim.configure(RING)  # the shown YAML runs the same
+    light = rodsim.schema("light")
+    assert len(light) > 3 and light["key"].str.startswith("light.").all()
+    assert rodsim.schema(json=True)["type"] == "object"
+    ex = rodsim.examples()
+    assert set(ex.loc[ex["short"] == "beam", "name"]) == {"default"}
+    target = rodsim.init("beam", tmp_path / "b.yaml")
+    assert rodsim.configure(target)["scene"] == "clamped"
+    with pytest.raises(FileExistsError):
+        rodsim.init("ring", target)
+    with pytest.raises(ValueError, match="beam"):
+        rodsim.init("bem", tmp_path / "c.yaml")
