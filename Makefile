@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run test test-numpy test-portable hostile bench lint clean beam-map ring-map figures docs-figures
+.PHONY: install run test test-numpy test-portable hostile bench lint clean beam-map ring-map figures docs-figures figures-check
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -89,6 +89,8 @@ FIG  := outputs/figures
 DATA := $(FIG)/data
 SWEEP = $(BIN)/rodsim sweep
 OKFAIL = || test $$? -eq 1
+# a figure is redrawn when its data or the code that draws it changes
+FIGCODE := $(addprefix rodsim/,plots.py run_plots.py sweep_plots.py figures.py drawing.py)
 
 $(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP)
 	$(SWEEP) configs/fig_ring.yaml light.theta_I=0.2,0.3 light.intensity=0.5,1,2 \
@@ -112,19 +114,19 @@ $(DATA)/beam-map/results.csv: configs/fig_beam.yaml $(STAMP)
 	$(SWEEP) configs/fig_beam.yaml 'light.theta_I=linspace(0.1,1.5,12)' \
 	    light.intensity=-20,-10,-6,-3,3,6,10,20 -o $(DATA)/beam-map $(OKFAIL)
 
-$(FIG)/ring-distance.png: $(DATA)/ring-transient/results.csv
+$(FIG)/ring-distance.png: $(DATA)/ring-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure ring-distance $(DATA)/ring-transient -o $@
-$(FIG)/ring-velocity.png: $(DATA)/ring-map/results.csv
+$(FIG)/ring-velocity.png: $(DATA)/ring-map/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure ring-velocity $(DATA)/ring-map -o $@
-$(FIG)/ring-profile.png: $(DATA)/ring-profile/results.csv
+$(FIG)/ring-profile.png: $(DATA)/ring-profile/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure ring-profile $(DATA)/ring-profile -o $@
-$(FIG)/beam-midheight.png: $(DATA)/beam-transient/results.csv
+$(FIG)/beam-midheight.png: $(DATA)/beam-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure beam-midheight $(DATA)/beam-transient -o $@
-$(FIG)/beam-regime.png: $(DATA)/beam-map/results.csv
+$(FIG)/beam-regime.png: $(DATA)/beam-map/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure beam-regime $(DATA)/beam-map -o $@
-$(FIG)/ring.gif: $(DATA)/ring-transient/results.csv
+$(FIG)/ring.gif: $(DATA)/ring-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim plot $(DATA)/ring-transient --run 5 --gif -o $@
-$(FIG)/beam.gif: $(DATA)/beam-transient/results.csv
+$(FIG)/beam.gif: $(DATA)/beam-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim plot $(DATA)/beam-transient --run 4 --gif -o $@
 
 FIGURES := $(addprefix $(FIG)/,ring-distance.png ring-velocity.png ring-profile.png \
@@ -132,6 +134,11 @@ FIGURES := $(addprefix $(FIG)/,ring-distance.png ring-velocity.png ring-profile.
 
 figures: $(FIGURES)
 
+# docs/figures holds each figure with the table it plots (NAME.csv); figures-check redraws
+# them all from the configs and fails on any table that is not the committed one
 docs-figures: figures
 	mkdir -p docs/figures
-	cp $(filter %.png,$(FIGURES)) docs/figures/
+	cp $(filter %.png,$(FIGURES)) $(patsubst %.png,%.csv,$(filter %.png,$(FIGURES))) docs/figures/
+
+figures-check: figures
+	$(BIN)/python tests/check_figures.py $(FIG)

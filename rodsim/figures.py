@@ -21,6 +21,7 @@ Each recipe takes a :class:`rodsim.Sweep` (see :mod:`rodsim.plots`).
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +44,7 @@ from rodsim.run_plots import lab_angle, plot_timeseries
 from rodsim.sweep_plots import branch_tables, draw_branches, plot_map, rolling_rows
 from rodsim.theory import linear_theory_velocity, steady_profile
 
-__all__ = ["RECIPES", "draw_figure", "make_figure", "write_figure"]
+__all__ = ["RECIPES", "draw_figure", "make_figure", "table_stamp", "write_figure"]
 
 
 def ring_distance(sweep: Any):
@@ -264,10 +265,16 @@ def write_figure(
 ) -> Path:
     """Write a drawn figure into ``out`` (its suffix says the format) and its table into
     ``out.with_suffix('.csv')``, each atomically."""
-    save_figure(fig, Path(out), dpi, close)
     text = table.to_csv(index=False)
+    save_figure(fig, Path(out), dpi, close, table_stamp(text))
     write_file_atomically(Path(out).with_suffix(".csv"), lambda p: p.write_text(text))
     return Path(out)
+
+
+def table_stamp(csv_text: str) -> str:
+    """What a figure's metadata says of the table it was drawn from (``table sha256 ...``
+    of its CSV text): a figure and the CSV beside it can be checked to belong together."""
+    return "table sha256 " + hashlib.sha256(csv_text.encode()).hexdigest()
 
 
 def make_figure(name: str, sweep: Any, out: Path, dpi: int | None = None) -> Path:

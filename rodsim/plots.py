@@ -223,18 +223,24 @@ def check_dpi(out: Path, dpi: int | None) -> None:
         raise ValueError(f"dpi {dpi}: must be between 10 and 2400")
 
 
-def save_figure(fig, out: Path, dpi: int | None = None, close: bool = True) -> Path:
+_DESCRIPTION = {"png": "Description", "pdf": "Subject", "svg": "Description"}
+
+
+def save_figure(
+    fig, out: Path, dpi: int | None = None, close: bool = True, description: str | None = None
+) -> Path:
     """Lay out and write a figure, atomically, in the format of the suffix of ``out`` (PNG at
     ``dpi``, default :data:`DEFAULT_DPI`; PDF and SVG as vectors), stamped with
-    :data:`SOFTWARE`; close it unless ``close`` is false."""
+    :data:`SOFTWARE` (and ``description`` in the file's metadata); close it unless ``close``
+    is false."""
     fmt = figure_format(out)
     check_dpi(out, dpi)
     fig.tight_layout()
     res = dpi or DEFAULT_DPI if fmt == "png" else "figure"
-    write_file_atomically(
-        out,
-        lambda p: fig.savefig(p, format=fmt, dpi=res, metadata={_METADATA[fmt]: SOFTWARE}),
-    )
+    meta = {_METADATA[fmt]: SOFTWARE}
+    if description:
+        meta[_DESCRIPTION[fmt]] = description
+    write_file_atomically(out, lambda p: fig.savefig(p, format=fmt, dpi=res, metadata=meta))
     if close:
         pyplot().close(fig)
     return Path(out)

@@ -46,3 +46,42 @@ def test_links_and_files_named_in_the_docs_exist():
             assert (path.parent / target).exists(), (path, target)
         for cfg in re.findall(r"configs/[\w-]+\.yaml", text):
             assert (ROOT / cfg).exists(), (path, cfg)
+
+
+def test_each_committed_figure_is_drawn_from_its_table_and_captioned():
+    """docs/figures holds what make figures draws, each figure beside the table it plots (its
+    metadata carries the table's hash) and captioned in docs/figures.md; make figures-check
+    redraws them from the configs and compares."""
+    from PIL import Image
+
+    from rodsim.figures import table_stamp
+
+    figures = ROOT / "docs" / "figures"
+    makefile = (ROOT / "Makefile").read_text()
+    listed = set(re.findall(r"([\w-]+)\.png", makefile.split("FIGURES :=")[1].split("\n\n")[0]))
+    pngs = {p.stem for p in figures.glob("*.png")}
+    assert pngs == listed
+    captions = (ROOT / "docs" / "figures.md").read_text()
+    for name in sorted(pngs):
+        with Image.open(figures / f"{name}.png") as im:
+            stamp = im.info.get("Description")
+        assert stamp == table_stamp((figures / f"{name}.csv").read_text()), name
+        assert f"<!-- figure:{name} -->" in captions and f"(figures/{name}.png)" in captions
+
+
+def test_the_figures_check_finds_a_stale_table(tmp_path):
+    sys.path.insert(0, str(ROOT / "tests"))
+    from check_figures import differences
+
+    fresh, committed = tmp_path / "fresh", tmp_path / "docs"
+    for d, v in ((fresh, 0.25), (committed, 0.25)):
+        d.mkdir()
+        (d / "f.png").write_bytes(b"")
+        (d / "f.csv").write_text(f"theta_I,v,regime\n0.1,{v},rolling\n")
+    assert differences(fresh, committed) == []
+    (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.2500001,rolling\n")
+    assert differences(fresh, committed) and "column v" in differences(fresh, committed)[0]
+    (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.25,resting\n")
+    assert "column regime" in differences(fresh, committed)[0]
+    (fresh / "g.png").write_bytes(b"")
+    assert any("g.png" in p for p in differences(fresh, committed))
