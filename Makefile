@@ -48,6 +48,7 @@ hostile: $(STAMP)
 # each benchmark writes docs/bench/*.csv; report.py renders them into the docs
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_cli.py
+	$(BIN)/python benchmarks/bench_api.py
 	$(BIN)/python benchmarks/bench_compile.py
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_precision.py

@@ -47,6 +47,7 @@ __all__ = [
     "fixed_title",
     "is_rodsim_figure",
     "is_sweep",
+    "MAX_CURVES",
     "label",
     "light_arrow",
     "new_axes",
@@ -58,6 +59,7 @@ __all__ = [
     "run_table",
     "save_figure",
     "series_styles",
+    "style_legend",
     "snap_lines",
     "sweep_title",
     "swept_keys",
@@ -313,27 +315,58 @@ def colours(n: int) -> list:
     return [cmap(0.9 * i / (n - 1)) for i in range(n)]
 
 
+MAX_CURVES = 40
+"""The most curves one axes draws; a sweep of more runs is a map or a figure of panels."""
+
+
 def series_styles(rows: pd.DataFrame, keys: Sequence[str]) -> list[dict]:
     """One matplotlib style per row, distinct for every row.
 
     Up to ten rows take the ten colours of the default cycle.  More rows take their colour
     from the first key (a sequential map over its values, so colour order is value order) and
-    their line style and marker from the others, so no two rows share a style.
+    their line style and marker from the others, so no two rows share a style
+    (:func:`style_legend` explains them).
     """
     n = len(rows)
     if n <= 10 or not keys:
         return [{"color": f"C{i % 10}", "ls": "-"} for i in range(n)]
     cmap = pyplot().get_cmap("viridis")
     first = np.unique(rows[keys[0]].to_numpy())
-    rest = [tuple(r) for r in rows[list(keys[1:])].itertuples(index=False)] if keys[1:] else []
+    rest = _rest(rows, keys)
     others = sorted(set(rest), key=str)
     looks = list(itertools.product(("", "o", "s", "^", "v", "D"), LINESTYLES))
     styles = []
     for i, (_, r) in enumerate(rows.iterrows()):
         c = cmap(0.9 * np.searchsorted(first, r[keys[0]]) / max(first.size - 1, 1))
         marker, ls = looks[others.index(rest[i]) % len(looks)] if rest else ("", "-")
-        styles.append({"color": c, "ls": ls, "marker": marker or None, "markevery": 0.1})
+        styles.append({"color": c, "ls": ls, "marker": marker or None, "markevery": 0.1, "ms": 3})
     return styles
+
+
+def _rest(rows: pd.DataFrame, keys: Sequence[str]) -> list[tuple]:
+    if not keys[1:]:
+        return []
+    return [tuple(r) for r in rows[list(keys[1:])].itertuples(index=False)]
+
+
+def style_legend(ax, rows: pd.DataFrame, keys: Sequence[str], styles: list[dict]) -> None:
+    """The legend of :func:`series_styles`: one entry per curve up to ten curves; beyond, one
+    per value of the first key (its colour) and one per value of the others (style)."""
+    if len(rows) <= 10 or not keys:
+        ax.legend(fontsize=7, ncol=2 if len(rows) > 5 else 1)
+        return
+    handles, seen = [], set()
+    for (_, r), st, rest in zip(rows.iterrows(), styles, _rest(rows, keys) or [()] * len(rows),
+                                strict=True):  # fmt: skip
+        for part, kw in (
+            ((keys[0], r[keys[0]]), {"color": st["color"], "ls": "-"}),
+            (rest, {"color": "k", "ls": st["ls"], "marker": st["marker"], "ms": 3}),
+        ):
+            if part and part not in seen:
+                seen.add(part)
+                text = describe(r, [keys[0]] if part[0] == keys[0] else list(keys[1:]))
+                handles.append(ax.plot([], [], label=text, **kw)[0])
+    ax.legend(handles=handles, fontsize=6, ncol=2, loc="best")
 
 
 def fixed_title(config: dict, swept: set[str]) -> str:

@@ -26,6 +26,7 @@ import pandas as pd
 
 from rodsim.outputs import write_file_atomically
 from rodsim.plots import (
+    MAX_CURVES,
     SOFTWARE,
     check_dpi,
     describe,
@@ -33,11 +34,11 @@ from rodsim.plots import (
     label,
     light_arrow,
     new_axes,
-    ok_runs,
     pyplot,
     run_table,
     series_styles,
     snap_lines,
+    style_legend,
     sweep_title,
     swept_keys,
     tidy,
@@ -121,21 +122,32 @@ def plot_timeseries(result: Any, y: str | None = None, ax=None):
 
 
 def _sweep_timeseries(sweep: Any, y: str | None, ax):
-    runs = ok_runs(sweep)
+    res = sweep.results
+    has = [(Path(sweep.path) / "runs" / str(k) / "timeseries.csv").is_file() for k in res["key"]]
+    runs = res[np.array(has, dtype=bool)]  # any run that recorded one, its status said
     if runs.empty:
-        raise ValueError(f"{sweep.path}: no run finished ok; nothing to draw")
+        raise ValueError(f"{sweep.path}: no run has a time series; nothing to draw")
+    if len(runs) > MAX_CURVES:
+        raise ValueError(
+            f"{sweep.path}: {len(runs)} runs are too many curves for one axes (at most "
+            f"{MAX_CURVES}): draw a map (--map X Y), one run (--run ID) or a figure of panels"
+        )
     keys = swept_keys(sweep.results) or [c for c in runs.columns if "." in c][:1]
     runs = runs.sort_values(keys) if keys else runs
     fig, ax = new_axes(ax, (6.8, 3.8))
-    for (_, r), style in zip(runs.iterrows(), series_styles(runs, keys), strict=True):
+    styles = series_styles(runs, keys)
+    for (_, r), style in zip(runs.iterrows(), styles, strict=True):
         ts = run_table(sweep, r["key"], "timeseries")
         col = y or _default_column(ts.columns)
         _check_column(col, list(ts.columns), f"{sweep.path}/runs/{r['key']}/timeseries.csv")
-        ax.plot(ts["t"], ts[col], lw=1.1, label=describe(r, keys), **style)
+        status = "" if r["status"] == "ok" else f" ({r['status']})"
+        ax.plot(ts["t"], ts[col], lw=1.1, label=describe(r, keys) + status, **style)
     ax.set_xlabel(label("t"))
     ax.set_ylabel(label(col))
-    ax.legend(fontsize=6 if len(runs) > 10 else 7, ncol=2 if len(runs) > 5 else 1)
-    ax.set_title(sweep_title(sweep, set(keys)), fontsize=8)
+    style_legend(ax, runs, keys, styles)
+    bad = runs["status"] != "ok"
+    why = f"\n{int(bad.sum())} of {len(runs)} runs not ok (see results.csv)" if bad.any() else ""
+    ax.set_title(sweep_title(sweep, set(keys)) + why, fontsize=8)
     return fig
 
 

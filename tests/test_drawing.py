@@ -176,3 +176,21 @@ def test_show_schema_examples_and_init_from_python(tmp_path):
         rodsim.init("ring", target)
     with pytest.raises(ValueError, match="beam"):
         rodsim.init("bem", tmp_path / "c.yaml")
+
+
+def test_many_runs_take_colour_by_one_key_and_style_by_the_other(tmp_path):
+    """Past ten curves the legend explains colour (first key) and style (the others) instead
+    of repeating the ten colours."""
+    plt = pytest.importorskip("matplotlib.pyplot")
+    grid = {"light.theta_I": [0.2, 0.6, 1.0], "light.intensity": [-10, -6, 6, 10]}
+    sw = rodsim.sweep(
+        BEAM, grid, overrides={"rod.nodes": 15, "time.t_end": 0.5}, output=tmp_path / "s",
+        progress=False,
+    )  # fmt: skip
+    ax = rodsim.plot(sw).axes[0]
+    curves = [ln for ln in ax.lines if len(ln.get_xdata())]
+    looks = {(str(ln.get_color()), ln.get_linestyle(), str(ln.get_marker())) for ln in curves}
+    assert len(curves) == len(looks) == 12
+    legend = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert len(legend) == 3 + 4  # three theta_I colours, four Lambda styles
+    plt.close("all")
