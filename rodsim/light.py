@@ -58,7 +58,16 @@ import numpy as np
 
 from rodsim import registry
 
-__all__ = ["FACES", "SHADOWING", "PROFILES", "Light", "lit_cosine", "raycast_visible", "target"]
+__all__ = [
+    "FACES",
+    "SHADOWING",
+    "PROFILES",
+    "Light",
+    "lit_cosine",
+    "lit_cosine_slope",
+    "raycast_visible",
+    "target",
+]
 
 FACES = registry.FACES
 for _name, _doc in (
@@ -169,6 +178,21 @@ def lit_cosine(phi: np.ndarray, theta_I: float, faces: str) -> np.ndarray:
         return np.where(c > 0, c, 0.0)
     if faces in ("bottom", "outer"):
         return np.where(c < 0, c, 0.0)
+    raise ValueError(f"faces must be one of {FACES}, got {faces!r}")
+
+
+def lit_cosine_slope(phi: np.ndarray, theta_I: float, faces: str) -> np.ndarray:
+    """``d/dphi`` of :func:`lit_cosine`: ``-sin(phi - theta_I)`` where the factor is lit and
+    active, 0 elsewhere (at the lit/dark boundary, ``cos = 0``, the one-sided value of the
+    dark side; the factor is continuous there)."""
+    d = np.asarray(phi, dtype=float) - theta_I
+    c, s = np.cos(d), -np.sin(d)
+    if faces == "both":
+        return s
+    if faces == "top":
+        return np.where(c > 0, s, 0.0)
+    if faces in ("bottom", "outer"):
+        return np.where(c < 0, s, 0.0)
     raise ValueError(f"faces must be one of {FACES}, got {faces!r}")
 
 

@@ -635,9 +635,10 @@ def git_commit() -> str | None:
         return None
 
 
-EXTRA_TABLES = ("branch", "onset")
+EXTRA_TABLES = ("branch", "onset", "boundary")
 """Tables some results add to a run directory, as ``<name>.csv``: a steady ring's branch
-(:mod:`rodsim.steady_ring`), a flapping onset's probes (:mod:`rodsim.snap_onset`)."""
+(:mod:`rodsim.steady_ring`), a flapping onset's probes (:mod:`rodsim.snap_onset`), a
+regime boundary's curve points (:mod:`rodsim.regime_boundary`)."""
 
 
 def run_files(

@@ -57,6 +57,8 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.ring_geometry",
         "rodsim.travelling",
         "rodsim.continuation",
+        "rodsim.lit_state",
+        "rodsim.lit_boundary",
     ),
     "scenes": (
         "rodsim.scenes",
@@ -72,6 +74,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.runner",
         "rodsim.steady_ring",
         "rodsim.snap_onset",
+        "rodsim.regime_boundary",
     ),
     "files and sweeps": (
         "rodsim.outputs",

@@ -1,0 +1,530 @@
+"""Where the lit static state of a clamped rod ends: continuation in ``Lambda``, and the
+boundary itself continued in a second parameter, each point one Newton solve.
+
+One parameter (:func:`follow`).  From the unlit state, the steady states ``F(x; Lambda) = 0``
+of :mod:`rodsim.lit_state` are followed by pseudo-arclength continuation in ``Lambda``
+(Keller; unknowns ``(theta, lam / lam_s, Lambda)``, ``lam_s`` the multipliers' scale at the
+start).  Three indicators are watched between steps; the first that changes sign ends the
+stable state:
+
+* ``elastic`` -- the lowest eigenvalue of the Lagrangian Hessian on the constraints' tangent
+  space: the shape stops being an elastic minimum of its own natural curvature (the beam
+  snaps through elastically, at once);
+* ``fold`` -- the ``Lambda`` component of the tangent: the steady state ceases to exist;
+* ``hopf`` -- the real part of the rightmost eigenvalue of the coupled dynamics, a complex
+  pair (a real one crossing alone is reported as ``unstable``).
+
+A step in which two change is halved until one does.
+
+The boundary (:func:`locate`, :func:`trace`).  An ``elastic`` or ``fold`` point solves a
+minimally augmented system (Govaerts, *Numerical methods for bifurcations of dynamical
+equilibria*, SIAM 2000, ch. 4; the fold and Hopf systems of MatCont and BifurcationKit.jl):
+unknowns ``(x, Lambda)``, equations ``F = 0`` and ``g = 0``, where ``g`` is the last entry of
+the solution of the bordered system::
+
+    [M  b] [v]   [0]          M = K (elastic: the KKT matrix at fixed kappa0, symmetric)
+    [c' 0] [g] = [1],             or F_x (fold)
+
+``g = 0`` exactly where ``M`` is singular; ``b``, ``c`` are the previous point's null
+vectors.  ``g_x = -w' M_x[v]`` (``w`` from the transposed system) is one central difference
+of ``M' w`` along ``v`` (exact to ``O(eps^2)``: Newton's rate, not its root, depends on it);
+``g_Lambda = 0`` for ``K`` and ``w' P v`` for ``F_x`` (``F`` is affine in ``Lambda``).  In the
+second parameter ``p`` (``theta_I``, the end distance, ...) the boundary is traced point by
+point: a secant predictor from the last two points, then the augmented Newton; a failed
+point halves the step.  A ``hopf`` boundary is located by the secant method on the real part
+of the rightmost eigenvalue (each evaluation a steady solve).
+
+References: H. B. Keller (1977); W. Govaerts (2000); E. Allgower and K. Georg (2003).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from rodsim import lit_state as ls
+from rodsim.constraints import stack
+from rodsim.stability import lowest_modes
+
+__all__ = [
+    "KINDS",
+    "BoundaryPoint",
+    "Followed",
+    "Work",
+    "bracket_growth",
+    "follow",
+    "is_first",
+    "locate",
+    "locate_growth",
+    "null_guess",
+    "trace",
+]
+
+KINDS = ("elastic", "fold", "hopf", "unstable")
+"""How a lit static state can end (see the module)."""
+
+
+@dataclass
+class Work:
+    """Work counters: Jacobians formed and linear systems solved (each ``O(N^3)``, dense)."""
+
+    jacobians: int = 0
+    solves: int = 0
+    steps: int = 0
+
+    def add(self, other: Work) -> None:
+        self.jacobians += other.jacobians
+        self.solves += other.solves
+        self.steps += other.steps
+
+
+@dataclass
+class State:
+    """A steady state on the path: ``x``, ``Lambda``, the path's tangent, its stability."""
+
+    x: np.ndarray
+    intensity: float
+    tangent: np.ndarray
+    stab: ls.LitStability
+
+    def indicators(self) -> dict[str, float]:
+        return {
+            "elastic": self.stab.elastic,
+            "fold": float(self.tangent[-1]),
+            "growth": self.stab.rightmost.real,
+        }
+
+
+@dataclass
+class Followed:
+    """The path of :func:`follow`: its states, the event that ended it (``kind`` one of
+    :data:`KINDS`, or ``""`` when none before ``max_intensity``), the two states bracketing
+    it, why it stopped, and the work."""
+
+    states: list[State]
+    kind: str = ""
+    bracket: tuple[State, State] | None = None
+    reason: str = ""
+    work: Work = field(default_factory=Work)
+
+
+class _Arc:
+    """The scaled path ``Y = (theta, lam / lam_s, Lambda)`` of one lit rod."""
+
+    def __init__(self, lit: ls.LitRod, lam_scale: float, work: Work) -> None:
+        self.lit, self.work = lit, work
+        n = lit.n_angles
+        self.scale = np.ones(lit.problem.n_multipliers + n + 1)
+        self.scale[n:-1] = lam_scale
+
+    def unscale(self, y: np.ndarray) -> tuple[np.ndarray, float]:
+        z = y * self.scale
+        return z[:-1], float(z[-1])
+
+    def scaled(self, x: np.ndarray, intensity: float) -> np.ndarray:
+        return np.append(x, intensity) / self.scale
+
+    def jac(self, y: np.ndarray) -> np.ndarray:
+        x, lam = self.unscale(y)
+        fx, fl = ls.jacobian(self.lit, x, lam)
+        self.work.jacobians += 1
+        return np.column_stack((fx, fl)) * self.scale[None, :]
+
+    def tangent(self, y: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        m = np.vstack((self.jac(y), previous))
+        rhs = np.zeros(y.size)
+        rhs[-1] = 1.0
+        t = np.linalg.solve(m, rhs)
+        self.work.solves += 1
+        t /= np.linalg.norm(t)
+        return t if t @ previous >= 0 else -t
+
+    def correct(self, y0: np.ndarray, t0: np.ndarray, ds: float, maxiter: int = 8):
+        """Keller's corrector from ``y0 + ds t0``; None when it does not converge."""
+        y = y0 + ds * t0
+        tol = ls.tolerance(self.lit)
+        for _ in range(maxiter):
+            x, lam = self.unscale(y)
+            r = np.append(ls.residual(self.lit, x, lam), t0 @ (y - y0) - ds)
+            if np.linalg.norm(r[:-1]) < tol and abs(r[-1]) < 1e-12:
+                return y
+            m = np.vstack((self.jac(y), t0))
+            try:
+                y = y - np.linalg.solve(m, r)
+            except np.linalg.LinAlgError:
+                return None
+            self.work.solves += 1
+            if not np.all(np.isfinite(y)):
+                return None
+        return None
+
+    def state(self, y: np.ndarray, t: np.ndarray) -> State:
+        x, lam = self.unscale(y)
+        return State(x, lam, t, ls.stability(self.lit, x, lam))
+
+
+def _changed(a: State, b: State) -> list[str]:
+    """The indicators that change sign from ``a`` to ``b``, as event kinds."""
+    ia, ib = a.indicators(), b.indicators()
+    out = []
+    if ia["elastic"] > 0 >= ib["elastic"]:
+        out.append("elastic")
+    if ia["fold"] * ib["fold"] < 0:
+        out.append("fold")
+    if ia["growth"] < 0 <= ib["growth"] and ib["elastic"] > 0 and ia["elastic"] > 0:
+        out.append("hopf" if abs(b.stab.rightmost.imag) > 1e-9 else "unstable")
+    return out
+
+
+def _first_of(kinds: list[str]) -> str:
+    """The event of a step of length ``ds_fine`` in which several indicators changed."""
+    for k in ("hopf", "unstable", "elastic", "fold"):
+        if k in kinds:
+            return k
+    return kinds[0]
+
+
+def follow(
+    lit: ls.LitRod,
+    x0: np.ndarray,
+    sign: int = +1,
+    max_intensity: float = 50.0,
+    ds: float = 0.25,
+    ds_min: float = 1e-9,
+    ds_fine: float = 1e-5,
+    max_steps: int = 5000,
+) -> Followed:
+    """Follow the steady states from ``(x0, Lambda = 0)`` toward ``sign * Lambda > 0`` until
+    the first event (see the module) or ``|Lambda| = max_intensity``.
+
+    Parameters
+    ----------
+    lit : LitRod
+    x0 : ndarray
+        The unlit equilibrium ``(theta, lam)``, elastically stable.
+    sign : {+1, -1}
+        The direction in ``Lambda``.
+    max_intensity : float
+        Stop there (1/L).
+    ds, ds_min : float
+        The first and the smallest arclength step (scaled units).
+    ds_fine : float
+        A step in which an indicator changes is halved down to this, advancing while none
+        does, so the event the path meets first is the one that changes in the last step
+        (a complex pair that crosses just before the elastic point is found as ``hopf``; the
+        growth rate's jump through infinity at the elastic point itself is not a crossing).
+    """
+    work = Work()
+    lam_scale = max(1.0, float(np.max(np.abs(x0[lit.n_angles :]), initial=0.0)))
+    arc = _Arc(lit, lam_scale, work)
+    y = arc.scaled(np.asarray(x0, dtype=float), 0.0)
+    t = np.zeros(y.size)
+    t[-1] = float(np.sign(sign) or 1.0)
+    t = arc.tangent(y, t)
+    cur = arc.state(y, t)
+    out = Followed([cur], work=work)
+    if cur.stab.elastic <= 0:
+        out.reason = "the unlit state is not an elastic minimum"
+        return out
+    step, refining = ds, False
+    while work.steps < max_steps:
+        yn = arc.correct(arc.scaled(cur.x, cur.intensity), cur.tangent, step)
+        if yn is None:
+            step *= 0.5
+            if step < ds_min:
+                out.reason = f"the continuation stalled at Lambda = {cur.intensity:.6g}"
+                return out
+            continue
+        work.steps += 1
+        nxt = arc.state(yn, arc.tangent(yn, cur.tangent))
+        kinds = _changed(cur, nxt)
+        if kinds and step > ds_fine:
+            step, refining = 0.5 * step, True  # close in: the first event is then alone
+            continue
+        if kinds:
+            out.states.append(nxt)
+            out.kind, out.bracket = _first_of(kinds), (cur, nxt)
+            return out
+        out.states.append(nxt)
+        cur = nxt
+        if abs(cur.intensity) >= max_intensity:
+            out.reason = f"no event up to |Lambda| = {max_intensity:g} /L"
+            return out
+        if not refining and work.steps % 2 == 0:
+            step = min(2 * step, 4 * ds)
+    out.reason = f"{max_steps} steps without an event"
+    return out
+
+
+@dataclass
+class BoundaryPoint:
+    """A point of a boundary: the second parameter ``param``, the threshold ``intensity``
+    (1/L), the state there, and the solve's record."""
+
+    param: float
+    intensity: float
+    kind: str
+    x: np.ndarray
+    null: np.ndarray
+    iterations: int
+    converged: bool
+    step: float  # the last Newton correction of Lambda (1/L): the solve's error
+    work: Work = field(default_factory=Work)
+
+
+def _kkt_dense(lit: ls.LitRod, x: np.ndarray) -> np.ndarray:
+    theta, lam = lit.split(x)
+    rod = lit.problem.rod
+    _, a, hd = stack(lit.problem.constraints, theta, lam)
+    n, m = rod.n_free, a.shape[0]
+    k = np.zeros((n + m, n + m))
+    k[:n, :n] = np.diag(rod.hess_diag + hd) + np.diag(rod.hess_off, 1) + np.diag(rod.hess_off, -1)
+    k[:n, n:], k[n:, :n] = a.T, a
+    return k
+
+
+def _matrix(lit: ls.LitRod, kind: str, x: np.ndarray, intensity: float) -> np.ndarray:
+    """The matrix whose singularity is the boundary: ``K`` (elastic) or ``F_x`` (fold)."""
+    if kind == "elastic":
+        return _kkt_dense(lit, x)
+    return ls.jacobian(lit, x, intensity)[0]
+
+
+def _bordered(m: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    n = m.shape[0]
+    out = np.zeros((n + 1, n + 1))
+    out[:n, :n], out[:n, n], out[n, :n] = m, b, c
+    return out
+
+
+def _test_function(lit, kind, x, intensity, b, c, work: Work):
+    """``(g, v, w, g_x, g_Lambda)`` of the bordered systems at ``(x, Lambda)``."""
+    m = _matrix(lit, kind, x, intensity)
+    big = _bordered(m, b, c)
+    e = np.zeros(m.shape[0] + 1)
+    e[-1] = 1.0
+    vg = np.linalg.solve(big, e)
+    wg = np.linalg.solve(big.T, e)
+    work.solves += 2
+    v, g, w = vg[:-1], vg[-1], wg[:-1]
+    eps = 1e-6 * max(1.0, float(np.max(np.abs(x)))) / max(float(np.max(np.abs(v))), 1e-300)
+    mp = _matrix(lit, kind, x + eps * v, intensity)
+    mm = _matrix(lit, kind, x - eps * v, intensity)
+    work.jacobians += 3
+    g_x = -((mp - mm).T @ w) / (2 * eps)
+    if kind == "elastic":
+        g_lam = 0.0
+    else:  # F_x = K - Lambda P: dF_x/dLambda = -P
+        p = -(ls.jacobian(lit, x, intensity + 1.0)[0] - m)
+        work.jacobians += 1
+        g_lam = float(w @ p @ v)
+    return g, v, w, g_x, g_lam
+
+
+def locate(
+    lit: ls.LitRod,
+    kind: str,
+    x: np.ndarray,
+    intensity: float,
+    null: np.ndarray,
+    param: float = float("nan"),
+    maxiter: int = 25,
+) -> BoundaryPoint:
+    """Solve the minimally augmented system of an ``elastic`` or ``fold`` point from a guess
+    ``(x, Lambda)`` and an approximate null vector ``null`` of the critical matrix."""
+    work = Work()
+    x = np.array(x, dtype=float)
+    b = c = null / np.linalg.norm(null)
+    tol = ls.tolerance(lit)
+    step = float("inf")
+    for it in range(1, maxiter + 1):
+        f = ls.residual(lit, x, intensity)
+        fx, fl = ls.jacobian(lit, x, intensity)
+        work.jacobians += 1
+        g, v, _, g_x, g_lam = _test_function(lit, kind, x, intensity, b, c, work)
+        jac = np.zeros((x.size + 1, x.size + 1))
+        jac[:-1, :-1], jac[:-1, -1] = fx, fl
+        jac[-1, :-1], jac[-1, -1] = g_x, g_lam
+        try:
+            d = np.linalg.solve(jac, -np.append(f, g))
+        except np.linalg.LinAlgError:
+            break
+        work.solves += 1
+        x, intensity, step = x + d[:-1], intensity + d[-1], abs(float(d[-1]))
+        if not np.all(np.isfinite(x)):
+            break
+        b = c = v / np.linalg.norm(v)  # the bordering follows the null vector
+        scale = max(1.0, abs(intensity))
+        if np.linalg.norm(ls.residual(lit, x, intensity)) < tol and step < 1e-11 * scale:
+            return BoundaryPoint(param, intensity, kind, x, b, it, True, step, work)
+    return BoundaryPoint(param, intensity, kind, x, b, maxiter, False, step, work)
+
+
+def null_guess(lit: ls.LitRod, kind: str, state: State) -> np.ndarray:
+    """An approximate null vector of the critical matrix at a state near the boundary: the
+    lowest elastic mode (with its multipliers' part zero), or the path's tangent."""
+    n = lit.n_angles
+    if kind == "elastic":
+        theta, lam = lit.split(state.x)
+        rod = lit.problem.rod
+        _, a, hd = stack(lit.problem.constraints, theta, lam)
+        mode = lowest_modes(rod.hess_diag + hd, rod.hess_off, a).vectors[:, 0]
+        return np.concatenate((mode, np.zeros(state.x.size - n)))
+    return np.asarray(state.tangent[:-1], dtype=float)
+
+
+def is_first(lit: ls.LitRod, q: BoundaryPoint, work: Work | None = None) -> bool:
+    """Whether ``q`` is where the state first loses stability, not a singularity met after
+    another loss: just before it (``Lambda (1 - 1e-4)``) the state is stable by every
+    indicator, and a ``hopf`` point's state is still an elastic minimum with a complex
+    critical pair."""
+    work = work if work is not None else Work()
+    back = q.intensity * (1 - 1e-4)
+    got = ls.solve(lit, q.x, back)
+    work.jacobians += got.iterations
+    work.solves += got.iterations
+    if not got.converged:
+        return False
+    st = ls.stability(lit, got.x, back)
+    if not (st.elastic > 0 and st.rightmost.real < 0):
+        return False
+    if q.kind == "hopf":
+        at = ls.stability(lit, q.x, q.intensity)
+        return at.elastic > 0 and abs(at.rightmost.imag) > 1e-9
+    return True
+
+
+def _predict(pts: list[BoundaryPoint], p: float) -> tuple[np.ndarray, float]:
+    """The secant predictor of the state and ``Lambda`` at ``p`` from the last two points."""
+    a = pts[-1]
+    if len(pts) > 1 and pts[-2].param != a.param and pts[-2].kind == a.kind:
+        r = (p - a.param) / (a.param - pts[-2].param)
+        return a.x + r * (a.x - pts[-2].x), a.intensity + r * (a.intensity - pts[-2].intensity)
+    return a.x, a.intensity
+
+
+def _next_point(make, pts: list[BoundaryPoint], p: float) -> BoundaryPoint:
+    a = pts[-1]
+    x0, lam0 = _predict(pts, p)
+    if a.kind in ("elastic", "fold"):
+        return locate(make(p), a.kind, x0, lam0, a.null, p)
+    return bracket_growth(make(p), a.kind, x0, lam0, p)
+
+
+def trace(
+    make: Callable[[float], ls.LitRod],
+    params: Sequence[float],
+    first: BoundaryPoint,
+    restart: Callable[[float], BoundaryPoint | None] | None = None,
+    max_halvings: int = 6,
+) -> tuple[list[BoundaryPoint], str]:
+    """The boundary through ``first`` (at ``params[0]``) at each of ``params``.
+
+    Each point: a secant predictor from the last two, then :func:`locate` (or
+    :func:`bracket_growth`), then :func:`is_first`.  A point that is not first (another
+    boundary crossed this one) or that fails: ``restart(p)`` finds the first loss of
+    stability at ``p`` afresh (one-parameter continuation) and the curve goes on with its
+    kind.  If that fails too, the point is retried from halfway, ``max_halvings`` times (the
+    points between are steps, not part of the curve).  Returns the points at ``params``
+    and why the curve stopped (empty when it reached the last parameter).
+    """
+    pts = [replace(first, param=float(params[0]))]
+    targets = list(params[1:])
+    wanted = {float(p) for p in params}
+    halvings = 0
+    while targets:
+        p, a = targets[0], pts[-1]
+        got = _next_point(make, pts, p)
+        near = abs(got.intensity - a.intensity) < 0.5 * max(1.0, abs(a.intensity))
+        if not (got.converged and near and is_first(make(p), got, got.work)):
+            fresh = restart(p) if restart is not None else None  # the first loss afresh
+            got = fresh if fresh is not None else replace(got, converged=False)
+            near = got.converged
+        if got.converged and near:
+            pts.append(got)
+            targets.pop(0)
+            halvings = 0
+            continue
+        halvings += 1
+        if halvings > max_halvings:
+            kept = [q for q in pts if q.param in wanted]
+            return kept, f"the {a.kind} point did not converge beyond {a.param:.6g}"
+        targets.insert(0, 0.5 * (a.param + p))  # a step between: kept out of the curve
+    return [q for q in pts if q.param in wanted], ""
+
+
+def _growth_at(lit: ls.LitRod, x: np.ndarray, intensity: float, work: Work):
+    """``(growth rate, state)`` of the steady state at ``Lambda`` near ``x`` (None: no
+    steady state found there).  A state that is no elastic minimum counts as growing, with
+    the rate ``+inf``: the rate's jump through infinity at the elastic point is no root."""
+    got = ls.solve(lit, x, intensity)
+    work.jacobians += got.iterations
+    work.solves += got.iterations
+    if not got.converged:
+        return None, x
+    st = ls.stability(lit, got.x, intensity)
+    return (st.rightmost.real if st.elastic > 0 else np.inf), got.x
+
+
+def locate_growth(
+    lit: ls.LitRod,
+    kind: str,
+    x: np.ndarray,
+    lo: float,
+    hi: float,
+    param: float = float("nan"),
+    maxiter: int = 80,
+) -> BoundaryPoint:
+    """A ``hopf`` (or ``unstable``) point: where the rightmost eigenvalue's real part
+    crosses zero between ``Lambda = lo`` (stable) and ``hi``, by the Illinois variant of
+    regula falsi on it (bisection while the upper end is not an elastic minimum), each
+    evaluation a steady solve warm started from the last.  It converges only to a true
+    crossing: the rate at both ends of the final bracket is within ``1e-7`` of zero (1/tau);
+    the elastic point, where the rate jumps, is refused (``converged`` False)."""
+    work = Work()
+    ga, xa = _growth_at(lit, x, lo, work)
+    gb, xb = _growth_at(lit, xa, hi, work)
+    fail = BoundaryPoint(param, 0.5 * (lo + hi), kind, x, x, 0, False, abs(hi - lo), work)
+    if ga is None or gb is None or not ga < 0 <= gb:
+        return fail
+    a, b, side = lo, hi, 0
+    fa, fb = ga, gb  # the rates, as weighted by the Illinois rule
+    for it in range(1, maxiter + 1):
+        c = 0.5 * (a + b) if not np.isfinite(fb) else b - fb * (b - a) / (fb - fa)
+        gc, xc = _growth_at(lit, xa, c, work)
+        if gc is None:
+            break
+        if gc >= 0:
+            b, gb, xb, fb = c, gc, xc, gc
+            fa = fa / 2 if side == -1 else fa
+            side = -1
+        else:
+            a, ga, xa, fa = c, gc, xc, gc
+            fb = fb / 2 if side == +1 else fb
+            side = +1
+        if abs(b - a) < 1e-11 * max(1.0, abs(b)):
+            true = np.isfinite(gb) and max(abs(ga), abs(gb)) < 1e-7
+            return BoundaryPoint(param, 0.5 * (a + b), kind, xb, xb, it, bool(true), abs(b - a),
+                                 work)  # fmt: skip
+    return BoundaryPoint(param, 0.5 * (a + b), kind, xb, xb, maxiter, False, abs(b - a), work)
+
+
+def bracket_growth(
+    lit: ls.LitRod, kind: str, x: np.ndarray, guess: float, param: float, width: float = 0.02
+) -> BoundaryPoint:
+    """:func:`locate_growth` around a predicted ``Lambda``: the bracket widened by factors
+    of 2 from ``guess (1 -+ width)`` until the growth rate changes sign."""
+    work = Work()
+    lo, hi = guess * (1 - width), guess * (1 + width)
+    for _ in range(8):
+        ga, xa = _growth_at(lit, x, lo, work)
+        gb, _ = _growth_at(lit, xa, hi, work)
+        if ga is not None and gb is not None and ga < 0 <= gb:
+            got = locate_growth(lit, kind, xa, lo, hi, param)
+            got.work.add(work)
+            return got
+        width *= 2
+        lo, hi = guess * (1 - width), guess * (1 + width)
+    return BoundaryPoint(param, guess, kind, x, x, 0, False, float("inf"), work)

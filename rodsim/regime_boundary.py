@@ -1,0 +1,281 @@
+"""Regime boundaries of a config, found as curves rather than gridded (``rodsim boundary``).
+
+The clamped beam (:func:`beam_boundary`).  Two curves over a second parameter ``p``
+(``light.theta_I`` or ``clamped.end_distance``), each point the ``Lambda`` where a lit static
+state stops being stable (:mod:`rodsim.lit_boundary`):
+
+* ``onset`` -- the state of the config's arch (``clamped.direction``): below it the lit beam
+  stays put, beyond it the beam must snap;
+* ``return`` -- the state of the opposite arch, the one the beam snaps into: beyond it that
+  state is lost too, and the beam snaps back (flapping); between the curves it snaps once.
+
+For the beam lit on its top face both end *elastically* (``kind`` ``elastic``): the lit
+arch stops being an elastic minimum of its own natural curvature, a little before the
+branch of steady states folds (``fold``, on the unstable side).  A ``hopf`` or ``fold``
+that came first would be reported as such.
+
+Errors.  A point's Newton error is its last correction of ``Lambda``; its mesh error the
+Richardson estimate ``1.25 |Lambda_N - Lambda_{N'}| / (r^p - 1)`` (1.25: :data:`SAFETY`) against the same curve on the
+mesh of about half the nodes (``N' = (N + 1) // 2``, ``r = (N - 1) / (N' - 1)``, 2 for an
+odd ``N``), ``p`` the clamp's order (2 for ``second-order``, 1 for ``seed``; the suite
+checks the order).  ``error`` is their sum.  No time step enters.
+
+The curve's rows (:data:`BOUNDARY_COLUMNS`): the varied key and its value, the threshold
+key (``light.intensity``) and value, the errors, ``curve``, ``kind`` and the work.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from rodsim import lit_boundary as lb
+from rodsim import lit_state as ls
+from rodsim.constraints import stack
+from rodsim.light import Light
+from rodsim.scenes.clamped import buckled_state, clamped_problem
+from rodsim.stability import lowest_modes
+
+__all__ = [
+    "BEAM_KEYS",
+    "BOUNDARY_COLUMNS",
+    "CURVES",
+    "Curve",
+    "beam_boundary",
+    "boundary_result",
+    "check_beam",
+]
+
+BEAM_KEYS = ("light.theta_I", "clamped.end_distance")
+"""The keys a beam boundary can be traced along."""
+
+CURVES = ("onset", "return")
+
+BOUNDARY_COLUMNS = [
+    "varied_key",
+    "varied",
+    "threshold_key",
+    "threshold",
+    "error",
+    "newton_error",
+    "mesh_error",
+    "curve",
+    "kind",
+    "status",
+    "newton_iterations",
+    "jacobians",
+    "solves",
+]
+
+SAFETY = 1.25
+"""Richardson's estimate is asymptotic: on meshes still short of it, it falls a few percent
+short of the true error; the factor of Roache's grid-convergence index makes it a bound."""
+
+ORDER = {"second-order": 2, "seed": 1}
+"""The convergence order in h of each clamp scheme (:mod:`rodsim.rod`)."""
+
+
+def check_beam(cfg: dict[str, Any], along: str, values: Sequence[float]) -> list[str]:
+    """The reasons a beam boundary cannot be traced for ``cfg`` (empty: it can)."""
+    out = []
+    if cfg.get("scene") != "clamped":
+        out.append(f"scene {cfg.get('scene')}: this boundary is the clamped beam's")
+    if cfg.get("drive") != "light":
+        out.append("drive: the boundary is in the light's intensity: set drive: light")
+    light = cfg.get("light", {})
+    if light.get("shadowing") != "local" or light.get("profile") != "uniform":
+        out.append("light.shadowing local and light.profile uniform only (the steady model)")
+    if light.get("faces") not in ("top", "bottom", "both"):
+        out.append(f"light.faces {light.get('faces')}: top, bottom or both for a beam")
+    if along not in BEAM_KEYS:
+        out.append(f"--along {along}: a beam boundary is traced along {' or '.join(BEAM_KEYS)}")
+    if not len(values):
+        out.append(f"--along {along}: no values")
+    if along == "clamped.end_distance" and any(not 0 < v < 1 for v in values):
+        out.append("--along clamped.end_distance: values must lie in (0, 1) (units of L)")
+    return out
+
+
+@dataclass
+class Curve:
+    """One boundary curve: its points, why it stopped (empty: it reached the last value)."""
+
+    name: str
+    points: list[lb.BoundaryPoint] = field(default_factory=list)
+    reason: str = ""
+    work: lb.Work = field(default_factory=lb.Work)
+
+
+def _lit(cfg: dict, nodes: int, along: str, value: float) -> ls.LitRod:
+    rod, cl, light = cfg["rod"], cfg["clamped"], Light.from_config(cfg["light"])
+    end = value if along == "clamped.end_distance" else cl["end_distance"]
+    theta_I = value if along == "light.theta_I" else light.theta_I
+    prob = clamped_problem(nodes, end, rod["length"], rod["stiffness"], rod["clamp"])
+    return ls.LitRod(prob, theta_I, light.faces)
+
+
+def _first_point(cfg, nodes, along, value, arch: int, sign: int, max_intensity: float):
+    """``(point or None, kind, reason, work)``: the boundary at the first value, from the
+    one-parameter continuation of the unlit arch."""
+    lit = _lit(cfg, nodes, along, value)
+    eq = buckled_state(lit.problem, direction=arch, steps=int(cfg["clamped"]["continuation_steps"]))
+    if not eq.success:
+        return None, "", f"the unlit arch: {eq.message}", lb.Work()
+    x0 = np.concatenate((eq.theta, eq.multipliers))
+    path = lb.follow(lit, x0, sign, max_intensity)
+    if path.bracket is None:
+        return None, "", path.reason, path.work
+    a, b = path.bracket
+    if path.kind in ("elastic", "fold"):
+        pt = lb.locate(lit, path.kind, b.x, b.intensity, lb.null_guess(lit, path.kind, b), value)
+    else:
+        pt = lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value)
+    path.work.add(pt.work)
+    if not pt.converged:
+        return None, path.kind, f"the {path.kind} point did not converge", path.work
+    return pt, path.kind, "", path.work
+
+
+def _curve(cfg, nodes, along, values, arch, sign, max_intensity, name) -> Curve:
+    out = Curve(name)
+    pt, _, why, work = _first_point(cfg, nodes, along, values[0], arch, sign, max_intensity)
+    out.work.add(work)
+    if pt is None:
+        out.reason = f"{name} at {along} = {values[0]:.6g}: {why}"
+        return out
+
+    def restart(p: float) -> lb.BoundaryPoint | None:
+        got, _, _, w = _first_point(cfg, nodes, along, p, arch, sign, max_intensity)
+        out.work.add(w)
+        return got
+
+    pts, why = lb.trace(lambda p: _lit(cfg, nodes, along, p), values, pt, restart)
+    for q in pts:
+        out.work.add(q.work)
+    out.points = pts
+    out.reason = f"{name}: {why}" if why else ""
+    return out
+
+
+def _elastic_is_first(cfg, nodes, along, q: lb.BoundaryPoint) -> bool:
+    """At an ``elastic`` point the critical mode is the lowest and the only one at zero."""
+    if q.kind != "elastic":
+        return True
+    lit = _lit(cfg, nodes, along, q.param)
+    theta, lam = lit.split(q.x)
+    rod = lit.problem.rod
+    _, a, hd = stack(lit.problem.constraints, theta, lam)
+    vals = lowest_modes(rod.hess_diag + hd, rod.hess_off, a, n=2).values
+    return bool(abs(vals[0]) < 1e-6 * abs(vals[1]) and vals[1] > 0)
+
+
+def beam_boundary(
+    cfg: dict[str, Any],
+    along: str,
+    values: Sequence[float],
+    sign: int = +1,
+    curves: Sequence[str] = CURVES,
+    max_intensity: float = 100.0,
+) -> list[tuple[Curve, Curve | None]]:
+    """The beam's ``onset`` and ``return`` curves along ``along`` at ``values``, each on the
+    config's mesh and on the mesh of half the nodes (``(fine, coarse)``; coarse None when
+    the mesh has too few nodes to halve)."""
+    nodes = int(cfg["rod"]["nodes"])
+    coarse = (nodes + 1) // 2 if nodes >= 11 else None
+    up = 1 if cfg["clamped"]["direction"] == "up" else -1
+    out = []
+    for name in curves:
+        arch = up if name == "onset" else -up
+        fine = _curve(cfg, nodes, along, list(values), arch, sign, max_intensity, name)
+        rough = None
+        if coarse is not None and fine.points:
+            done = [p.param for p in fine.points]
+            rough = _curve(cfg, coarse, along, done, arch, sign, max_intensity, name)
+        out.append((fine, rough))
+    return out
+
+
+def _rows(cfg, along, fine: Curve, rough: Curve | None, rtol: float) -> list[dict]:
+    order = ORDER.get(cfg["rod"]["clamp"], 1)
+    coarse = {p.param: p.intensity for p in (rough.points if rough else [])}
+    rows = []
+    nodes = int(cfg["rod"]["nodes"])
+    ratio = (nodes - 1) / ((nodes + 1) // 2 - 1)  # h' / h: 2 for an odd N
+    for q in fine.points:
+        diff = abs(q.intensity - coarse.get(q.param, math.nan))
+        mesh = SAFETY * diff / (ratio**order - 1)
+        err = q.step + mesh
+        first = _elastic_is_first(cfg, nodes, along, q)
+        ok = first and math.isfinite(err) and err <= rtol * abs(q.intensity)
+        status = "ok" if ok else ("not-first" if not first else "inaccurate")
+        rows.append(
+            {
+                "varied_key": along,
+                "varied": q.param,
+                "threshold_key": "light.intensity",
+                "threshold": q.intensity,
+                "error": err,
+                "newton_error": q.step,
+                "mesh_error": mesh,
+                "curve": fine.name,
+                "kind": q.kind,
+                "status": status,
+                "newton_iterations": q.iterations,
+                "jacobians": q.work.jacobians,
+                "solves": q.work.solves,
+            }
+        )
+    return rows
+
+
+def boundary_result(
+    cfg: dict[str, Any],
+    along: str,
+    values: Sequence[float],
+    curves: list[tuple[Curve, Curve | None]],
+    rtol: float,
+) -> dict[str, Any]:
+    """The curves in the form of :func:`rodsim.runner.run`'s result (the ``boundary``
+    table; the summary says how far each curve got and why it stopped)."""
+    rows = [r for fine, rough in curves for r in _rows(cfg, along, fine, rough, rtol)]
+    table = pd.DataFrame(rows, columns=BOUNDARY_COLUMNS)
+    reasons = [f.reason for f, _ in curves if f.reason]
+    reached = [f"{f.name}: {len(f.points)} of {len(values)} points" for f, _ in curves]
+    bad = table[table["status"] != "ok"]
+    if table.empty:
+        status = "failed"
+    elif reasons or len(bad):
+        status = "inaccurate"
+    else:
+        status = "ok"
+    work = lb.Work()
+    for f, r in curves:
+        work.add(f.work)
+        if r is not None:
+            work.add(r.work)
+    summary = {
+        "status": status,
+        "reason": "; ".join(reasons + ([f"{len(bad)} points not ok"] if len(bad) else [])),
+        "along": along,
+        "points": len(table),
+        "curves": ", ".join(reached),
+        "max_error": float(table["error"].max()) if len(table) else math.nan,
+        "rtol": rtol,
+        "jacobians": work.jacobians,
+        "solves": work.solves,
+        "continuation_steps": work.steps,
+    }
+    empty = pd.DataFrame()
+    return {
+        "summary": summary,
+        "timeseries": empty,
+        "events": empty,
+        "shapes": empty,
+        "boundary": table,
+        "ok": status == "ok",
+    }
