@@ -2,7 +2,9 @@
 
 * ``KEY=a,b,c`` -- a list of YAML scalars;
 * ``KEY=range(start,stop,step)`` -- like Python's range, floats allowed, ``stop`` excluded;
-* ``KEY=linspace(a,b,n)`` -- ``n`` evenly spaced values, both ends included.
+* ``KEY=linspace(a,b,n)`` -- ``n`` evenly spaced values, both ends included;
+* ``KEY=geomspace(a,b,n)`` -- ``n`` values evenly spaced in ``log``, both ends included
+  (``a`` and ``b`` of one sign, not 0).
 
 The Cartesian product of all axes is expanded in a stable order (first axis slowest); keys
 named with ``zip`` are zipped together (equal lengths) and count as one axis.
@@ -75,7 +77,7 @@ __all__ = [
 MAX_RUNS = 10_000
 """Default cap on the number of runs one sweep may expand to (``--max-runs``)."""
 
-_RANGE = re.compile(r"^\s*(range|linspace)\s*\((.*)\)\s*$")
+_RANGE = re.compile(r"^\s*(range|linspace|geomspace)\s*\((.*)\)\s*$")
 
 
 class SweepError(ValueError):
@@ -97,6 +99,24 @@ def _too_many(key: str, n: float, limit: int) -> SweepError:
         f"{key}: expands to {n:.6g} values, more than the sweep limit of {limit} runs "
         "(raise it with --max-runs)"
     )
+
+
+def _spaced(key: str, kind: str, args: list[str], expr: str, limit: int) -> list[float]:
+    """The values of ``linspace(a, b, n)`` or ``geomspace(a, b, n)``."""
+    if len(args) != 3:
+        raise SweepError(f"{key}: {kind} takes (start, stop, n), got {expr!r}")
+    a, b, n = _number(key, args[0]), _number(key, args[1]), _number(key, args[2])
+    if n < 1 or not float(n).is_integer():
+        raise SweepError(f"{key}: {kind} n must be a positive integer, got {args[2]!r}")
+    n = int(n)
+    if n > limit:
+        raise _too_many(key, n, limit)
+    if kind == "geomspace":
+        if a == 0 or b == 0 or (a < 0) != (b < 0):
+            raise SweepError(f"{key}: geomspace needs start and stop of one sign, not 0")
+        r = b / a
+        return [a * r ** (i / (n - 1)) for i in range(n - 1)] + [b] if n > 1 else [a]
+    return [a + (b - a) * i / (n - 1) for i in range(n)] if n > 1 else [a]
 
 
 def parse_axis(item: str, limit: int = MAX_RUNS) -> tuple[str, list[Any]]:
@@ -127,20 +147,14 @@ def parse_axis(item: str, limit: int = MAX_RUNS) -> tuple[str, list[Any]]:
             if all(float(v).is_integer() for v in [start, step]):
                 vals = [int(round(v)) for v in vals]
         else:
-            if len(args) != 3:
-                raise SweepError(f"{key}: linspace takes (start, stop, n), got {expr!r}")
-            a, b, n = _number(key, args[0]), _number(key, args[1]), _number(key, args[2])
-            if n < 1 or not float(n).is_integer():
-                raise SweepError(f"{key}: linspace n must be a positive integer, got {args[2]!r}")
-            n = int(n)
-            if n > limit:
-                raise _too_many(key, n, limit)
-            vals = [a + (b - a) * i / (n - 1) for i in range(n)] if n > 1 else [a]
+            vals = _spaced(key, kind, args, expr, limit)
         if not vals:
             raise SweepError(f"{key}: {expr!r} expands to no values")
         return key, vals
     if "(" in expr or ")" in expr:
-        raise SweepError(f"{key}: cannot parse {expr!r} (use a,b,c, range(...) or linspace(...))")
+        raise SweepError(
+            f"{key}: cannot parse {expr!r} (use a,b,c, range(...), linspace(...) or geomspace(...))"
+        )
     parts = [p.strip() for p in expr.split(",")]
     if len(parts) > limit:
         raise _too_many(key, len(parts), limit)

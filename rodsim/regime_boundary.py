@@ -15,10 +15,11 @@ branch of steady states folds (``fold``, on the unstable side).  A ``hopf`` or `
 that came first would be reported as such.
 
 Errors.  A point's Newton error is its last correction of ``Lambda``; its mesh error the
-Richardson estimate ``1.25 |Lambda_N - Lambda_{N'}| / (r^p - 1)`` (1.25: :data:`SAFETY`) against the same curve on the
-mesh of about half the nodes (``N' = (N + 1) // 2``, ``r = (N - 1) / (N' - 1)``, 2 for an
-odd ``N``), ``p`` the clamp's order (2 for ``second-order``, 1 for ``seed``; the suite
-checks the order).  ``error`` is their sum.  No time step enters.
+Richardson estimate ``1.25 |Lambda_N - Lambda_{N'}| / (r^p - 1)`` (1.25: :data:`SAFETY`)
+against the same curve on the mesh of about half the nodes (``N' = (N + 1) // 2``,
+``r = (N - 1) / (N' - 1)``, 2 for an odd ``N``), ``p`` the clamp's order (2 for
+``second-order``, 1 for ``seed``; the suite checks the order).  ``error`` is their sum.
+No time step enters.
 
 The curve's rows (:data:`BOUNDARY_COLUMNS`): the varied key and its value, the threshold
 key (``light.intensity``) and value, the errors, ``curve``, ``kind`` and the work.
@@ -49,6 +50,7 @@ __all__ = [
     "beam_boundary",
     "boundary_result",
     "check_beam",
+    "curve_result",
 ]
 
 BEAM_KEYS = ("light.theta_I", "clamped.end_distance")
@@ -240,12 +242,32 @@ def boundary_result(
     curves: list[tuple[Curve, Curve | None]],
     rtol: float,
 ) -> dict[str, Any]:
-    """The curves in the form of :func:`rodsim.runner.run`'s result (the ``boundary``
-    table; the summary says how far each curve got and why it stopped)."""
+    """The beam's curves in the form of :func:`rodsim.runner.run`'s result
+    (:func:`curve_result`)."""
     rows = [r for fine, rough in curves for r in _rows(cfg, along, fine, rough, rtol)]
+    work = lb.Work()
+    for f, r in curves:
+        work.add(f.work)
+        if r is not None:
+            work.add(r.work)
+    counts = {"jacobians": work.jacobians, "solves": work.solves, "continuation_steps": work.steps}
+    reached = {f.name: (len(f.points), f.reason) for f, _ in curves}
+    return curve_result(rows, along, len(values), reached, counts, rtol)
+
+
+def curve_result(
+    rows: list[dict],
+    along: str,
+    n_values: int,
+    reached: dict[str, tuple[int, str]],
+    counts: dict[str, int],
+    rtol: float,
+) -> dict[str, Any]:
+    """Boundary rows in the form of :func:`rodsim.runner.run`'s result: the ``boundary``
+    table, and a summary of how far each curve got (``reached``: name -> (points, why it
+    stopped)) and of the work (``counts``)."""
     table = pd.DataFrame(rows, columns=BOUNDARY_COLUMNS)
-    reasons = [f.reason for f, _ in curves if f.reason]
-    reached = [f"{f.name}: {len(f.points)} of {len(values)} points" for f, _ in curves]
+    reasons = [why for _, why in reached.values() if why]
     bad = table[table["status"] != "ok"]
     if table.empty:
         status = "failed"
@@ -253,22 +275,15 @@ def boundary_result(
         status = "inaccurate"
     else:
         status = "ok"
-    work = lb.Work()
-    for f, r in curves:
-        work.add(f.work)
-        if r is not None:
-            work.add(r.work)
     summary = {
         "status": status,
         "reason": "; ".join(reasons + ([f"{len(bad)} points not ok"] if len(bad) else [])),
         "along": along,
         "points": len(table),
-        "curves": ", ".join(reached),
+        "curves": ", ".join(f"{k}: {n} of {n_values} points" for k, (n, _) in reached.items()),
         "max_error": float(table["error"].max()) if len(table) else math.nan,
         "rtol": rtol,
-        "jacobians": work.jacobians,
-        "solves": work.solves,
-        "continuation_steps": work.steps,
+        **counts,
     }
     empty = pd.DataFrame()
     return {

@@ -210,3 +210,23 @@ def test_cli_boundary_writes_its_curve_and_refuses_nonsense(tmp_path):
             "light.theta_I=0.5", "-o", str(tmp_path / "y")]  # fmt: skip
     r = CliRunner().invoke(main, cast)
     assert r.exit_code == 2 and "shadowing" in r.output
+
+
+def test_the_rings_end_of_rolling_curve_is_its_branches_hopf_points():
+    """Each point, a wave and its critical eigenvalue solved together, is where the branch
+    of steady waves at that Lambda stops rolling (rodsim.steady, branch by branch)."""
+    over = {"rod.nodes": 31, "ring.method": "steady"}
+    r = rodsim.boundary(
+        "configs/ring_rolling.yaml", over, along="light.intensity=geomspace(0.2,8,4)"
+    )
+    tb = r.tables["boundary"]
+    assert len(tb) == 4 and set(tb["kind"]) == {"hopf"} and set(tb["curve"]) == {"end-of-rolling"}
+    assert set(tb["threshold_key"]) == {"light.theta_I"}
+    for _, row in tb.iloc[1:].iterrows():
+        alone = rodsim.steady(
+            "configs/ring_rolling.yaml", {**over, "light.intensity": row["varied"]}
+        )
+        assert row["threshold"] == pytest.approx(alone.end_theta_I, abs=2e-7)
+        assert alone.end_reason.startswith("hopf")
+        assert row["solves"] <= 6  # a few wave solves, not a branch
+    assert (tb["mesh_error"] > 0).all() and (tb["error"] < 0.01).all()

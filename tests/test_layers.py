@@ -75,6 +75,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.steady_ring",
         "rodsim.snap_onset",
         "rodsim.regime_boundary",
+        "rodsim.ring_boundary",
     ),
     "files and sweeps": (
         "rodsim.outputs",
