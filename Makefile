@@ -54,6 +54,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_precision.py
 	$(BIN)/python benchmarks/bench_hard.py
 	$(BIN)/python benchmarks/bench_steady.py
+	$(BIN)/python benchmarks/bench_boundary.py
 	$(BIN)/python benchmarks/bench_figures.py
 	$(BIN)/python benchmarks/report.py
 
@@ -98,7 +99,7 @@ $(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP)
 	    output.shape_every=0.5 -o $(DATA)/ring-transient $(OKFAIL)
 
 $(DATA)/ring-map/results.csv: configs/fig_ring.yaml $(STAMP)
-	$(SWEEP) configs/fig_ring.yaml 'light.theta_I=linspace(0.05,0.6,12)' \
+	$(SWEEP) configs/fig_ring.yaml 'light.theta_I=linspace(0.05,0.85,17)' \
 	    light.intensity=0.1,0.3,1,2,3,5 ring.method=steady \
 	    -o $(DATA)/ring-map $(OKFAIL)
 
@@ -115,6 +116,18 @@ $(DATA)/beam-map/results.csv: configs/fig_beam.yaml $(STAMP)
 	$(SWEEP) configs/fig_beam.yaml 'light.theta_I=linspace(0.1,1.5,12)' \
 	    light.intensity=-20,-10,-6,-3,3,6,10,20 -o $(DATA)/beam-map $(OKFAIL)
 
+# the boundaries, traced as curves (rodsim boundary), drawn over the grids as their check
+BOUNDARY = $(BIN)/rodsim boundary
+$(DATA)/beam-boundary-pos/boundary.csv: configs/fig_beam.yaml $(STAMP)
+	$(BOUNDARY) configs/fig_beam.yaml --along 'light.theta_I=linspace(0.05,1.5,30)' --sign + \
+	    --rtol 0.02 -o $(DATA)/beam-boundary-pos $(OKFAIL)
+$(DATA)/beam-boundary-neg/boundary.csv: configs/fig_beam.yaml $(STAMP)
+	$(BOUNDARY) configs/fig_beam.yaml --along 'light.theta_I=linspace(0.05,1.5,30)' --sign - \
+	    --rtol 0.02 -o $(DATA)/beam-boundary-neg $(OKFAIL)
+$(DATA)/ring-boundary/boundary.csv: configs/fig_ring.yaml $(STAMP)
+	$(BOUNDARY) configs/fig_ring.yaml --along 'light.intensity=geomspace(0.05,8,20)' --rtol 0.01 \
+	    -o $(DATA)/ring-boundary $(OKFAIL)
+
 $(FIG)/ring-distance.png: $(DATA)/ring-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure ring-distance $(DATA)/ring-transient -o $@
 $(FIG)/ring-velocity.png: $(DATA)/ring-map/results.csv $(FIGCODE)
@@ -125,13 +138,20 @@ $(FIG)/beam-midheight.png: $(DATA)/beam-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure beam-midheight $(DATA)/beam-transient -o $@
 $(FIG)/beam-regime.png: $(DATA)/beam-map/results.csv $(FIGCODE)
 	$(BIN)/rodsim figure beam-regime $(DATA)/beam-map -o $@
+$(FIG)/beam-diagram.png: $(DATA)/beam-map/results.csv $(DATA)/beam-boundary-pos/boundary.csv \
+	    $(DATA)/beam-boundary-neg/boundary.csv $(FIGCODE)
+	$(BIN)/rodsim figure beam-diagram $(DATA)/beam-map --boundary $(DATA)/beam-boundary-pos \
+	    --boundary $(DATA)/beam-boundary-neg -o $@
+$(FIG)/ring-diagram.png: $(DATA)/ring-map/results.csv $(DATA)/ring-boundary/boundary.csv \
+	    $(FIGCODE)
+	$(BIN)/rodsim figure ring-diagram $(DATA)/ring-map --boundary $(DATA)/ring-boundary -o $@
 $(FIG)/ring.gif: $(DATA)/ring-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim plot $(DATA)/ring-transient --run 5 --gif -o $@
 $(FIG)/beam.gif: $(DATA)/beam-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim plot $(DATA)/beam-transient --run 4 --gif -o $@
 
 FIGURES := $(addprefix $(FIG)/,ring-distance.png ring-velocity.png ring-profile.png \
-	beam-midheight.png beam-regime.png ring.gif beam.gif)
+	beam-midheight.png beam-regime.png beam-diagram.png ring-diagram.png ring.gif beam.gif)
 
 figures: $(FIGURES)
 

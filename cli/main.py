@@ -60,27 +60,18 @@ def main() -> None:
 
 
 def _describe(cfg: dict, summary: dict, wall: float) -> str:
-    """A one-line human summary of a run (stderr)."""
+    """A one-line human summary of a run (stderr): status, regime, and each headline with
+    its error in its units (:func:`rodsim.accuracy.format_headline`)."""
+    from rodsim.accuracy import format_headline
+
     scene = "ring" if cfg["scene"] == "ring" else "clamped beam"
     parts = [f"{scene}: status {summary.get('status')}"]
     regime = summary.get("regime")
     if regime not in (None, "-"):
         parts.append(f"regime {regime}")
-    if cfg["scene"] == "clamped" and "n_snaps" in summary:
-        parts.append(f"{summary['n_snaps']} snaps")
-        for key, label in (("first_snap_time", "first snap"), ("period", "period")):
-            v = summary.get(key)
-            if isinstance(v, float) and v == v:
-                parts.append(f"{label} {v:.5g} tau")
-    elif cfg["scene"] == "ring":
-        v = summary.get("steady_velocity")
-        if isinstance(v, float) and v == v:
-            parts.append(f"velocity {v:.5g} L/tau")
-    elif "mid_height" in summary:
-        parts.append(f"mid-height {summary['mid_height']:.6g} L")
-    err = summary.get("headline_rel_error", summary.get("kappa_rel_error"))
-    if isinstance(err, float) and err == err:
-        parts.append(f"estimated error {err:.2g}")
+    headline = format_headline(summary, cfg["scene"])
+    if headline:
+        parts.append(headline)
     parts.append(f"{wall:.2f} s")
     return ", ".join(parts)
 
@@ -158,45 +149,68 @@ NO_HEADLINE_REGIMES = ("other", "tumbling", "not-steady", "no-wave", "unstable-w
 
 
 def _why(summary: dict, ok: bool) -> str | None:
-    """The line that says why a run is not ok, or why an ok run has no headline value."""
-    reason = summary.get("reason")
-    reason = reason if isinstance(reason, str) and reason else "(no reason given)"
-    if not ok:
-        return f"status {summary.get('status', '?')}: {reason}"
-    regime = summary.get("regime")
-    if regime in NO_HEADLINE_REGIMES:
-        return f"regime {regime}: {reason}"
-    return None
+    """The line that says why a run is not ok, or why an ok run has no headline value
+    (:func:`rodsim.accuracy.status_note`, shared with the sweep's lines)."""
+    from rodsim.accuracy import status_note
+
+    return status_note(summary, ok)
+
+
+def _width() -> int:
+    """The terminal's width, within 80 to 120 columns (100 when it is not a terminal)."""
+    import shutil
+
+    return min(max(shutil.get_terminal_size((100, 24)).columns, 80), 120)
 
 
 @main.command(context_settings=CONTEXT)
-def schema() -> None:
-    """Print the JSON schema of a config (every key, its type, range and default)."""
-    from rodsim.config import json_schema
+@click.argument("filter_", metavar="[FILTER]", required=False)
+@click.option("--json", "as_json", is_flag=True, help="Print the JSON Schema (draft 2020-12).")
+@click.option(
+    "--markdown",
+    is_flag=True,
+    help="Print markdown tables; without FILTER, the whole of docs/config.md.",
+)
+def schema(filter_: str | None, as_json: bool, markdown: bool) -> None:
+    """Print every config key: its type, default, unit, the values it accepts and its meaning.
 
-    click.echo(json.dumps(json_schema(), indent=2))
+    FILTER shows only some keys: a section (light), a dotted key (light.theta_I), or a word
+    found in the keys' names (theta) or, failing that, in their descriptions (rk23).
+    docs/config.md holds the same table (rodsim schema --markdown > docs/config.md).
+    """
+    from rodsim.schema_table import config_reference, schema_json, schema_markdown, schema_text
+
+    if as_json and markdown:
+        fail("schema: give --json or --markdown, not both")
+    try:
+        if as_json:
+            text = json.dumps(schema_json(filter_), indent=2) + "\n"
+        elif markdown:
+            text = schema_markdown(filter_) if filter_ is not None else config_reference()
+        else:
+            text = schema_text(filter_, width=_width())
+    except ValueError as exc:
+        fail(f"{exc}; rodsim schema lists every key")
+    click.echo(text, nl=False)
 
 
 @main.command(context_settings=CONTEXT, epilog=OVERRIDES_HELP)
 @click.argument("config", metavar="CONFIG")
 @click.argument("overrides", nargs=-1, metavar="[KEY=VALUE]...")
-def show(config: str, overrides: tuple[str, ...]) -> None:
-    """Print the resolved config (defaults filled in, overrides applied) as YAML."""
-    import yaml
+@click.option(
+    "--all", "all_", is_flag=True, help="Print every key, those the run does not read included."
+)
+def show(config: str, overrides: tuple[str, ...], all_: bool) -> None:
+    """Print the resolved config (defaults filled in, overrides applied) as YAML.
+
+    Only the keys the run reads are printed: not the section of the other scene (a ring's
+    config has no clamped section) nor that of the other drive (light or prescribed).  The
+    output is a config: rodsim run of it runs the same.
+    """
+    from rodsim.config import config_yaml
 
     cfg, _ = load(config, list(overrides))
-    click.echo(yaml.safe_dump(cfg, sort_keys=False), nl=False)
-
-
-EXAMPLES = {"beam": "default", "ring": "ring_rolling"}
-"""Short names of the example configs (``rodsim init beam``); any shipped stem works too."""
-
-
-def _shipped_configs() -> dict[str, str]:
-    from importlib.resources import files
-
-    root = files("rodsim.configs")
-    return {p.name[:-5]: p.read_text() for p in root.iterdir() if p.name.endswith(".yaml")}
+    click.echo(config_yaml(cfg, all=all_), nl=False)
 
 
 @main.command(context_settings=CONTEXT)
@@ -205,44 +219,42 @@ def _shipped_configs() -> dict[str, str]:
     "-o",
     "--output",
     "out",
-    type=click.Path(dir_okay=False, path_type=Path),
     default=None,
-    help="File to write (default: NAME.yaml here). Never overwritten.",
+    metavar="FILE",
+    help="File to write (default: NAME.yaml here; - for stdout). Never overwritten.",
 )
-@click.option("--list", "list_", is_flag=True, help="List the example configs.")
-def init(name: str | None, out: Path | None, list_: bool) -> None:
+@click.option("--list", "list_", is_flag=True, help="List the examples and what they run.")
+def init(name: str | None, out: str | None, list_: bool) -> None:
     """Write an example config to start from: `rodsim init beam` or `rodsim init ring`.
 
     NAME is beam (the flapping beam), ring (the rolling ring) or any example listed by
     --list.  Then: rodsim run NAME.yaml.
     """
-    shipped = _shipped_configs()
+    from rodsim.example_configs import example_text, examples_text, write_example
+
     if list_ or name is None:
-        for short, stem in EXAMPLES.items():
-            click.echo(f"{short:18s} = {stem}")
-        for stem in sorted(shipped):
-            first = shipped[stem].splitlines()[0].lstrip("# ") if shipped[stem] else ""
-            click.echo(f"{stem:18s}   {first[:70]}")
+        click.echo(examples_text(width=_width()), nl=False)
         return
-    stem = EXAMPLES.get(name, name)
-    if stem not in shipped:
-        fail(f"init {name}: no such example (rodsim init --list shows them)")
-    target = out or Path(f"{name}.yaml")
-    if target.exists():
-        fail(f"{target}: exists; rodsim does not overwrite it (give -o NEW.yaml)")
     try:
-        with open(target, "x", encoding="utf-8") as fh:
-            fh.write(shipped[stem])
+        if out == "-":
+            click.echo(example_text(name), nl=False)
+            return
+        target = write_example(name, out)
+    except ValueError as exc:
+        fail(f"init {exc}; rodsim init --list shows them")
+    except FileExistsError as exc:
+        fail(f"{exc} (give -o NEW.yaml)")
     except OSError as exc:
-        fail(f"{target}: cannot write ({exc.strerror})")
+        fail(f"{out or name + '.yaml'}: cannot write ({exc.strerror or exc})")
     click.echo(str(target))
 
 
 def _register() -> None:
-    from rodsim.cli import onset, plotting, sweeping
+    from rodsim.cli import boundary, onset, plotting, sweeping
 
     main.add_command(sweeping.sweep)
     main.add_command(onset.onset)
+    main.add_command(boundary.boundary)
     main.add_command(plotting.plot)
     main.add_command(plotting.figure)
 

@@ -11,6 +11,18 @@ from rodsim.cli.common import fail
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
 
+
+def boundary_option(help_text: str):
+    """``--boundary DIR`` (repeatable): rodsim boundary directories to draw."""
+    return click.option(
+        "--boundary",
+        "boundaries",
+        multiple=True,
+        type=click.Path(file_okay=False, exists=True, path_type=Path),
+        help=help_text + " Repeatable.",
+    )
+
+
 DPI_HELP = "Resolution of a PNG or GIF, in dots per inch (default 150; a PDF or SVG is vector)."
 
 
@@ -92,6 +104,7 @@ def _result(path: Path, run_id: int | None):
     help="With a sweep directory: plot run RUN_ID of the sweep.",
 )
 @click.option("--dpi", type=click.IntRange(10, 2400), default=None, help=DPI_HELP)
+@boundary_option("With --map: draw the curves of a rodsim boundary directory over the map.")
 @click.option(
     "-o",
     "--output",
@@ -101,7 +114,7 @@ def _result(path: Path, run_id: int | None):
     help="Output file (default: inside PATH): .png, .pdf or .svg, or .gif with --gif. An "
     "existing file is replaced only if rodsim wrote it.",
 )
-def plot(path: Path, map_keys, column, gif: bool, branches: bool, run_id, dpi, out) -> None:
+def plot(path: Path, map_keys, column, gif, branches, run_id, dpi, boundaries, out) -> None:
     """Figures of a run or a sweep directory.
 
     A run: its time series (--y COLUMN), the wave of a steady ring, the shape of a static
@@ -113,6 +126,8 @@ def plot(path: Path, map_keys, column, gif: bool, branches: bool, run_id, dpi, o
     chosen = [n for n, on in (("--map", map_keys), ("--gif", gif), ("--branches", branches)) if on]
     if len(chosen) > 1 or (column and chosen):
         fail(f"{', '.join(chosen + (['--y'] if column else []))}: choose one")
+    if boundaries and not map_keys:
+        fail("--boundary: draws a boundary over a map: add --map X Y")
     result = _result(path, run_id)
     where = result.path
     if branches:
@@ -120,7 +135,8 @@ def plot(path: Path, map_keys, column, gif: bool, branches: bool, run_id, dpi, o
     elif map_keys:
         if not isinstance(result, rodsim.Sweep):
             fail(f"{path}: --map needs a sweep directory (with results.csv)")
-        kind, name, options = "map", "map.png", {"map": tuple(map_keys)}
+        bounds = [_result(b, None) for b in boundaries]
+        kind, name, options = "map", "map.png", {"map": tuple(map_keys), "boundary": bounds}
     elif gif:
         if isinstance(result, rodsim.Sweep):
             fail(f"{path}: --gif animates one run: add --run RUN_ID")
@@ -139,6 +155,7 @@ def plot(path: Path, map_keys, column, gif: bool, branches: bool, run_id, dpi, o
 @click.argument("name")
 @click.argument("sweep_dir", type=click.Path(file_okay=False, exists=True, path_type=Path))
 @click.option("--dpi", type=click.IntRange(10, 2400), default=None, help=DPI_HELP)
+@boundary_option("beam-diagram, ring-diagram: a rodsim boundary directory to draw.")
 @click.option(
     "-o",
     "--output",
@@ -148,13 +165,15 @@ def plot(path: Path, map_keys, column, gif: bool, branches: bool, run_id, dpi, o
     help="Figure to write: .png, .pdf or .svg (the tidy CSV goes next to it, as NAME.csv). An "
     "existing file is replaced only if rodsim wrote it.",
 )
-def figure(name: str, sweep_dir: Path, dpi, out: Path) -> None:
+def figure(name: str, sweep_dir: Path, dpi, boundaries, out: Path) -> None:
     """Draw the paper figure NAME (ring-distance, ring-velocity, ring-profile,
-    beam-midheight, beam-regime) from SWEEP_DIR."""
+    beam-midheight, beam-regime; beam-diagram and ring-diagram with --boundary) from
+    SWEEP_DIR."""
     import rodsim
 
     target = _target(out, out, table=True)
     if not (sweep_dir / "results.csv").exists():
         fail(f"{sweep_dir}: no results.csv (not a sweep directory, or run the sweep first)")
-    _draw(rodsim.figure, name, _result(sweep_dir, None), output=target, dpi=dpi)
+    bounds = [_result(b, None) for b in boundaries]
+    _draw(rodsim.figure, name, _result(sweep_dir, None), output=target, dpi=dpi, boundary=bounds)
     click.echo(str(target))

@@ -69,18 +69,29 @@ def _dry_run(tasks, status) -> None:
 
 
 def _reporter(todo):
-    """``on_done`` callback: a tqdm bar on a terminal, and one line per finished run."""
+    """``(bar, reporter)``: a tqdm bar on a terminal (None otherwise), and the
+    :class:`~rodsim.campaign.Reporter` that prints one line per run on stderr (above the bar)
+    and the tally at the end (:func:`rodsim.campaign.describe_row`, :func:`tally_text`).
+
+    When every run is cached nothing is printed but ``N runs, all cached`` (said before): the
+    results are those of the earlier sweep.
+    """
+    from rodsim.campaign import Reporter
+
     bar = progress_bar(len(todo), "runs") if todo else None
 
-    def on_done(task, st, err):
-        line = f"run {task.run_id} {task.key} {st}{': ' + err if err else ''}"
+    def say(text: str) -> None:
         if bar is not None:
-            bar.write(line, file=sys.stderr)
-            bar.update(1)
+            bar.write(text, file=sys.stderr)
         else:
-            note(line)
+            note(text)
 
-    return bar, on_done
+    def on_run(done) -> None:
+        say(done.text)
+        if bar is not None and not done.cached:
+            bar.update(1)
+
+    return bar, Reporter(on_run, say if todo else None, show_cached=bool(todo))
 
 
 def _connect(executor: str, scheduler: str | None, nworkers: int, todo):
@@ -146,7 +157,9 @@ def sweep(
     KEY=linspace(a,b,n); an axis with one value sets that key for every run.  Writes
     results.csv (one row per run: run_id, key, status, error, swept parameters, summary
     columns), events.csv (all snap events with run_id) and runs/<key>/ folders.  A rerun
-    skips finished runs.
+    skips finished runs.  stderr gets a line per run (its parameters, status, regime,
+    headline with its error; reused runs marked cached) and a tally of the statuses and
+    regimes; stdout only the sweep directory.
     """
     from rodsim.campaign import run_planned, split_cached
     from rodsim.executors import MAX_RUNS, SweepError
@@ -165,10 +178,10 @@ def sweep(
     dask = _connect(executor, scheduler, nworkers, todo)
     if not todo:
         note(f"{len(tasks)} runs, all cached")
-    bar, on_done = _reporter(todo)
+    bar, reporter = _reporter(todo)
     try:
         with signals_as_interrupts():
-            final, stop = run_planned(out, tasks, keys, todo, status, nworkers, dask, on_done)
+            final, stop = run_planned(out, tasks, keys, todo, status, nworkers, dask, reporter)
     except SweepError as err:
         fail(str(err))
     except OutputError as err:

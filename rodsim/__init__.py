@@ -12,6 +12,7 @@ From Python (the command line is a thin layer over these; see ``docs/tutorial.md
 * :func:`sweep` -- a grid of runs in parallel, cached and resumable (-> :class:`Sweep`);
 * :func:`steady` -- a ring's branch of steady rolling waves (-> :class:`SteadyBranch`);
 * :func:`onset` -- the light at which a beam starts to snap (-> :class:`Run`);
+* :func:`boundary` -- regime boundaries traced as curves (-> :class:`Run`);
 * :func:`load` -- a run or sweep directory read back;
 * :func:`configure` -- a resolved config; :class:`ConfigError` for any invalid input;
   :func:`show`, :func:`schema`, :func:`examples`, :func:`init` -- what ``rodsim show``,
@@ -47,7 +48,7 @@ from rodsim.version import __version__
 
 API = (
     *("run", "sweep", "steady", "onset", "load", "configure"),
-    *("show", "schema", "examples", "init"),
+    *("show", "schema", "examples", "init", "boundary"),
     *("Run", "Sweep", "SteadyBranch", "ConfigError", "OutputError", "SweepError"),
 )
 """The names of :mod:`rodsim.api` this package offers, loaded on first use (the same as

@@ -23,19 +23,39 @@ headline itself, and is ``ok`` only when the largest relative estimate is within
   its last two windows; the bisection width and the cycle-to-cycle spread of the beam's snap
   times.
 
-Estimates cover the time step, not the mesh (``rod.nodes``).  Prescribed ``kappa0`` programs
-have no time-step error.
+Estimates of the time method cover the time step, not the mesh (``rod.nodes``); the steady
+method's cover its mesh (:mod:`rodsim.steady_ring`).  Prescribed ``kappa0`` programs have no
+time-step error.
+
+:func:`format_headline` and :func:`format_value` print a headline with its error, in its
+units; :func:`status_note` says why a run has no headline.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from rodsim.status import BeamRegime, RingRegime
 from rodsim.steppers import STEPPERS as INTEGRATORS
 
-__all__ = ["Companion", "companion", "headline_errors", "kappa_verdict", "headline_verdict"]
+__all__ = [
+    "HEADLINE_LABELS",
+    "NO_HEADLINE_REGIMES",
+    "ROUND_OFF",
+    "Companion",
+    "companion",
+    "format_error",
+    "format_headline",
+    "format_value",
+    "headline_errors",
+    "headline_verdict",
+    "kappa_verdict",
+    "status_note",
+]
 
 ADAPTIVE_FACTOR = 10.0
 """The adaptive companion loosens ``rtol`` and ``atol`` by this factor."""
@@ -152,3 +172,162 @@ def kappa_verdict(
         f"time.tolerance {tolerance:g} ({method}, dt={time_cfg['dt']:g}): "
         + _hint(time_cfg, rel_error, tolerance),
     )
+
+
+# ----------------------------------------------------------------------------- printing
+
+NO_HEADLINE_REGIMES = (
+    BeamRegime.OTHER.value,
+    RingRegime.TUMBLING.value,
+    RingRegime.NOT_STEADY.value,
+    RingRegime.NO_WAVE.value,
+    RingRegime.UNSTABLE_WAVE.value,
+    RingRegime.NONE.value,
+)
+"""Regimes of an ``ok`` run that carry no headline value: the reason is always shown."""
+
+HEADLINE_LABELS: dict[str, tuple[str, str, str]] = {
+    "first_snap_time": ("first snap", "tau", "first_snap_time_error"),
+    "period": ("period", "tau", "period_error"),
+    "steady_velocity": ("velocity", "L/tau", "steady_velocity_error"),
+    "onset_intensity": ("onset Lambda", "1/L", "onset_error"),
+}
+"""Each headline column: its label, its unit and the column of its absolute error."""
+
+ROUND_OFF = 1e-12
+"""The resolution of a printed number: ``ROUND_OFF * max(|x|, 1)`` in the config's units
+(tau, L, 1/L, whose natural scale is 1).  About 5000 units of round-off of a double: the
+headlines come out of solves converged to ``1e-10`` to ``1e-12``, so that nothing below
+this is a digit of the answer.  A number below it prints as ``0``."""
+
+MAX_DIGITS = 7
+"""The most significant digits a value is printed with, however small its error."""
+
+
+def _finite(x: Any) -> bool:
+    """A finite real number (numpy's too, as read from a table); not a bool, NA or text."""
+    return isinstance(x, numbers.Real) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def format_value(x: float, error: float = math.nan) -> str:
+    """``x`` printed to the resolution of its absolute ``error``.
+
+    The value is rounded at the place of the second significant digit of ``r = max(error,
+    ROUND_OFF max(|x|, 1))`` (the convention of the GUM, JCGM 100:2008, 7.2.6: an error to two
+    significant digits, the value to the same place), to at most :data:`MAX_DIGITS`
+    significant digits; a value that rounds to zero there, i.e. ``|x| < r / 20`` about, prints
+    ``0``.  Without an error (NaN or inf) the value has six significant digits, and below
+    :data:`ROUND_OFF` it prints ``0``.  ``-`` when ``x`` is not finite.
+
+    >>> format_value(1.0214147, 0.0026), format_value(3e-13, 1e-5), format_value(2.5e-16)
+    ('1.0214', '0', '0')
+    """
+    if not _finite(x):
+        return "-"
+    floor = ROUND_OFF * max(abs(x), 1.0)
+    if not (_finite(error) and error >= 0):
+        return "0" if abs(x) < floor else f"{x:.6g}"
+    place = math.floor(math.log10(max(error, floor))) - 1  # the error's second digit
+    if abs(x) < 0.5 * 10.0**place:
+        return "0"
+    top = math.floor(math.log10(abs(x)))  # the value's first digit
+    place = max(place, top - MAX_DIGITS + 1)
+    if -3 <= top < 6:
+        return f"{x:.{max(0, -place)}f}"
+    return f"{x:.{top - place}e}"
+
+
+def format_error(error: float, value: float = math.nan) -> str:
+    """An absolute error to two significant digits; ``0`` below :data:`ROUND_OFF` ``max(|value|,
+    1)`` (round-off, not an error of the answer), ``-`` when it is not finite (no
+    estimate)."""
+    if not (_finite(error) and error >= 0):
+        return "-"
+    scale = max(abs(value), 1.0) if _finite(value) else 1.0
+    return "0" if error < ROUND_OFF * scale else f"{error:.2g}"
+
+
+def _one_headline(summary: Mapping[str, Any], name: str) -> str | None:
+    """``first snap 1.0214 tau (error 0.0026 tau, relative 0.26%)``, or None if there is no
+    value; the steady wave's mesh part is named (``steady_velocity_mesh_error``)."""
+    label, unit, err_col = HEADLINE_LABELS[name]
+    x, err = summary.get(name), summary.get(err_col, math.nan)
+    if not _finite(x):
+        return None
+    text = f"{label} {format_value(x, err)} {unit}"
+    if not (_finite(err) and err >= 0):
+        return text
+    shown = format_error(err, x)
+    detail = [f"error {shown} {unit}"]
+    if format_value(x, err) != "0":
+        rel = 0.0 if shown == "0" else err / abs(x)
+        detail.append(f"relative {100 * rel:.2g}%")
+    mesh = summary.get(f"{name}_mesh_error")
+    if _finite(mesh):
+        detail.append(f"of which mesh {format_error(mesh, x)} {unit}")
+    return f"{text} ({', '.join(detail)})"
+
+
+def _kappa_text(summary: Mapping[str, Any]) -> str | None:
+    """The natural curvature's own time-step estimate, for a run without a headline error."""
+    rel = summary.get("kappa_rel_error")
+    if not _finite(rel) or summary.get("status") not in ("ok", "inaccurate"):
+        return None
+    pct = "0" if rel < ROUND_OFF else f"{100 * rel:.2g}"
+    return f"kappa0 time-step error {pct}% of max |kappa0|"
+
+
+def format_headline(summary: Mapping[str, Any], scene: str | None = None) -> str:
+    """What a run found and how well, in its units: one phrase per headline with its error.
+
+    ``first snap 1.0214 tau (error 0.0026 tau, relative 0.26%)``, ``velocity 0.0329140 L/tau
+    (error 2.2e-05 L/tau, relative 0.067%, of which mesh 2.2e-05 L/tau)``.  The errors are the
+    summary's absolute estimates (``<headline>_error``, :func:`headline_errors`; the steady
+    wave's Newton and mesh errors, :mod:`rodsim.steady_ring`), the relative error their ratio
+    to the value.  A beam gives its snap count first; a run with no headline error gives the
+    natural curvature's relative time-step estimate (``kappa_rel_error``) instead; the static
+    beam (``time.t_end: 0``) its mid-height beside the continuum elastica's.  Numbers are
+    rounded by :func:`format_value` and :func:`format_error`.
+
+    Parameters
+    ----------
+    summary : mapping
+        A ``summary.csv`` or ``results.csv`` row.
+    scene : {"clamped", "ring"}, optional
+        Inferred from the columns when omitted.
+    """
+    scene = scene or str(summary.get("scene", ""))
+    parts = []
+    mid = summary.get("mid_height")
+    if _finite(mid) and not _finite(summary.get("n_snaps")):  # the static beam
+        exact = summary.get("exact_mid_height")
+        text = f"mid-height {format_value(mid)} L"
+        if _finite(exact):
+            text += f" (continuum elastica {format_value(exact)} L)"
+        return text
+    if _finite(summary.get("n_snaps")) and scene != "ring":
+        n = int(summary["n_snaps"])
+        parts.append(f"{n} snap{'' if n == 1 else 's'}")
+    heads = [_one_headline(summary, k) for k in HEADLINE_LABELS if k in summary]
+    parts += [h for h in heads if h is not None]
+    errors = [summary.get(HEADLINE_LABELS[k][2]) for k in HEADLINE_LABELS if k in summary]
+    if not any(_finite(e) for e in errors):
+        kappa = _kappa_text(summary)
+        parts += [kappa] if kappa else []
+    return ", ".join(parts)
+
+
+def status_note(summary: Mapping[str, Any], ok: bool | None = None) -> str | None:
+    """Why a run is not ok (``status inaccurate: <reason>``), or why an ok run has no
+    headline value (``regime no-wave: <reason>``, :data:`NO_HEADLINE_REGIMES`); None
+    otherwise.  ``ok`` defaults to ``status == "ok"``."""
+    reason = summary.get("reason")
+    reason = reason if isinstance(reason, str) and reason else "(no reason given)"
+    if ok is None:
+        ok = summary.get("status") == "ok"
+    if not ok:
+        return f"status {summary.get('status', '?')}: {reason}"
+    regime = summary.get("regime")
+    if regime in NO_HEADLINE_REGIMES:
+        return f"regime {regime}: {reason}"
+    return None

@@ -29,9 +29,11 @@ import pandas as pd
 import yaml
 from tqdm.auto import tqdm
 
-from rodsim import campaign
+from rodsim import campaign, schema_table
+from rodsim import example_configs as shipped
 from rodsim.config import (
     ConfigError,
+    config_yaml,
     parse_config_bytes,
     parse_overrides,
     read_raw,
@@ -46,26 +48,34 @@ from rodsim.outputs import (
     check_sweep_dir,
     is_run_dir,
     is_sweep_dir,
+    missing_files,
     read_json,
     run_files,
     write_atomically,
 )
+from rodsim.regime_boundary import CURVES, beam_boundary, boundary_result, check_beam
 from rodsim.registry import SCENES
+from rodsim.ring_boundary import check_ring, ring_result
 from rodsim.runner import run as run_config
 from rodsim.snap_onset import find_onset, onset_result
 from rodsim.steady_ring import solve_branch
 
 __all__ = [
     "ConfigError",
+    "boundary",
     "OutputError",
     "Run",
     "SteadyBranch",
     "Sweep",
     "SweepError",
     "configure",
+    "examples",
+    "init",
     "load",
     "onset",
     "run",
+    "schema",
+    "show",
     "steady",
     "sweep",
 ]
@@ -246,6 +256,8 @@ class Run:
         }
 
     def _headline_names(self) -> tuple[str, ...]:
+        if "boundary" in self.tables:  # a curve: its points are in tables["boundary"]
+            return ()
         if "onset_intensity" in self.summary:
             return ("onset_intensity",)
         scene = self.config.get("scene", "clamped")
@@ -346,14 +358,23 @@ def _read_table(path: Path) -> pd.DataFrame:
 
 
 def _load_run(path: Path) -> Run:
-    cfg = yaml.safe_load((path / "config.yaml").read_text()) or {}
+    """The run of a run directory; ``FileNotFoundError`` naming what a damaged one lacks."""
+    meta = read_json(path / "meta.json") or {}
+    missing = missing_files(path, meta)
+    if missing is None or not (path / "config.yaml").is_file():
+        missing = [n for n in ("config.yaml", "meta.json") if not (path / n).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{path}: {', '.join(missing)} missing (a damaged run directory)")
+    try:
+        cfg = yaml.safe_load((path / "config.yaml").read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path / 'config.yaml'}: not YAML ({exc})") from None
     summary = _read_table(path / "summary.csv")
     row = summary.iloc[0] if len(summary) else pd.Series(dtype=object)
     keep = [c for c in row.index if "." not in c]  # the config's columns are in .config
     tables = {
         k: _read_table(path / f"{k}.csv") for k in EXTRA_TABLES if (path / f"{k}.csv").exists()
     }
-    meta = read_json(path / "meta.json") or {}
     marker = read_json(path / ".rodsim-run") or {}
     return Run(
         cfg,
@@ -375,7 +396,7 @@ def load(directory: str | Path) -> Run | Sweep:
     Raises
     ------
     FileNotFoundError
-        If ``directory`` is neither.
+        If ``directory`` is neither, or a run directory lacks a file its meta.json lists.
     """
     path = Path(directory)
     if is_sweep_dir(path):
@@ -383,6 +404,34 @@ def load(directory: str | Path) -> Run | Sweep:
     if is_run_dir(path):
         return _load_run(path)
     raise FileNotFoundError(f"{path}: not a rodsim run or sweep directory")
+
+
+def show(config: Any, overrides: Any = None, all: bool = False) -> str:
+    """The resolved config as YAML (``rodsim show``): only the keys its run reads (not the
+    other scene's section, nor the other drive's), or every key with ``all``.  The text is a
+    config: :func:`run` of it runs the same."""
+    return config_yaml(configure(config, overrides), all=all)
+
+
+def schema(filter: str | None = None, json: bool = False) -> pd.DataFrame | dict:
+    """Every config key (``rodsim schema``): a table of key, section, type, default, unit,
+    allowed values and description, or with ``json`` the JSON Schema.  ``filter``: a
+    section, a dotted key or a word of the keys' names or descriptions; ``ValueError`` with
+    a suggestion when nothing matches."""
+    return schema_table.schema_json(filter) if json else schema_table.schema(filter)
+
+
+def examples() -> pd.DataFrame:
+    """The example configs shipped with rodsim (``rodsim init --list``): name, short name,
+    description and text."""
+    return shipped.examples()
+
+
+def init(name: str, output: str | Path | None = None) -> Path:
+    """Write the example config ``name`` (``beam``, ``ring`` or a name of :func:`examples`) to
+    ``output`` (default ``NAME.yaml`` here), never over an existing file (``FileExistsError``);
+    ``ValueError`` with a suggestion for an unknown name."""
+    return shipped.write_example(name, output)
 
 
 # ----------------------------------------------------------------------------- sweeps
@@ -422,9 +471,12 @@ class Sweep:
         return len(self.results)
 
     def __repr__(self) -> str:
-        tally = ", ".join(f"{n} {s}" for s, n in self.tally.items()) or "no runs"
+        """``<rodsim.Sweep DIR: 8 runs: 6 ok, 1 inaccurate, 0 failed, 1 unstable; regimes:
+        ...>`` (:func:`rodsim.campaign.tally_text`)."""
+        tally = campaign.tally_text(self.results).removeprefix("tally: ")
+        tally = tally if len(self.results) else "no runs"
         note = ", interrupted" if self.interrupted else ""
-        return f"<rodsim.Sweep {self.path}: {len(self)} runs ({tally}){note}>"
+        return f"<rodsim.Sweep {self.path}: {tally}{note}>"
 
 
 def local_workers(requested: int | None) -> int:
@@ -516,19 +568,27 @@ def _warn(text: str) -> None:
     print(text, file=sys.stderr)
 
 
-def _progress(progress: bool | Callable, total: int):
-    """``(bar, on_done)`` of a sweep's progress."""
-    if callable(progress):
+def _progress(progress: bool | Callable | campaign.Reporter, total: int):
+    """``(bar, on_done)`` of a sweep's progress.
+
+    ``progress`` is True (a tqdm bar, a notebook's or a terminal's, whose postfix is the line
+    of the last run finished, :func:`rodsim.campaign.describe_row`, then the tally,
+    :func:`rodsim.campaign.tally_text`), False, a :class:`rodsim.campaign.Reporter` (its
+    ``on_run`` is given each run's ``results.csv`` row and line as a
+    :class:`~rodsim.campaign.Finished`, the cached runs' first) or a callable
+    ``on_done(task, status, error)``.
+    """
+    if isinstance(progress, campaign.Reporter) or callable(progress):
         return None, progress
     if not progress or not total:
         return None, None
     bar = tqdm(total=total, desc="runs")
 
-    def on_done(task, st, err):
-        bar.set_postfix_str(f"run {task.run_id}: {st}")
+    def on_run(done: campaign.Finished) -> None:
+        bar.set_postfix_str(done.text, refresh=False)
         bar.update(1)
 
-    return bar, on_done
+    return bar, campaign.Reporter(on_run, bar.set_postfix_str, show_cached=False)
 
 
 # ----------------------------------------------------------------------------- ring, beam
@@ -628,6 +688,17 @@ def check_onset(cfg: dict, sign: int, max_intensity: float, tol: float, scan: in
         raise ConfigError(problems)
 
 
+def _finished(cfg: dict, result: dict, wall: float, options: dict, target) -> Run:
+    """The :class:`Run` of a command's result, written into its checked ``target``
+    (:func:`rodsim.outputs.check_run_dir`) when there is one."""
+    out = Run.from_result(cfg, result, wall, options)
+    if target is not None:
+        write_atomically(target.path, run_files(cfg, result, out.wall_time, options))
+        out.path = target.path
+        out.meta = read_json(target.path / "meta.json") or {}
+    return out
+
+
 def onset(
     config: Any,
     overrides: Any = None,
@@ -657,9 +728,102 @@ def onset(
     t0 = time.perf_counter()
     found = find_onset(cfg, sign, max_intensity, tol, scan, progress=progress)
     result = onset_result(found, max_intensity, tol)
-    out = Run.from_result(cfg, result, time.perf_counter() - t0, options)
-    if target is not None:
-        write_atomically(target.path, run_files(cfg, result, out.wall_time, options))
-        out.path = target.path
-        out.meta = read_json(target.path / "meta.json") or {}
-    return out
+    return _finished(cfg, result, time.perf_counter() - t0, options, target)
+
+
+# ----------------------------------------------------------------------------- boundaries
+
+
+def parse_along(along: Any) -> tuple[str, list[float]]:
+    """``(key, values)`` of ``along``: ``"KEY=EXPR"`` (as a sweep's axis), ``{key: values}``
+    or ``(key, values)``."""
+    if isinstance(along, str) and "=" in along:
+        grid = dict([along.split("=", 1)])
+    elif isinstance(along, Mapping) and len(along) == 1:
+        grid = along
+    elif isinstance(along, (tuple, list)) and len(along) == 2 and isinstance(along[0], str):
+        grid = {along[0]: along[1]}
+    else:
+        raise ConfigError([f"along {along!r}: give KEY=EXPR, {{key: values}} or (key, values)"])
+    try:
+        key, values = campaign.axes_of_grid(grid)[0]
+    except SweepError as err:
+        raise ConfigError([f"along: {err}"]) from None
+    try:
+        return key, [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise ConfigError([f"along {key}: the values must be numbers"]) from None
+
+
+def boundary_options(key: str, values, sign: int, curves, rtol: float) -> dict[str, Any]:
+    """What shapes a boundary's result beside its config (kept in its directory's marker:
+    a directory of another ``--along`` is another result)."""
+    return {"along": f"{key}={list(values)}", "sign": sign, "curves": list(curves), "rtol": rtol}
+
+
+def boundary(
+    config: Any,
+    overrides: Any = None,
+    *,
+    along: Any,
+    sign: int = +1,
+    curves: Sequence[str] = CURVES,
+    rtol: float = 1e-3,
+    max_intensity: float = 100.0,
+    output: str | Path | None = None,
+    force: bool = False,
+) -> Run:
+    """Regime boundaries traced as curves (``rodsim boundary``; :mod:`rodsim.regime_boundary`).
+
+    For a clamped beam: the ``onset`` (the config's arch stops being stable: it must snap)
+    and ``return`` (the opposite arch, which it snaps into, stops being stable too: it snaps
+    back and flaps) thresholds ``Lambda`` at each value of ``along``, each point one Newton
+    solve of a minimally augmented system, with its error (Newton and mesh).  For a ring:
+    the ``end-of-rolling`` curve ``theta_H`` along ``light.intensity`` (or ``light.width``),
+    each point the wave and its critical eigenvalue solved together
+    (:mod:`rodsim.ring_boundary`).
+
+    Parameters
+    ----------
+    config, overrides
+        As :func:`configure`.
+    along : str, dict or tuple
+        The varied key and its values: ``"light.theta_I=linspace(0.1,1.4,27)"``,
+        ``{"clamped.end_distance": [0.9, 0.95]}``.
+    sign : {+1, -1}
+        The sign of Lambda.
+    curves : sequence of {"onset", "return"}
+    rtol : float
+        A point is ``ok`` when its error is below ``rtol |Lambda|``.
+    max_intensity : float
+        The largest ``|Lambda|`` the one-parameter continuation goes to (1/L).
+
+    Returns
+    -------
+    Run
+        ``tables["boundary"]`` holds the points (:data:`rodsim.regime_boundary.BOUNDARY_COLUMNS`);
+        ``summary`` how far each curve got and why it stopped.
+    """
+    cfg = configure(config, overrides)
+    key, values = parse_along(along)
+    ring = cfg["scene"] == "ring"
+    problems = check_ring(cfg, key, values) if ring else check_beam(cfg, key, values)
+    if not ring:
+        problems += [
+            f"curves {c!r}: expected {' or '.join(CURVES)}" for c in curves if c not in CURVES
+        ]
+    if sign not in (1, -1):
+        problems.append(f"sign {sign!r}: +1 or -1")
+    if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
+        problems.append(f"rtol {rtol!r}: a number in (0, 1)")
+    if problems:
+        raise ConfigError(problems)
+    options = boundary_options(key, values, sign, ["end-of-rolling"] if ring else curves, rtol)
+    target = check_run_dir(Path(output), cfg, force, options) if output is not None else None
+    t0 = time.perf_counter()
+    if ring:
+        result = ring_result(cfg, key, values, rtol)
+    else:
+        found = beam_boundary(cfg, key, values, sign, list(curves), max_intensity)
+        result = boundary_result(cfg, key, values, found, rtol)
+    return _finished(cfg, result, time.perf_counter() - t0, options, target)

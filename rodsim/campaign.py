@@ -9,17 +9,24 @@ A grid maps dotted config keys to their values: a list (``[0.2, 0.4]``), one val
 gets it), or an expression as on the command line (``"linspace(0.1, 1.4, 27)"``,
 ``"range(1, 5)"``, ``"1,2,3"``).  The runs are the Cartesian product of the keys, in the
 grid's order, except that the keys of ``zip_keys`` advance together.
+
+As it goes a sweep tells a :class:`Reporter` of each finished run (its ``results.csv`` row and
+the line :func:`describe_row` makes of it) and, at the end, the :func:`tally_text`: the
+command line prints them, :func:`rodsim.sweep` shows them on its progress bar.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections import Counter
+from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from rodsim.accuracy import NO_HEADLINE_REGIMES, format_headline
 from rodsim.config import ConfigError, flatten, resolve
 from rodsim.executors import (
     MAX_RUNS,
@@ -34,14 +41,21 @@ from rodsim.executors import (
 )
 from rodsim.outputs import open_sweep_dir, remove_stale_temporaries, write_file_atomically
 from rodsim.records import EVENT_COLUMNS
+from rodsim.status import RunStatus
 
 __all__ = [
     "SWEEP_DEFAULTS",
+    "Finished",
+    "Reporter",
     "axes_of_grid",
+    "describe_row",
     "plan",
     "run_planned",
+    "run_status",
     "split_cached",
     "sweep_defaults",
+    "tally_text",
+    "varying_keys",
     "write_tables",
 ]
 
@@ -164,6 +178,29 @@ def _execute(todo, out, dask, workers, on_done, status) -> KeyboardInterrupt | N
     return None
 
 
+@dataclass(frozen=True)
+class Finished:
+    """A finished run as a sweep reports it."""
+
+    row: dict[str, Any]  # its results.csv row (the swept keys, status, error, summary)
+    text: str  # the line of :func:`describe_row`
+    cached: bool  # reused from an earlier sweep, not run now
+
+
+@dataclass(frozen=True)
+class Reporter:
+    """What a sweep says as it goes (the ``on_done`` of :func:`run_planned`).
+
+    ``on_run(Finished)`` hears of each run as it finishes and, with ``show_cached``, first of
+    each run reused from an earlier sweep; ``on_tally(text)`` of the :func:`tally_text` once
+    the tables are written.
+    """
+
+    on_run: Callable[[Finished], None]
+    on_tally: Callable[[str], None] | None = None
+    show_cached: bool = True
+
+
 def run_planned(
     out: Path,
     tasks: list[Task],
@@ -172,23 +209,158 @@ def run_planned(
     status: dict[int, tuple[str, str]],
     workers: int = 2,
     dask: tuple[Any, Any] = (None, None),
-    on_done: Callable[[Task, str, str], None] | None = None,
+    on_done: Reporter | Callable[[Task, str, str], None] | None = None,
 ) -> tuple[list[str], KeyboardInterrupt | None]:
     """Run ``todo`` in the sweep directory ``out`` (locked meanwhile) and write its tables.
 
-    Returns each run's status as ``results.csv`` says, and the interruption that stopped the
-    runs, if one did (the tables are written all the same: the same call again resumes).
+    ``on_done`` is a :class:`Reporter`, or ``on_done(task, status, error)`` called as each run
+    finishes.  Returns each run's status as ``results.csv`` says, and the interruption that
+    stopped the runs, if one did (the tables are written all the same: the same call again
+    resumes).
     """
+    reporter = on_done if isinstance(on_done, Reporter) else None
+    cached = {t.run_id for t in tasks if t.run_id in status}
+    named = varying_keys(tasks, keys)
     with open_sweep_dir(out):
         remove_stale_temporaries(out / "runs")
-        stop = _execute(todo, out, dask, workers, on_done, status)
-        final = write_tables(out, tasks, keys, status)
-    return final, stop
+        if reporter is not None and reporter.show_cached:
+            for t in tasks:
+                if t.run_id in cached:
+                    reporter.on_run(_finished(out, t, keys, named, *status[t.run_id], True))
+        callback = _callback(out, keys, named, reporter) if reporter is not None else on_done
+        stop = _execute(todo, out, dask, workers, callback, status)
+        rows = _write_tables(out, tasks, keys, status)
+    if reporter is not None and reporter.on_tally is not None:
+        reporter.on_tally(tally_text(rows, cached))
+    return [str(r["status"]) for r in rows], stop
 
 
-def _row(out: Path, t: Task, keys: list[str], st: str, err: str, kinds: dict):
-    """One results.csv row, and the run's events (or None); ``kinds`` collects the dtype
-    kind of each summary column."""
+def varying_keys(tasks: Sequence[Task], keys: Sequence[str]) -> list[str]:
+    """The swept keys whose value is not the same in every run (those that tell the runs
+    apart: an axis of one value sets a key for all); all of them if none varies."""
+    out = [k for k in keys if len({repr(t.params.get(k)) for t in tasks}) > 1]
+    return out or list(keys)
+
+
+def _finished(
+    out: Path, t: Task, keys: list[str], named: list[str], st: str, err: str, cached: bool
+) -> Finished:
+    row = _row(out, t, keys, st, err, {}, events=False)[0]
+    return Finished(row, describe_row(row, named, cached), cached)
+
+
+def _callback(
+    out: Path, keys: list[str], named: list[str], reporter: Reporter
+) -> Callable[[Task, str, str], None]:
+    """The executors' ``on_done(task, status, error)`` that tells ``reporter``."""
+
+    def on_done(task: Task, st: str, err: str) -> None:
+        reporter.on_run(_finished(out, task, keys, named, st, err, False))
+
+    return on_done
+
+
+# ----------------------------------------------------------------------------- what it says
+
+
+def run_status(row: Mapping[str, Any]) -> str:
+    """The run's own status (``ok``, ``inaccurate``, ``incomplete``, ...) of a ``results.csv``
+    row, whose ``status`` says ``failed`` for every finished run that is not ok (its ``error``
+    ``run status <status>`` says which); the sweep's own (``error``, ``killed``,
+    ``not-run``) for a run without a result."""
+    st, err = str(row.get("status", "")), row.get("error")
+    prefix = "run status "
+    if st == "failed" and isinstance(err, str) and err.startswith(prefix):
+        return err[len(prefix) :]
+    return st
+
+
+def _param(v: Any) -> str:
+    """A swept value as a line shows it (``0.785398``, ``-6``, ``rk23``)."""
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def _reason(row: Mapping[str, Any]) -> str:
+    reason = row.get("reason")
+    if isinstance(reason, str) and reason:
+        return reason
+    err = row.get("error")
+    return err if isinstance(err, str) and err else "(no reason given)"
+
+
+def describe_row(row: Mapping[str, Any], swept_keys: Sequence[str], cached: bool = False) -> str:
+    """The line of a finished run: its parameters, status, regime, headline and error.
+
+    ``run 3 light.theta_I=0.2 light.intensity=-6: ok, regime periodic, 5 snaps, first snap
+    1.0214 tau (error 0.0026 tau, relative 0.26%), ... [runs/<key>]``
+    (:func:`rodsim.accuracy.format_headline`).  A run that is not ok, or whose regime has no
+    headline (:data:`~rodsim.accuracy.NO_HEADLINE_REGIMES`), ends with its reason instead:
+    ``...: ok, regime no-wave: no steady wave at theta_I = 0.9: ...``; a cached run says
+    ``cached``.
+
+    Parameters
+    ----------
+    row : mapping
+        Its ``results.csv`` row.
+    swept_keys : sequence of str
+        The sweep's keys, whose values name the run.
+    cached : bool
+        Reused from an earlier sweep.
+    """
+    st = run_status(row)
+    params = " ".join(f"{k}={_param(row.get(k))}" for k in swept_keys)
+    parts = [st]
+    regime = row.get("regime")
+    if isinstance(regime, str) and regime not in ("", "-"):
+        parts.append(f"regime {regime}")
+    if st in (RunStatus.OK.value, RunStatus.INACCURATE.value):
+        headline = format_headline({**row, "status": st})
+        parts += [headline] if headline else []
+    text = f"run {row.get('run_id')} {params}".rstrip() + ": " + ", ".join(parts)
+    if st != RunStatus.OK.value or regime in NO_HEADLINE_REGIMES:
+        text += f": {_reason(row)}"
+    where = f"runs/{row.get('key')}"
+    return f"{text} [{'cached, ' if cached else ''}{where}]"
+
+
+TALLY_ORDER = (
+    *(s.value for s in RunStatus),
+    "error",
+    "killed",
+    "not-run",
+)
+"""The statuses of a tally, in this order: the runs' own, then the sweep's."""
+
+
+def tally_text(results: pd.DataFrame | Iterable[Mapping[str, Any]], cached: Collection = ()) -> str:
+    """``tally: 8 runs: 6 ok, 1 inaccurate, 0 failed, 1 unstable; regimes: 5 rolling, 2
+    no-wave, 1 unstable-wave; 3 cached``.
+
+    The runs' own statuses (:func:`run_status`): ``ok``, ``inaccurate`` and ``failed`` always,
+    every other one present; the regimes present, most frequent first (a run without a
+    regime, ``-``, is not counted there); the runs reused (``cached``: their ``run_id``).
+    """
+    rows = results.to_dict("records") if isinstance(results, pd.DataFrame) else list(results)
+    counts = Counter(run_status(r) for r in rows)
+    shown = ["ok", "inaccurate", "failed"]
+    shown += [s for s in TALLY_ORDER if s in counts and s not in shown]
+    shown += sorted(s for s in counts if s not in shown)
+    text = f"tally: {len(rows)} runs: " + ", ".join(f"{counts.get(s, 0)} {s}" for s in shown)
+    named = [r.get("regime") for r in rows]
+    regimes = Counter(g for g in named if isinstance(g, str) and g not in ("", "-"))
+    if regimes:
+        text += "; regimes: " + ", ".join(f"{n} {k}" for k, n in regimes.most_common())
+    n_cached = sum(1 for r in rows if r.get("run_id") in cached)
+    return text + (f"; {n_cached} cached" if n_cached else "")
+
+
+def _row(out: Path, t: Task, keys: list[str], st: str, err: str, kinds: dict, events=True):
+    """One results.csv row, and the run's events (or None; not read unless ``events``);
+    ``kinds`` collects the dtype kind of each summary column."""
     flat = flatten(t.cfg)
     row = {
         "run_id": t.run_id,
@@ -204,7 +376,7 @@ def _row(out: Path, t: Task, keys: list[str], st: str, err: str, kinds: dict):
         try:
             table = pd.read_csv(rundir / "summary.csv")
             summ = table.iloc[0].to_dict()
-            ev = pd.read_csv(rundir / "events.csv")
+            ev = pd.read_csv(rundir / "events.csv") if events else pd.DataFrame()
         except (OSError, ValueError, IndexError) as exc:
             row.update(status="error", error=f"cannot read the run's tables: {exc}")
             return row, None
@@ -230,6 +402,13 @@ def write_tables(
     out: Path, tasks: list[Task], keys: list[str], status: dict[int, tuple[str, str]]
 ) -> list[str]:
     """Write ``results.csv`` and ``events.csv``; returns each run's status as written."""
+    return [str(r["status"]) for r in _write_tables(out, tasks, keys, status)]
+
+
+def _write_tables(
+    out: Path, tasks: list[Task], keys: list[str], status: dict[int, tuple[str, str]]
+) -> list[dict[str, Any]]:
+    """Write ``results.csv`` and ``events.csv``; returns their rows."""
     rows, events, kinds = [], [], {}
     for t in tasks:
         st, err = status.get(t.run_id, ("not-run", "interrupted before it finished"))
@@ -246,4 +425,4 @@ def write_tables(
     for name, df in (("results.csv", table), ("events.csv", ev_table)):
         text = df.to_csv(index=False)
         write_file_atomically(out / name, lambda p, text=text: p.write_text(text))
-    return [str(r["status"]) for r in rows]
+    return rows

@@ -67,13 +67,15 @@ def savefig(fig: Any, output: str | Path, dpi: int | None = None) -> Path:
     return save_figure(fig, out, dpi, close=False)
 
 
-def _kind(result: Any, kind: str | None, y: str | None, map: tuple[str, str] | None) -> Callable:
+def _kind(
+    result: Any, kind: str | None, y: str | None, map: tuple[str, str] | None, boundary=()
+) -> Callable:
     kinds: dict[str, Callable] = {
         "timeseries": lambda r, ax: plot_timeseries(r, y, ax),
         "shape": plot_shape,
         "wave": lambda r, ax: plot_wave(r, None if ax is None else [ax]),
         "branches": plot_branches,
-        "map": lambda r, ax: plot_map(r, *map, ax=ax),
+        "map": lambda r, ax: plot_map(r, *map, ax=ax, boundaries=boundary),
     }
     if map is not None and kind in (None, "map"):
         if len(map) != 2:
@@ -97,6 +99,7 @@ def plot(
     ax: Any = None,
     output: str | Path | None = None,
     dpi: int | None = None,
+    boundary: Any = (),
 ) -> Any:
     """Draw a run or a sweep; returns the matplotlib figure.
 
@@ -111,6 +114,8 @@ def plot(
         The ``timeseries`` column to draw against t (default mid-height or distance).
     map : (str, str), optional
         The two swept keys of a sweep's map (the beam's regimes, the ring's velocities).
+    boundary : Run, path, or a list of them
+        Boundary results (:func:`rodsim.boundary`) drawn over the map.
     ax : matplotlib Axes, optional
         Draw there instead of on a new figure.
     output, dpi
@@ -128,27 +133,36 @@ def plot(
         check_dpi(Path(output), dpi)
     if (map is not None or kind == "map") and not isinstance(result, Sweep):
         raise ValueError("a map is drawn from a sweep, not from a single run")
-    fig = _kind(result, kind, y, map)(result, ax)
+    bounds = [_result(b) for b in (boundary if isinstance(boundary, (list, tuple)) else [boundary])]
+    if bounds and map is None:
+        raise ValueError("a boundary is drawn over a map: give map=(x, y)")
+    fig = _kind(result, kind, y, map, bounds)(result, ax)
     if output is not None:
         savefig(fig, output, dpi)
     return fig
 
 
 def figure(
-    name: str, sweep: Any, output: str | Path | None = None, dpi: int | None = None
+    name: str,
+    sweep: Any,
+    output: str | Path | None = None,
+    dpi: int | None = None,
+    boundary: Any = (),
 ) -> tuple[Any, pd.DataFrame]:
     """The paper's figure ``name`` (one of :data:`FIGURES`) of a sweep: ``(figure, table)``,
     the table holding exactly what the figure plots.  Given ``output``, both are written
-    (the table as ``output`` with the suffix ``.csv``)."""
+    (the table as ``output`` with the suffix ``.csv``).  ``boundary``: the boundary results
+    a ``*-diagram`` figure draws over its map."""
     sweep = _result(sweep)
+    bounds = [_result(b) for b in (boundary if isinstance(boundary, (list, tuple)) else [boundary])]
     if output is None:
-        return draw_figure(name, sweep)
+        return draw_figure(name, sweep, bounds)
     out = Path(output)
     figure_format(out)
     check_dpi(out, dpi)
     out = check_file_target(out, is_rodsim_figure)
     check_file_target(out.with_suffix(".csv"), is_rodsim_figure)
-    fig, table = draw_figure(name, sweep)
+    fig, table = draw_figure(name, sweep, bounds)
     write_figure(fig, table, out, dpi, close=False)
     return fig, table
 

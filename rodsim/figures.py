@@ -15,6 +15,9 @@ tidy table of exactly what it plots; :func:`make_figure` writes both (``NAME.png
 * ``beam-midheight`` -- mid-height vs time with snap marks for every run of a beam sweep, one
   panel per run on one height scale, each labelled by every swept key (Movie S2).
 * ``beam-regime`` -- regime map (and periods) over theta_I x Lambda.
+* ``beam-diagram`` -- that map with the onset and return curves of ``rodsim boundary`` over
+  it (the grid as the curves' cross-check).
+* ``ring-diagram`` -- the ring's steady-velocity map with its end-of-rolling curve over it.
 
 Each recipe takes a :class:`rodsim.Sweep` (see :mod:`rodsim.plots`).
 """
@@ -41,10 +44,23 @@ from rodsim.plots import (
     swept_keys,
 )
 from rodsim.run_plots import lab_angle, plot_timeseries
-from rodsim.sweep_plots import branch_tables, draw_branches, plot_map, rolling_rows
+from rodsim.sweep_plots import (
+    boundary_table,
+    branch_tables,
+    draw_branches,
+    plot_map,
+    rolling_rows,
+)
 from rodsim.theory import linear_theory_velocity, steady_profile
 
-__all__ = ["RECIPES", "draw_figure", "make_figure", "table_stamp", "write_figure"]
+__all__ = [
+    "RECIPES",
+    "WITH_BOUNDARIES",
+    "draw_figure",
+    "make_figure",
+    "table_stamp",
+    "write_figure",
+]
 
 
 def ring_distance(sweep: Any):
@@ -210,6 +226,26 @@ def beam_midheight(sweep: Any):
     return fig, pd.concat(rows, ignore_index=True)
 
 
+def _diagram(sweep: Any, boundaries: list, name: str):
+    """A sweep's map with boundary curves over it; the table: the cells and the points."""
+    if not boundaries:
+        raise ValueError(f"figure {name} draws boundaries over the map: give --boundary DIR")
+    fig = plot_map(sweep, "light.theta_I", "light.intensity", boundaries=boundaries)
+    cells = sweep.results[["light.theta_I", "light.intensity", "status", "regime"]]
+    curves = pd.concat([boundary_table(b) for b in boundaries], ignore_index=True)
+    return fig, pd.concat(
+        [cells.assign(source="grid"), curves.assign(source="boundary")], ignore_index=True
+    )
+
+
+def beam_diagram(sweep: Any, boundaries: list):
+    return _diagram(sweep, boundaries, "beam-diagram")
+
+
+def ring_diagram(sweep: Any, boundaries: list):
+    return _diagram(sweep, boundaries, "ring-diagram")
+
+
 def beam_regime(sweep: Any):
     fig = plot_map(sweep, "light.theta_I", "light.intensity")
     res = sweep.results
@@ -224,7 +260,12 @@ RECIPES = {
     "ring-profile": ring_profile,
     "beam-midheight": beam_midheight,
     "beam-regime": beam_regime,
+    "beam-diagram": beam_diagram,
+    "ring-diagram": ring_diagram,
 }
+
+WITH_BOUNDARIES = ("beam-diagram", "ring-diagram")
+"""The recipes that draw boundary results over their map."""
 
 _NEEDS = {  # recipe prefix -> (scene, a results.csv column only that scene writes)
     "ring": ("ring", "steady_velocity"),
@@ -251,12 +292,17 @@ def _check_sweep(name: str, sweep: Any) -> None:
         raise ValueError(f"{sweep.path}: no run finished ok; nothing to draw")
 
 
-def draw_figure(name: str, sweep: Any):
+def draw_figure(name: str, sweep: Any, boundaries: list | tuple = ()):
     """The paper figure ``name`` of ``sweep`` (a :class:`rodsim.Sweep`): ``(figure, table)``,
-    the table holding exactly what the figure plots."""
+    the table holding exactly what the figure plots (``boundaries``: the boundary results a
+    ``*-diagram`` draws over its map)."""
     if name not in RECIPES:
         raise ValueError(f"unknown figure {name!r}: expected one of {sorted(RECIPES)}")
     _check_sweep(name, sweep)
+    if name in WITH_BOUNDARIES:
+        return RECIPES[name](sweep, list(boundaries))
+    if boundaries:
+        raise ValueError(f"figure {name} draws no boundaries (those do: {WITH_BOUNDARIES})")
     return RECIPES[name](sweep)
 
 
@@ -277,6 +323,8 @@ def table_stamp(csv_text: str) -> str:
     return "table sha256 " + hashlib.sha256(csv_text.encode()).hexdigest()
 
 
-def make_figure(name: str, sweep: Any, out: Path, dpi: int | None = None) -> Path:
+def make_figure(
+    name: str, sweep: Any, out: Path, dpi: int | None = None, boundaries: list | tuple = ()
+) -> Path:
     """Draw :func:`draw_figure` and write it (:func:`write_figure`)."""
-    return write_figure(*draw_figure(name, sweep), Path(out), dpi)
+    return write_figure(*draw_figure(name, sweep, boundaries), Path(out), dpi)

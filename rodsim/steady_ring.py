@@ -9,9 +9,13 @@ bifurcation, a real instability, or the contact ceasing to be a resting minimum.
 answer, its ``end_theta_I`` included, does not depend on the other runs of a sweep; a sweep
 solves the runs that differ only in ``theta_I`` along one branch (:func:`branch_key`).
 
-Each result has the form of :func:`rodsim.runner.simulate`'s.  Its headline error is the
-Newton correction that remains on ``v`` (``error_companion = newton``): the error of the
-discrete travelling wave, as the time method's is the error of its time stepping.
+Each result has the form of :func:`rodsim.runner.simulate`'s.  Its headline error,
+``steady_velocity_error``, is the error of ``v`` against the continuum: the Newton correction
+that remains on ``v`` plus the mesh error, ``steady_velocity_mesh_error``
+(:func:`rodsim.travelling.mesh_error`: the same wave solved on nine meshes about twice as
+coarse, :func:`rodsim.travelling.probe_nodes`); ``error_companion`` says ``newton,
+rod.nodes 22..30`` at N = 51.  The run is ``inaccurate`` when that error exceeds
+``time.tolerance`` of ``|v|``, as the time method's when its time-step error does.
 """
 
 from __future__ import annotations
@@ -31,7 +35,7 @@ from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_records
 from rodsim.ring_geometry import ring_problem
 from rodsim.scenes.ring import RingScene
 from rodsim.status import RingRegime
-from rodsim.travelling import WaveModel
+from rodsim.travelling import MESH_ORDER, Wave, WaveModel, mesh_error, probe_nodes
 
 __all__ = ["BRANCH_COLUMNS", "branch_key", "branch_table", "is_steady", "solve_branch"]
 
@@ -53,9 +57,10 @@ def branch_key(cfg: dict[str, Any]) -> str | None:
     return json.dumps(c, sort_keys=True, default=str)
 
 
-def _model(cfg: dict[str, Any]) -> WaveModel:
+def _model(cfg: dict[str, Any], nodes: int | None = None) -> WaveModel:
+    """The wave model of ``cfg`` (on a mesh of ``nodes`` instead of ``rod.nodes``)."""
     r = cfg["rod"]
-    problem = ring_problem(r["nodes"], r["length"], r["stiffness"])
+    problem = ring_problem(nodes or r["nodes"], r["length"], r["stiffness"])
     return WaveModel(problem, cfg["light"]["faces"], choose(cfg["solver"]["backend"]))
 
 
@@ -75,10 +80,11 @@ def solve_branch(cfgs: list[dict[str, Any]]) -> list[dict[str, Any]]:
         return [_result(c, model, None, None, msg) for c in cfgs]
     branch = follow(model, "theta_I", start, [0.0, *thetas], to_end=True)
     table = branch_table(branch, lam)  # one table, shared by the runs of the branch
+    probes = [_model(cfgs[0], n) for n in probe_nodes(model.rod.n_nodes)]
     out = []
     for c, th in zip(cfgs, thetas, strict=True):
         bp = branch.at.get(th) or branch.beyond.get(th)
-        out.append(_result(c, model, branch, bp, branch.message, table))
+        out.append(_result(c, model, branch, bp, branch.message, table, probes))
     return out
 
 
@@ -128,6 +134,7 @@ def _base(cfg: dict[str, Any], branch: Branch | None, model: WaveModel) -> dict[
         "jacobian_products": model.jvps,
         "solves": model.solves,
         "steady_velocity_error": math.nan,
+        "steady_velocity_mesh_error": math.nan,
         "headline_rel_error": math.nan,
         "error_companion": "newton",
     }
@@ -140,21 +147,24 @@ def _result(
     bp: BranchPoint | None,
     msg: str,
     table: pd.DataFrame | None = None,
+    probes: list[WaveModel] | None = None,
 ):
     """One run's result from its branch point (None: no wave there); ``table``: the branch's
-    :func:`branch_table`, if already built."""
+    :func:`branch_table`, if already built; ``probes``: the coarser models of its mesh error
+    (:func:`rodsim.travelling.probe_nodes`)."""
     s = _base(cfg, branch, model)
     shapes = None
     if bp is None and msg == "no light":
         s.update(regime=RingRegime.RESTING.value, steady=True, steady_velocity=0.0)
         s.update(wave_velocity=0.0, stable=True, steady_velocity_error=0.0)
-        s.update(headline_rel_error=0.0, reason="no light (intensity 0): the ring rests")
+        s.update(steady_velocity_mesh_error=0.0, headline_rel_error=0.0)
+        s.update(reason="no light (intensity 0): the ring rests")
     elif bp is None:
         ended = branch is not None and ("|v| >" in msg or "fold" in msg)
         s.update(status="ok" if ended else "failed", regime=RingRegime.NO_WAVE.value)
         s["reason"] = f"no steady wave at theta_I = {cfg['light']['theta_I']:.6g}: {msg}"
     else:
-        _fill(s, cfg, bp)
+        _fill(s, cfg, bp, model, probes or [])
         shapes = _shape(model, bp)
     return {
         "summary": s,
@@ -203,21 +213,18 @@ def branch_table(branch: Branch | None, intensity: float) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=BRANCH_COLUMNS)
 
 
-def _fill(s: dict, cfg: dict, bp: BranchPoint) -> None:
+def _fill(s: dict, cfg: dict, bp: BranchPoint, model: WaveModel, probes: list[WaveModel]) -> None:
     w = bp.wave
     regime, why = _classify(bp)
     steady = regime in (RingRegime.ROLLING.value, RingRegime.RESTING.value)
-    err = float(w.v_error)
-    rel = err / abs(w.v) if abs(w.v) > RESTING_V else err
     s.update(regime=regime, reason=why, steady=steady, wave_velocity=float(w.v))
     s.update(stable=pd.NA if bp.stable is None else bool(bp.stable), branch=bp.branch)
     s.update(growth_rate=bp.rightmost.real, frequency=abs(bp.rightmost.imag))
     s.update(growth_rate_error=bp.rightmost_error, rest_margin=float(w.margin))
     if steady:
-        s.update(steady_velocity=float(w.v), steady_velocity_error=err, headline_rel_error=rel)
+        s.update(steady_velocity=float(w.v))
         s["direction"] = int(np.sign(w.v)) if regime == RingRegime.ROLLING.value else 0
-        if rel > cfg["time"]["tolerance"]:
-            s.update(status="inaccurate", reason=f"Newton's error on v is {rel:.2g} of v")
+        _velocity_error(s, cfg, model, probes, w)
     if bp.stable is not None and not abs(bp.rightmost.real) > bp.rightmost_error:
         s.update(
             status="inaccurate",
@@ -226,6 +233,42 @@ def _fill(s: dict, cfg: dict, bp: BranchPoint) -> None:
                 f"{bp.rightmost_error:.2g}/tau (at the edge of steady rolling)"
             ),
         )
+
+
+def _velocity_error(s: dict, cfg: dict, model: WaveModel, probes: list[WaveModel], w: Wave) -> None:
+    """The steady velocity's error, Newton's and the mesh's (:func:`mesh_error`), and the
+    verdict on it: ``inaccurate`` when it exceeds ``time.tolerance`` of ``|v|`` (of 1 L/tau
+    for a resting ring, whose ``v`` is 0)."""
+    mesh = mesh_error(model, probes, w)
+    err = float(w.v_error) + mesh.error
+    rel = err / abs(w.v) if abs(w.v) > RESTING_V else err
+    s.update(steady_velocity_error=err, steady_velocity_mesh_error=mesh.error)
+    s.update(headline_rel_error=rel)
+    if mesh.nodes:
+        s["error_companion"] = f"newton, rod.nodes {mesh.nodes[0]}..{mesh.nodes[-1]}"
+    tol = cfg["time"]["tolerance"]
+    if rel <= tol:
+        return
+    n = model.rod.n_nodes
+    if not math.isfinite(mesh.error):
+        lost = [k for k, v in zip(mesh.nodes, mesh.velocities, strict=True) if math.isnan(v)]
+        why = (
+            f"the mesh error of v is unknown: no steady wave near this one on the coarser "
+            f"mesh{'es' if len(lost) > 1 else ''} of rod.nodes {', '.join(map(str, lost))}"
+            if mesh.nodes
+            else f"the mesh error of v is unknown: rod.nodes {n} has no coarser mesh to probe"
+        )
+        s.update(status="inaccurate", reason=why)
+        return
+    mesh_rel = mesh.error * rel / err  # its part of the relative error
+    why = (
+        f"estimated relative error of v {rel:.2g} exceeds time.tolerance {tol:g} (mesh "
+        f"{mesh.error:.2g} L/tau, Newton {w.v_error:.2g} L/tau)"
+    )
+    if mesh_rel > 0.5 * tol:  # the error is C h^p: aim at half the tolerance
+        f = (mesh_rel / (0.5 * tol)) ** (1.0 / MESH_ORDER)
+        why += f": raise rod.nodes to about {int(math.ceil((n - 1) * f)) + 1}"
+    s.update(status="inaccurate", reason=why)
 
 
 @functools.cache

@@ -11,6 +11,7 @@ and an optional matplotlib ``ax``, and returns the figure (see :mod:`rodsim.plot
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,15 @@ from rodsim.plots import (
     tidy,
 )
 
-__all__ = ["branch_tables", "draw_branches", "plot_branches", "plot_map", "rolling_rows"]
+__all__ = [
+    "boundary_table",
+    "branch_tables",
+    "draw_boundary",
+    "draw_branches",
+    "plot_branches",
+    "plot_map",
+    "rolling_rows",
+]
 
 
 def _cells(res: pd.DataFrame, x: str, y: str):
@@ -101,7 +110,8 @@ def _velocity_map(fig, ax, res: pd.DataFrame, x: str, y: str) -> None:
         if r.get("status") == "ok" and r.get("regime") in ("rolling", "resting"):
             v, err = r["steady_velocity"], r.get("steady_velocity_error", math.nan)
             grid[j, i] = 0.0 if tidy(v, err) == "0" else v
-            ax.text(i, j, tidy(v, err), ha="center", va="center", fontsize=7)
+            digits, size = (2, 6) if xs.size > 12 else (3, 7)
+            ax.text(i, j, tidy(v, err, digits), ha="center", va="center", fontsize=size)
         else:
             text = "not ok" if r.get("status") != "ok" else str(r.get("regime"))
             ax.text(i, j, text, ha="center", va="center", fontsize=6, color="0.3", rotation=30)
@@ -136,13 +146,16 @@ def _check_map_keys(sweep: Any, x: str, y: str) -> pd.DataFrame:
     return res
 
 
-def plot_map(sweep: Any, x: str, y: str, ax=None):
+def plot_map(sweep: Any, x: str, y: str, ax=None, boundaries: Sequence[Any] = ()):
     """A sweep over the keys ``x`` and ``y``: the regime of each beam run (categories with a
     legend, the period in each periodic cell), or the steady velocity of each ring run.
     Each sampled point gets one cell on axes labelled by the sampled values, so no cell claims
-    ground that was not sampled.  A sweep that varies a third key is refused."""
+    ground that was not sampled.  A sweep that varies a third key is refused.
+
+    ``boundaries``: boundary results (:func:`rodsim.boundary`, or their ``boundary`` tables)
+    drawn over the cells (:func:`draw_boundary`)."""
     res = _check_map_keys(sweep, x, y)
-    fig, ax = new_axes(ax, (7, 4.2))
+    fig, ax = new_axes(ax, (max(7.0, 2.5 + 0.42 * res[x].nunique()), 4.2))
     fixed = sweep_title(sweep, {x, y})
     if "steady_velocity" in res:
         _velocity_map(fig, ax, res, x, y)
@@ -152,7 +165,92 @@ def plot_map(sweep: Any, x: str, y: str, ax=None):
         ax.set_title(rf"clamped beam: regime (numbers: period / $\tau$)" f"\n{fixed}", fontsize=9)
     else:
         raise ValueError(f"{sweep.path}: its results.csv has neither regimes nor velocities")
+    if boundaries:
+        xs, ys, _, _ = _cells(res, x, y)
+        draw_boundary(ax, [boundary_table(b) for b in boundaries], x, y, xs, ys)
     return fig
+
+
+def boundary_table(result: Any) -> pd.DataFrame:
+    """The ``boundary`` table of a boundary result (or the table itself)."""
+    if isinstance(result, pd.DataFrame):
+        return result
+    tables = getattr(result, "tables", {})
+    if "boundary" not in tables:
+        raise ValueError(f"{getattr(result, 'path', result)}: not a rodsim boundary result")
+    return tables["boundary"]
+
+
+def _index(values: np.ndarray, sampled: np.ndarray) -> np.ndarray:
+    """Positions of ``values`` on an index axis of ``sampled`` values (piecewise linear, as
+    the axis is between its ticks); NaN outside the sampled range."""
+    pos = np.interp(values, sampled, np.arange(sampled.size))
+    outside = (values < sampled.min() - 1e-12) | (values > sampled.max() + 1e-12)
+    return np.where(outside, np.nan, pos)
+
+
+CURVE_STYLES = {"onset": "-", "return": "--", "end-of-rolling": "-"}
+
+
+def draw_boundary(ax, tables: Sequence[pd.DataFrame], x: str, y: str, xs, ys) -> None:
+    """Boundary curves over a map's index axes: each curve (onset solid, return dashed) in
+    black over a white halo, its points marked by kind (``o`` elastic, ``^`` hopf, ``s``
+    fold); a part beyond the sampled range is left out, and the legend says so."""
+    from matplotlib import patheffects
+
+    halo = [patheffects.withStroke(linewidth=3.5, foreground="white")]
+    marks = {"elastic": "o", "hopf": "^", "fold": "s", "unstable": "v", "tumbling": "D"}
+    drawn, clipped = set(), False
+    for tb in tables:
+        for (curve, _), g in tb.groupby(["curve", "threshold_key"], sort=False):
+            cols = {g["varied_key"].iloc[0]: "varied", g["threshold_key"].iloc[0]: "threshold"}
+            if x not in cols or y not in cols:
+                raise ValueError(
+                    f"a boundary along {set(cols)} cannot be drawn on a map of {x}, {y}"
+                )
+            g = g.sort_values("varied")
+            ix = _index(g[cols[x]].to_numpy(float), xs)
+            iy = _index(g[cols[y]].to_numpy(float), ys)
+            clipped |= bool(np.isnan(ix).any() or np.isnan(iy).any())
+            label = curve if curve not in drawn else None
+            ax.plot(ix, iy, CURVE_STYLES.get(curve, "-"), color="k", lw=1.4, label=label,
+                    path_effects=halo)  # fmt: skip
+            drawn.add(curve)
+            for kind, k in g.groupby("kind"):
+                kx, ky = (
+                    _index(k[cols[x]].to_numpy(float), xs),
+                    _index(k[cols[y]].to_numpy(float), ys),
+                )
+                ax.plot(kx, ky, marks.get(kind, "."), color="k", ms=3, mfc="white", ls="none")
+    _boundary_legend(ax, drawn, {k: m for k, m in marks.items() if _has_kind(tables, k)}, clipped)
+
+
+def _has_kind(tables: Sequence[pd.DataFrame], kind: str) -> bool:
+    return any((t["kind"] == kind).any() for t in tables)
+
+
+def _boundary_legend(ax, curves: set[str], marks: dict[str, str], clipped: bool) -> None:
+    """The map's legend (regimes) with the boundaries' curves and point kinds added."""
+    from matplotlib.lines import Line2D
+
+    old = ax.get_legend()
+    handles = list(old.legend_handles) if old is not None else []
+    order = [c for c in CURVE_STYLES if c in curves] + sorted(curves - set(CURVE_STYLES))
+    handles += [Line2D([], [], ls=CURVE_STYLES.get(c, "-"), color="k", label=c) for c in order]
+    handles += [
+        Line2D([], [], marker=m, ls="none", color="k", mfc="white", label=k)
+        for k, m in marks.items()
+    ]
+    title = "regime; boundaries"
+    if clipped:
+        title += "\n(parts beyond the\nsampled range left out)"
+    if old is None:  # a velocity map: its colour bar holds the right side
+        title = title.replace("regime; ", "").replace("\n", " ")
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=7,
+                  ncol=len(handles), frameon=False, title=title, title_fontsize=7)  # fmt: skip
+        return
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+              frameon=False, title=title, title_fontsize=7)  # fmt: skip
 
 
 def branch_tables(result: Any) -> list[pd.DataFrame]:

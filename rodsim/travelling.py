@@ -30,7 +30,8 @@ Continuation in ``theta_I`` or ``Lambda`` is in :mod:`rodsim.continuation`.
 The travelling wave and the time stepping of :mod:`rodsim.scenes.ring` are two
 discretisations of the same model: the time stepping carries ``kappa0`` with the material and
 puts the contact between nodes, the wave samples the pattern at the nodes from the contact.
-Both converge to the continuum at ``O(h^2)`` (see ``docs/accuracy.md``).
+Both converge to the continuum at ``O(h^2)`` (see ``docs/accuracy.md``); the wave's mesh
+error is measured against the same wave on coarser meshes (:func:`mesh_error`).
 """
 
 from __future__ import annotations
@@ -46,11 +47,18 @@ from rodsim.ring_geometry import centre_of_mass, circle_angles, rest_angle
 from rodsim.theory import light_modes, linear_theory_velocity
 
 __all__ = [
+    "MESH_ORDER",
+    "MESH_PROBES",
+    "MESH_SAFETY",
     "NEWTON_TOL",
+    "MeshError",
     "Wave",
     "WaveModel",
     "gmres",
+    "mesh_error",
+    "probe_nodes",
     "residual_norm",
+    "resample",
     "linear_guess",
     "linearisation",
     "solve_wave",
@@ -642,3 +650,91 @@ def stability(
     top = _rightmost(LQ)
     half = _rightmost(LQ[: m // 2 + 1, : m // 2 + 1])
     return bool(top.real < 0), top, abs(top - half)
+
+
+# ----------------------------------------------------------------------------- the mesh error
+
+MESH_ORDER = 2
+"""``p`` of the wave's mesh error ``v_N - v = C h^p``.  Measured (``theta_I = 0.3, 0.2``,
+``Lambda = 1``, N from 11 to 801 against N = 3201): ``|v_N - v| (N - 1)^2`` stays below
+0.34 L/tau, second order, but ``C`` is not a constant: it swings, with a period of a few
+nodes in N, between -0.29 and 0.34 as the two edges of the lit face fall between other
+joints (``T`` has a kink there), so that two meshes alone can agree by chance
+(:func:`mesh_error`)."""
+
+MESH_PROBES = (-4, -3, -2, -1, 0, 1, 2, 3, 4)
+"""The coarser meshes the mesh error is measured against: ``N' = (N + 1) // 2 + j`` for
+these ``j``, nine meshes about twice as coarse, on which the lit edges fall at nine
+different places between the joints."""
+
+MESH_SAFETY = 1.25
+"""``F_s``: the safety factor of Roache's grid convergence index for studies of three or more
+meshes (P. J. Roache, *Verification and Validation in Computational Science and
+Engineering*, 1998, chapter 5)."""
+
+MIN_PROBE_NODES = 9
+"""The coarsest mesh of a probe: on fewer nodes the wave is far from converged (``v`` off by
+tens of percent at 7 nodes), and against it a ring of 21 nodes would read an error of 5 to
+9% of ``v`` where its error is 0.2 to 0.8% (measured as for :func:`mesh_error`); from 9
+nodes the estimate at N = 21 is 1.7 to 4%."""
+
+
+def probe_nodes(nodes: int) -> list[int]:
+    """The node counts of the coarser meshes of :func:`mesh_error` for a ring of ``nodes``
+    (:data:`MESH_PROBES`; at least :data:`MIN_PROBE_NODES`, fewer than ``nodes``)."""
+    mid = (nodes + 1) // 2
+    return sorted({mid + j for j in MESH_PROBES if MIN_PROBE_NODES <= mid + j < nodes})
+
+
+def resample(K: np.ndarray, model: WaveModel, coarse: WaveModel) -> np.ndarray:
+    """``K`` at the joints of ``model`` (``sigma_j = (j + 1) h``, from the contact)
+    interpolated onto those of ``coarse`` (periodic, linear: a Newton guess)."""
+    sigma = (np.arange(model.n) + 1) * model.h
+    to = (np.arange(coarse.n) + 1) * coarse.h
+    return np.interp(to, sigma, K, period=model.rod.length)
+
+
+@dataclass(frozen=True)
+class MeshError:
+    """The mesh error of a wave's ``v`` (:func:`mesh_error`)."""
+
+    error: float  # L/tau; inf when a coarser mesh has no wave near this one
+    nodes: tuple[int, ...]  # the coarser meshes (rod.nodes)
+    velocities: tuple[float, ...]  # their v (NaN where none was found)
+    n_products: int = 0  # Jacobian products of their solves
+
+
+def mesh_error(model: WaveModel, coarse: list[WaveModel], wave: Wave) -> MeshError:
+    """The mesh error of a converged ``wave``'s velocity, against coarser meshes.
+
+    Each coarser model ``k`` (spacing ``h_k``) solves the same wave from ``wave``'s pattern
+    (:func:`resample`, Newton); with ``r_k = h_k / h`` and ``p`` = :data:`MESH_ORDER`,
+    Richardson's ``|v - v_k| / (r_k^p - 1)`` estimates ``|v - v_exact|`` when the error is
+    ``C h^p`` with the same ``C`` on both meshes.  Here ``C`` swings with where the lit edges
+    fall between the joints (:data:`MESH_ORDER`), so that one pair may agree by chance and
+    under-read the error a hundredfold; the largest of the estimates over the meshes of
+    :data:`MESH_PROBES`, whose lit edges fall at different places, reads the envelope of
+    ``C h^p``, and :data:`MESH_SAFETY` covers the part of the swing they miss.  Measured at
+    every N from 11 to 230 (``theta_I, Lambda L = 0.3, 1; 0.2, 1; 0.5, 3``, 396 meshes,
+    against N = 3201) the estimate bounds the error, by a factor of 1.16 at least, median
+    5.9 (4 to 11 by case): it is the envelope, and the error of one N may be near zero by
+    chance (a factor of 100 or more then).
+
+    Returns
+    -------
+    MeshError
+        ``error = F_s max_k |v - v_k| / (r_k^p - 1)`` (L/tau); ``inf`` when a coarser mesh
+        finds no wave from this one (near the end of the branch): the error is not known.
+    """
+    found, error, products = [], 0.0, 0
+    for cm in coarse:
+        jvps = cm.jvps
+        K0 = resample(wave.K, model, cm)
+        w = solve_wave(cm, wave.theta_I, wave.intensity, K0, wave.v)
+        products += cm.jvps - jvps
+        found.append(w.v if w.success else np.nan)
+        ratio = cm.h / model.h
+        error = max(error, abs(wave.v - w.v) / (ratio**MESH_ORDER - 1.0) if w.success else np.inf)
+    nodes = tuple(cm.rod.n_nodes for cm in coarse)
+    total = MESH_SAFETY * float(error) if coarse else np.inf
+    return MeshError(total, nodes, tuple(found), products)

@@ -29,9 +29,7 @@ def test_the_package_offers_the_api_without_loading_the_library():
         assert f"'{name}'" in names
     assert loaded == "False False"  # import rodsim costs nothing until the API is used
     assert callable(rodsim.sweep) and callable(rodsim.onset) and callable(rodsim.steady)
-    from rodsim import api
-
-    from rodsim import drawing
+    from rodsim import api, drawing
 
     assert sorted(rodsim.API) == sorted(api.__all__)
     assert sorted(rodsim.DRAWING) == sorted(drawing.__all__)

@@ -79,7 +79,7 @@ def test_the_figures_check_finds_a_stale_table(tmp_path):
         (d / "f.png").write_bytes(b"")
         (d / "f.csv").write_text(f"theta_I,v,regime\n0.1,{v},rolling\n")
     assert differences(fresh, committed) == []
-    (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.2500001,rolling\n")
+    (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.25001,rolling\n")
     assert differences(fresh, committed) and "column v" in differences(fresh, committed)[0]
     (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.25,resting\n")
     assert "column regime" in differences(fresh, committed)[0]

@@ -277,6 +277,97 @@ def test_velocity_is_independent_of_stiffness_and_scales_with_length():
     assert long == pytest.approx(2 * base, rel=1e-8)
 
 
+# ----------------------------------------------------------------------------- the mesh error
+
+
+def wave_velocities(ns, theta_I=0.3, intensity=1.0):
+    """The wave's ``v`` on meshes of ``ns`` nodes (the branch from theta_I = 0, stability not
+    checked)."""
+    out = {}
+    for n in ns:
+        m = WaveModel(ring_problem(n), backend_name="compiled")
+        start = start_wave(m, 0.0, intensity)
+        out[n] = follow(m, "theta_I", start, [0.0, theta_I], check=False).at[theta_I].wave.v
+    return out
+
+
+@pytest.fixture(scope="module")
+def v_fine():
+    """``v`` at theta_I = 0.3, Lambda = 1 on N = 801: within 6e-9 L/tau of N = 3201's, which
+    is 2e-4 of the error at N = 51."""
+    return wave_velocities([801])[801]
+
+
+def test_the_mesh_error_is_second_order_with_a_swinging_coefficient(v_fine):
+    """``v_N - v = C h^2``: at N = 51 and 101 the lit edges fall at the same places between
+    the joints (at sigma = 0.3 L and 0.8 L), and the error falls 4-fold; between, ``C`` swings
+    from one sign to the other, so that one coarser mesh can agree with a mesh by chance."""
+    v = wave_velocities([*range(41, 61), 31, 62, 101])
+    e = {n: v[n] - v_fine for n in v}
+    assert np.log2(e[51] / e[101]) == pytest.approx(2.0, abs=0.25)
+    C = [e[n] * (n - 1) ** 2 for n in range(41, 61)]
+    assert max(np.abs(C)) < 0.34 and min(C) < -0.2 and max(C) > 0.2
+    one_pair = abs(v[62] - v[31]) / ((61 / 30) ** 2 - 1)  # Richardson from N' = 31 alone
+    assert one_pair < abs(e[62]) / 10
+
+
+def test_the_stated_error_bounds_the_mesh_error_at_51(v_fine):
+    """The stated ``steady_velocity_error`` includes the mesh's, bounds the true error and is
+    within 10x of it (N = 51, against N = 801)."""
+    s = steady(51, 0.3, 1.0)
+    true = abs(s["steady_velocity"] - v_fine)
+    assert s["status"] == "ok" and true == pytest.approx(2.67e-5, rel=0.02)
+    assert true <= s["steady_velocity_error"] <= 10 * true
+    mesh = s["steady_velocity_mesh_error"]
+    assert 0 <= s["steady_velocity_error"] - mesh < 1e-10  # the rest is Newton's
+    assert s["headline_rel_error"] == pytest.approx(
+        s["steady_velocity_error"] / s["steady_velocity"]
+    )
+    assert s["error_companion"] == "newton, rod.nodes 22..30"
+
+
+@pytest.mark.parametrize("n", [21, 38, 40, 50, 62, 92, 102])
+def test_the_stated_error_bounds_it_where_one_coarser_mesh_would_not(n, v_fine):
+    """The meshes where the error coefficient swings most against the coarser ones' (and N
+    = 62, where Richardson from one coarser mesh reads a tenth of the error)."""
+    s = steady(n, 0.3, 1.0)
+    assert s["status"] == "ok"
+    assert abs(s["steady_velocity"] - v_fine) <= s["steady_velocity_error"]
+
+
+def test_a_mesh_too_coarse_for_the_tolerance_is_inaccurate_and_says_how_fine():
+    """At N = 21 the mesh error is about 2e-2 of v: inaccurate at time.tolerance = 3e-3, with
+    the rod.nodes to use, at which the run is ok."""
+    cfg = cfg_of("steady", 21, 0.3, 1.0, tolerance=3e-3)
+    s = run(cfg)["summary"]
+    assert s["status"] == "inaccurate" and s["headline_rel_error"] > 3e-3
+    assert "rod.nodes" in s["reason"] and "mesh" in s["reason"]
+    nodes = int(s["reason"].split("rod.nodes to about ")[1].split()[0])
+    assert 60 < nodes < 400
+    finer = run(cfg_of("steady", nodes, 0.3, 1.0, tolerance=3e-3))["summary"]
+    assert finer["status"] == "ok" and finer["headline_rel_error"] <= 3e-3
+
+
+def test_a_coarser_mesh_without_the_wave_leaves_the_error_unknown(monkeypatch):
+    """When a coarser mesh finds no wave from the run's own (near the end of a branch), its
+    mesh error is not known: not ok, and it says which mesh."""
+    from rodsim import travelling
+
+    real = travelling.solve_wave
+
+    def lost_on_24(model, *args, **kw):
+        w = real(model, *args, **kw)
+        if model.rod.n_nodes == 24:
+            w.success = False
+        return w
+
+    monkeypatch.setattr(travelling, "solve_wave", lost_on_24)
+    s = steady(51, 0.3, 1.0)
+    assert s["status"] == "inaccurate" and s["steady_velocity_mesh_error"] == np.inf
+    assert "mesh error of v is unknown" in s["reason"] and "rod.nodes 24" in s["reason"]
+    assert np.isfinite(s["steady_velocity"])  # the wave itself was found
+
+
 # ----------------------------------------------------------------------------- the CLI
 
 

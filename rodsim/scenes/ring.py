@@ -84,6 +84,7 @@ SECTION = Section(
     # inner one, which light never reaches; its headline, the steady velocity, is measured
     # over the last two windows after it has settled: six windows by default (30 tau)
     scene_defaults={"light.faces": "outer", "time.t_end": _six_windows},
+    unused=("rod.clamp",),  # a closed ring has no clamps
 )
 """The config section ``ring`` and the defaults the ring gives other sections."""
 
