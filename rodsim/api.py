@@ -779,7 +779,7 @@ def boundary(
     and ``return`` (the opposite arch, which it snaps into, stops being stable too: it snaps
     back and flaps) thresholds ``Lambda`` at each value of ``along``, each point one Newton
     solve of a minimally augmented system, with its error (Newton and mesh).  For a ring:
-    the ``end-of-rolling`` curve ``theta_H`` along ``light.intensity`` (or ``light.width``),
+    the ``end-of-rolling`` curve ``theta_H`` along ``light.intensity``,
     each point the wave and its critical eigenvalue solved together
     (:mod:`rodsim.ring_boundary`).
 
@@ -816,6 +816,8 @@ def boundary(
         problems.append(f"sign {sign!r}: +1 or -1")
     if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
         problems.append(f"rtol {rtol!r}: a number in (0, 1)")
+    if not (isinstance(max_intensity, (int, float)) and 0 < max_intensity < math.inf):
+        problems.append(f"max {max_intensity!r}: the largest |Lambda| must be finite and > 0")
     if problems:
         raise ConfigError(problems)
     options = boundary_options(key, values, sign, ["end-of-rolling"] if ring else curves, rtol)

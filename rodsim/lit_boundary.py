@@ -46,7 +46,6 @@ import numpy as np
 
 from rodsim import lit_state as ls
 from rodsim.constraints import stack
-from rodsim.stability import lowest_modes
 
 __all__ = [
     "KINDS",
@@ -195,6 +194,7 @@ def follow(
     ds_min: float = 1e-9,
     ds_fine: float = 1e-5,
     max_steps: int = 5000,
+    start: float = 0.0,
 ) -> Followed:
     """Follow the steady states from ``(x0, Lambda = 0)`` toward ``sign * Lambda > 0`` until
     the first event (see the module) or ``|Lambda| = max_intensity``.
@@ -210,6 +210,8 @@ def follow(
         Stop there (1/L).
     ds, ds_min : float
         The first and the smallest arclength step (scaled units).
+    start : float
+        The ``Lambda`` of ``x0`` (0: the unlit state), a stable steady state.
     ds_fine : float
         A step in which an indicator changes is halved down to this, advancing while none
         does, so the event the path meets first is the one that changes in the last step
@@ -219,14 +221,14 @@ def follow(
     work = Work()
     lam_scale = max(1.0, float(np.max(np.abs(x0[lit.n_angles :]), initial=0.0)))
     arc = _Arc(lit, lam_scale, work)
-    y = arc.scaled(np.asarray(x0, dtype=float), 0.0)
+    y = arc.scaled(np.asarray(x0, dtype=float), start)
     t = np.zeros(y.size)
     t[-1] = float(np.sign(sign) or 1.0)
     t = arc.tangent(y, t)
     cur = arc.state(y, t)
     out = Followed([cur], work=work)
-    if cur.stab.elastic <= 0:
-        out.reason = "the unlit state is not an elastic minimum"
+    if not cur.stab.stable:
+        out.reason = f"the state at Lambda = {start:g} is not stable"
         return out
     step, refining = ds, False
     while work.steps < max_steps:
@@ -272,6 +274,7 @@ class BoundaryPoint:
     converged: bool
     step: float  # the last Newton correction of Lambda (1/L): the solve's error
     work: Work = field(default_factory=Work)
+    slope: float = float("nan")  # d(growth rate)/d Lambda at a hopf point (1/tau per 1/L)
 
 
 def _kkt_dense(lit: ls.LitRod, x: np.ndarray) -> np.ndarray:
@@ -367,10 +370,7 @@ def null_guess(lit: ls.LitRod, kind: str, state: State) -> np.ndarray:
     lowest elastic mode (with its multipliers' part zero), or the path's tangent."""
     n = lit.n_angles
     if kind == "elastic":
-        theta, lam = lit.split(state.x)
-        rod = lit.problem.rod
-        _, a, hd = stack(lit.problem.constraints, theta, lam)
-        mode = lowest_modes(rod.hess_diag + hd, rod.hess_off, a).vectors[:, 0]
+        mode = ls.elastic_modes(lit, state.x)[1][:, 0]
         return np.concatenate((mode, np.zeros(state.x.size - n)))
     return np.asarray(state.tangent[:-1], dtype=float)
 
@@ -410,7 +410,7 @@ def _next_point(make, pts: list[BoundaryPoint], p: float) -> BoundaryPoint:
     x0, lam0 = _predict(pts, p)
     if a.kind in ("elastic", "fold"):
         return locate(make(p), a.kind, x0, lam0, a.null, p)
-    return bracket_growth(make(p), a.kind, x0, lam0, p)
+    return bracket_growth(make(p), a.kind, x0, lam0, p, a.slope)
 
 
 def trace(
@@ -418,6 +418,7 @@ def trace(
     params: Sequence[float],
     first: BoundaryPoint,
     restart: Callable[[float], BoundaryPoint | None] | None = None,
+    pts: list[BoundaryPoint] | None = None,
     max_halvings: int = 6,
 ) -> tuple[list[BoundaryPoint], str]:
     """The boundary through ``first`` (at ``params[0]``) at each of ``params``.
@@ -430,7 +431,8 @@ def trace(
     points between are steps, not part of the curve).  Returns the points at ``params``
     and why the curve stopped (empty when it reached the last parameter).
     """
-    pts = [replace(first, param=float(params[0]))]
+    pts = pts if pts is not None else []  # the points so far, shared with ``restart``
+    pts[:] = [replace(first, param=float(params[0]))]
     targets = list(params[1:])
     wanted = {float(p) for p in params}
     halvings = 0
@@ -506,25 +508,54 @@ def locate_growth(
             side = +1
         if abs(b - a) < 1e-11 * max(1.0, abs(b)):
             true = np.isfinite(gb) and max(abs(ga), abs(gb)) < 1e-7
-            return BoundaryPoint(param, 0.5 * (a + b), kind, xb, xb, it, bool(true), abs(b - a),
-                                 work)  # fmt: skip
+            got = BoundaryPoint(param, 0.5 * (a + b), kind, xb, xb, it, bool(true), abs(b - a),
+                                work)  # fmt: skip
+            got.slope = (gb - ga) / (b - a) if true else float("nan")
+            return got
     return BoundaryPoint(param, 0.5 * (a + b), kind, xb, xb, maxiter, False, abs(b - a), work)
 
 
 def bracket_growth(
-    lit: ls.LitRod, kind: str, x: np.ndarray, guess: float, param: float, width: float = 0.02
+    lit: ls.LitRod,
+    kind: str,
+    x: np.ndarray,
+    guess: float,
+    param: float,
+    slope: float = float("nan"),
+    maxiter: int = 30,
 ) -> BoundaryPoint:
-    """:func:`locate_growth` around a predicted ``Lambda``: the bracket widened by factors
-    of 2 from ``guess (1 -+ width)`` until the growth rate changes sign."""
+    """A ``hopf`` point near a predicted ``Lambda``: Newton steps ``-g / s`` on the growth
+    rate ``g`` with the previous point's slope ``s`` (a chord method: the slope changes
+    little along a curve), updated by the secant of steps longer than ``1e-9`` of Lambda,
+    each evaluation a steady solve warm started from the last.  A state past the elastic
+    point (``g = +inf``) halves the step back.  It stops when the next step is below
+    ``1e-11`` of Lambda with ``|g| < 1e-7``; :func:`locate_growth` (a bracket) is the fallback."""
     work = Work()
-    lo, hi = guess * (1 - width), guess * (1 + width)
-    for _ in range(8):
-        ga, xa = _growth_at(lit, x, lo, work)
-        gb, _ = _growth_at(lit, xa, hi, work)
-        if ga is not None and gb is not None and ga < 0 <= gb:
-            got = locate_growth(lit, kind, xa, lo, hi, param)
-            got.work.add(work)
+    lam, seen = float(guess), []
+    for _ in range(maxiter):
+        g, xs = _growth_at(lit, x, lam, work)
+        if g is None:
+            break
+        if not np.isfinite(g):
+            lam = 0.5 * (lam + seen[-1][0]) if seen else lam * (1 - 1e-2)
+            continue
+        if seen and abs(lam - seen[-1][0]) > 1e-9 * abs(lam):
+            slope = (g - seen[-1][1]) / (lam - seen[-1][0])
+        seen.append((lam, g))
+        x = xs
+        if not np.isfinite(slope) or slope == 0:
+            lam *= 1 - 1e-3 * np.sign(g or 1.0)
+            continue
+        step = -g / slope
+        if abs(step) < 1e-11 * max(1.0, abs(lam)) and abs(g) < 1e-7:
+            got = BoundaryPoint(param, lam, kind, x, x, len(seen), True, abs(step), work)
+            got.slope = slope
             return got
-        width *= 2
-        lo, hi = guess * (1 - width), guess * (1 + width)
+        lam += float(np.clip(step, -0.05 * abs(lam), 0.05 * abs(lam)))
+    near = [p for p in seen if p[1] < 0]
+    if near:  # the bracket between the last stable state and the predicted end
+        lo = max(near, key=lambda p: p[0] * np.sign(guess))[0]
+        got = locate_growth(lit, kind, x, lo, guess * 1.05, param)
+        got.work.add(work)
+        return got
     return BoundaryPoint(param, guess, kind, x, x, 0, False, float("inf"), work)

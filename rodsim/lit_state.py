@@ -26,7 +26,7 @@ KKT system at fixed ``kappa0`` (as in :mod:`rodsim.dynamics`).  Since
 determinant identity), the steady state turns (a *fold* in ``Lambda``) exactly where a real
 eigenvalue of ``D`` crosses zero; a complex pair crossing is a *Hopf* point; and the state
 may also lose its *elastic* stability (the lowest eigenvalue of ``W`` on the constraints'
-tangent space, :func:`rodsim.stability.lowest_modes`, crossing zero: ``K`` singular).
+tangent space, :func:`elastic_modes`, crossing zero: ``K`` singular).
 
 The matrices are dense, ``(N + 1)^2`` entries: these are steady solves, not a time loop.
 Only ``local`` shadowing and a ``uniform`` profile are modelled here.
@@ -42,13 +42,13 @@ from rodsim import rod as rodmod
 from rodsim.constraints import EndPosition, stack
 from rodsim.equilibrium import EquilibriumProblem
 from rodsim.light import lit_cosine, lit_cosine_slope
-from rodsim.stability import lowest_modes
 
 __all__ = [
     "LitRod",
     "LitStability",
     "Solve",
     "dynamics_matrix",
+    "elastic_modes",
     "jacobian",
     "natural_curvature",
     "residual",
@@ -193,12 +193,25 @@ class LitStability:
         return self.rightmost.real < 0 and self.elastic > 0
 
 
-def stability(lit: LitRod, x: np.ndarray, intensity: float) -> LitStability:
-    """The rightmost eigenvalue of the coupled dynamics and the elastic one (see above)."""
+def elastic_modes(lit: LitRod, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(values, vectors)``: the eigenpairs of the Lagrangian Hessian ``W`` on the
+    constraints' tangent space ``{u : A u = 0}``, ascending (``Z' W Z`` with ``Z`` an
+    orthonormal basis of the null space of ``A``; the vectors in the angles).  Dense, as the
+    rest of the steady problem (:func:`rodsim.stability.lowest_modes` is its ``O(N)`` twin
+    for the time loop)."""
     theta, lam = lit.split(x)
     rod = lit.problem.rod
     _, a, hd = stack(lit.problem.constraints, theta, lam)
-    elastic = float(lowest_modes(rod.hess_diag + hd, rod.hess_off, a).values[0])
+    w = np.diag(rod.hess_diag + hd) + np.diag(rod.hess_off, 1) + np.diag(rod.hess_off, -1)
+    q, _ = np.linalg.qr(a.T, mode="complete")
+    z = q[:, a.shape[0] :]
+    values, vecs = np.linalg.eigh(z.T @ w @ z)
+    return values, z @ vecs
+
+
+def stability(lit: LitRod, x: np.ndarray, intensity: float) -> LitStability:
+    """The rightmost eigenvalue of the coupled dynamics and the elastic one (see above)."""
+    elastic = float(elastic_modes(lit, x)[0][0])
     ev = np.linalg.eigvals(dynamics_matrix(lit, x, intensity))
     return LitStability(complex(ev[np.argmax(ev.real)]), elastic)
 

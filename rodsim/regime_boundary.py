@@ -37,10 +37,8 @@ import pandas as pd
 
 from rodsim import lit_boundary as lb
 from rodsim import lit_state as ls
-from rodsim.constraints import stack
 from rodsim.light import Light
 from rodsim.scenes.clamped import buckled_state, clamped_problem
-from rodsim.stability import lowest_modes
 
 __all__ = [
     "BEAM_KEYS",
@@ -132,15 +130,41 @@ def _first_point(cfg, nodes, along, value, arch: int, sign: int, max_intensity: 
     path = lb.follow(lit, x0, sign, max_intensity)
     if path.bracket is None:
         return None, "", path.reason, path.work
-    a, b = path.bracket
-    if path.kind in ("elastic", "fold"):
-        pt = lb.locate(lit, path.kind, b.x, b.intensity, lb.null_guess(lit, path.kind, b), value)
-    else:
-        pt = lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value)
+    pt = _locate_first(lit, path, value)
     path.work.add(pt.work)
     if not pt.converged:
         return None, path.kind, f"the {path.kind} point did not converge", path.work
     return pt, path.kind, "", path.work
+
+
+START = 0.98
+"""A restart's continuation begins at this fraction of the last point's Lambda."""
+
+
+def _restart_near(cfg, nodes, along, value, last: lb.BoundaryPoint, sign, max_intensity):
+    """``(point or None, work)``: the first loss of stability at ``value`` by a continuation
+    from a stable state near the last point (at :data:`START` of its Lambda), not from the unlit
+    state; None when that state is not stable or the path finds nothing."""
+    lit = _lit(cfg, nodes, along, value)
+    got = ls.solve(lit, last.x, START * last.intensity)
+    work = lb.Work(got.iterations, got.iterations)
+    if not got.converged:
+        return None, work
+    path = lb.follow(lit, got.x, sign, max_intensity, start=START * last.intensity, ds=0.1)
+    work.add(path.work)
+    if path.bracket is None:
+        return None, work
+    pt = _locate_first(lit, path, value)
+    work.add(pt.work)
+    return (pt if pt.converged else None), work
+
+
+def _locate_first(lit: ls.LitRod, path: lb.Followed, value: float) -> lb.BoundaryPoint:
+    """The event that ended ``path``, located."""
+    a, b = path.bracket
+    if path.kind in ("elastic", "fold"):
+        return lb.locate(lit, path.kind, b.x, b.intensity, lb.null_guess(lit, path.kind, b), value)
+    return lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value)
 
 
 def _curve(cfg, nodes, along, values, arch, sign, max_intensity, name) -> Curve:
@@ -152,11 +176,16 @@ def _curve(cfg, nodes, along, values, arch, sign, max_intensity, name) -> Curve:
         return out
 
     def restart(p: float) -> lb.BoundaryPoint | None:
-        got, _, _, w = _first_point(cfg, nodes, along, p, arch, sign, max_intensity)
+        got, w = _restart_near(cfg, nodes, along, p, pts_so_far[-1], sign, max_intensity)
         out.work.add(w)
+        if got is None:
+            got, _, _, w = _first_point(cfg, nodes, along, p, arch, sign, max_intensity)
+            out.work.add(w)
         return got
 
-    pts, why = lb.trace(lambda p: _lit(cfg, nodes, along, p), values, pt, restart)
+    pts_so_far = [pt]
+
+    pts, why = lb.trace(lambda p: _lit(cfg, nodes, along, p), values, pt, restart, pts_so_far)
     for q in pts:
         out.work.add(q.work)
     out.points = pts
@@ -168,11 +197,7 @@ def _elastic_is_first(cfg, nodes, along, q: lb.BoundaryPoint) -> bool:
     """At an ``elastic`` point the critical mode is the lowest and the only one at zero."""
     if q.kind != "elastic":
         return True
-    lit = _lit(cfg, nodes, along, q.param)
-    theta, lam = lit.split(q.x)
-    rod = lit.problem.rod
-    _, a, hd = stack(lit.problem.constraints, theta, lam)
-    vals = lowest_modes(rod.hess_diag + hd, rod.hess_off, a, n=2).values
+    vals = ls.elastic_modes(_lit(cfg, nodes, along, q.param), q.x)[0]
     return bool(abs(vals[0]) < 1e-6 * abs(vals[1]) and vals[1] > 0)
 
 
@@ -183,10 +208,11 @@ def beam_boundary(
     sign: int = +1,
     curves: Sequence[str] = CURVES,
     max_intensity: float = 100.0,
+    mesh_error: bool = True,
 ) -> list[tuple[Curve, Curve | None]]:
     """The beam's ``onset`` and ``return`` curves along ``along`` at ``values``, each on the
     config's mesh and on the mesh of half the nodes (``(fine, coarse)``; coarse None when
-    the mesh has too few nodes to halve)."""
+    the mesh has too few nodes to halve, or without ``mesh_error``)."""
     nodes = int(cfg["rod"]["nodes"])
     coarse = (nodes + 1) // 2 if nodes >= 11 else None
     up = 1 if cfg["clamped"]["direction"] == "up" else -1
@@ -195,7 +221,7 @@ def beam_boundary(
         arch = up if name == "onset" else -up
         fine = _curve(cfg, nodes, along, list(values), arch, sign, max_intensity, name)
         rough = None
-        if coarse is not None and fine.points:
+        if mesh_error and coarse is not None and fine.points:
             done = [p.param for p in fine.points]
             rough = _curve(cfg, coarse, along, done, arch, sign, max_intensity, name)
         out.append((fine, rough))

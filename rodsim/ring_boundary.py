@@ -5,9 +5,9 @@ Along a branch of steady waves in ``theta_I`` (:func:`rodsim.continuation.follow
 ends at an event: today a Hopf point (the rightmost eigenvalue of the rolling dynamics,
 :func:`rodsim.travelling.stability`, a complex pair, crosses the imaginary axis); a fold, a
 real instability or the contact's rest margin changing sign where one appears.  The curve
-(:func:`end_of_rolling`) finds it once by a branch at the first value of the varied key
-(``light.intensity``, ``light.width``, ...), then at each further value solves the wave and
-its critical eigenvalue together: the secant method in ``theta_I`` on the real part of the
+(:func:`end_of_rolling`) finds it once by a branch at the first value of
+``light.intensity``, then at each further value solves the wave and its critical eigenvalue
+together: the secant method in ``theta_I`` on the real part of the
 rightmost eigenvalue (on the rest margin for ``tumbling``), each evaluation one Newton solve
 of the wave warm started from the curve's last point (its ``kappa0`` scaled by the ratio of
 the intensities) -- not a branch.  A point is accepted only if the wave just before it
@@ -47,10 +47,11 @@ __all__ = [
     "ring_rows",
 ]
 
-RING_KEYS = ("light.intensity", "light.width")
-"""The keys the ring's end of rolling can be traced along."""
+RING_KEYS = ("light.intensity",)
+"""The keys the ring's end of rolling can be traced along (the wave model is of a uniform
+profile: ``light.width`` has no wave to vary)."""
 
-SECANT_TOL = 1e-9
+SECANT_TOL = 1e-8
 """The secant stops when ``theta_I`` changes by less than this (rad)."""
 
 
@@ -62,13 +63,10 @@ def check_ring(cfg: dict[str, Any], along: str, values: Sequence[float]) -> list
         out.append("drive: the end of rolling is the light's: set drive: light")
     if along not in RING_KEYS:
         out.append(f"--along {along}: a ring boundary is traced along {' or '.join(RING_KEYS)}")
-    if along == "light.width" and light.get("profile") != "gaussian":
-        out.append("--along light.width: set light.profile: gaussian")
     if along == "light.intensity" and any(v == 0 for v in values):
         out.append("--along light.intensity: no steady rolling without light (a value is 0)")
-    if light.get("shadowing") != "local" or light.get("profile") not in ("uniform",):
-        if along != "light.width":
-            out.append("light.shadowing local and light.profile uniform only (the wave model)")
+    if light.get("shadowing") != "local" or light.get("profile") != "uniform":
+        out.append("light.shadowing local and light.profile uniform only (the wave model)")
     if not len(values):
         out.append(f"--along {along}: no values")
     return out
@@ -115,7 +113,7 @@ def _from_branch(model: WaveModel, cfg: dict, along: str, value: float) -> RingP
     start = start_wave(model, 0.0, lam)
     if not start.success:
         return RingPoint(value, math.nan, "", None, False, math.inf, from_branch=True)
-    branch = follow(model, "theta_I", start, [0.0, side * 1.5], to_end=True)
+    branch = follow(model, "theta_I", start, [0.0, side * 0.01], to_end=True)
     end = branch.end
     if end is None:
         return RingPoint(value, math.nan, "", None, False, math.inf, from_branch=True)
@@ -217,8 +215,6 @@ def end_of_rolling(cfg: dict, along: str, values: Sequence[float], nodes: int) -
     out = RingCurve()
     for value in values:
         _, lam = _setting(cfg, along, value)
-        if along == "light.width":
-            model = _model(_setting(cfg, along, value)[0], nodes)
         pt = None
         if out.points and out.points[-1].kind in ("hopf", "unstable", "tumbling"):
             prev = out.points[-1]

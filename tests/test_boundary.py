@@ -201,6 +201,8 @@ def test_cli_boundary_writes_its_curve_and_refuses_nonsense(tmp_path):
         (["--along", "rod.nodes=1,2"], "traced along"),
         (["--along", "light.theta_I"], "along"),
         (["--along", "light.theta_I=0.5", "--curves", "nope"], "curves"),
+        (["--along", "light.theta_I=0.5", "--max", "-3"], "max"),
+        (["--along", "clamped.end_distance=1.5"], "(0, 1)"),
     ):
         r = CliRunner().invoke(main, ["boundary", "configs/default.yaml", *bad, "-o",
                                       str(tmp_path / "x")])  # fmt: skip
@@ -226,7 +228,7 @@ def test_the_rings_end_of_rolling_curve_is_its_branches_hopf_points():
         alone = rodsim.steady(
             "configs/ring_rolling.yaml", {**over, "light.intensity": row["varied"]}
         )
-        assert row["threshold"] == pytest.approx(alone.end_theta_I, abs=2e-7)
+        assert row["threshold"] == pytest.approx(alone.end_theta_I, abs=1e-7)
         assert alone.end_reason.startswith("hopf")
         assert row["solves"] <= 6  # a few wave solves, not a branch
     assert (tb["mesh_error"] > 0).all() and (tb["error"] < 0.01).all()
