@@ -232,7 +232,8 @@ def _diagram(sweep: Any, boundaries: list, name: str):
         raise ValueError(f"figure {name} draws boundaries over the map: give --boundary DIR")
     fig = plot_map(sweep, "light.theta_I", "light.intensity", boundaries=boundaries)
     cells = sweep.results[["light.theta_I", "light.intensity", "status", "regime"]]
-    curves = pd.concat([boundary_table(b) for b in boundaries], ignore_index=True)
+    plotted = ["varied_key", "varied", "threshold_key", "threshold", "error", "curve", "kind"]
+    curves = pd.concat([boundary_table(b)[plotted] for b in boundaries], ignore_index=True)
     return fig, pd.concat(
         [cells.assign(source="grid"), curves.assign(source="boundary")], ignore_index=True
     )
