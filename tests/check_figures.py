@@ -1,7 +1,7 @@
 """Are the committed figures (docs/figures) current?  ``make figures-check`` redraws every
 figure of ``make figures`` from its configs and compares the tables each figure plots (the
-CSV beside it) with the committed ones: the same rows, text equal, numbers to ``RTOL``
-(results differ across CPUs in their last digits, never by this much).
+CSV beside it) with the committed ones: the same rows, text equal, numbers to :data:`RTOL`
+of their column's scale (a time series on the committed times).
 
 Usage: python tests/check_figures.py FRESH_DIR [DOCS_DIR]   (exit 1 naming what is stale)
 """
@@ -14,7 +14,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-RTOL, ATOL = 1e-6, 1e-9
+RTOL = 1e-3
+"""Two tables agree when each number is within this fraction of its column's scale (its
+largest magnitude): far below what a figure shows, far above what another CPU moves.
+Round-off across CPUs, BLAS kernels and numba targets moves results by about 1e-10 of scale;
+an adaptive run (rk23) accepts other steps, which moves its samples by up to its ``rtol``
+(1e-4 in the figures' configs); a snap time moves by up to its bisection bracket."""
+
+ESTIMATE_RTOL = 0.25
+"""Error estimates and spreads (``*error*``, ``*_std``) are differences of runs, which
+cancel most digits: they agree to this fraction of their column's scale."""
+
+GROUP_KEYS = ("theta_I", "Lambda")
+"""The columns that name a run inside a figure's table (one curve per value)."""
 
 
 def differences(fresh: Path, committed: Path) -> list[str]:
@@ -37,17 +49,47 @@ def differences(fresh: Path, committed: Path) -> list[str]:
     return problems
 
 
+def _on_times(new: pd.DataFrame, old: pd.DataFrame) -> pd.DataFrame:
+    """``new``'s time series sampled at ``old``'s times (an adaptive run accepts other steps
+    on another CPU), run by run; unchanged when both have the same times."""
+    if "t" not in new or "t" not in old:
+        return new
+    if len(new) == len(old) and np.allclose(new["t"], old["t"], rtol=1e-12, atol=1e-12):
+        return new
+    keys = [k for k in GROUP_KEYS if k in new and k in old]
+    values = [c for c in new.columns if c not in (*keys, "t") and _numeric(new[c])]
+    parts = []
+    for key, o in old.groupby(keys, sort=False) if keys else [((), old)]:
+        n = new
+        for k, v in zip(keys, key if isinstance(key, tuple) else (key,), strict=True):
+            n = n[np.isclose(n[k], v)]
+        if n.empty:
+            return new  # another run: left to the comparison to report
+        part = o.copy()
+        for c in values:
+            part[c] = np.interp(o["t"], n["t"], n[c])
+        parts.append(part)
+    return pd.concat(parts).loc[old.index]
+
+
+def _numeric(col: pd.Series) -> bool:
+    return pd.api.types.is_numeric_dtype(col) and not pd.api.types.is_bool_dtype(col)
+
+
 def _compare(new: pd.DataFrame, old: pd.DataFrame) -> list[str]:
     if list(new.columns) != list(old.columns):
         return [f"columns {list(old.columns)} -> {list(new.columns)}"]
+    new = _on_times(new, old)
     if len(new) != len(old):
         return [f"{len(old)} rows -> {len(new)}"]
     out = []
     for c in new.columns:
-        a, b = new[c], old[c]
-        if pd.api.types.is_numeric_dtype(a) and pd.api.types.is_numeric_dtype(b):
+        a, b = new[c].reset_index(drop=True), old[c].reset_index(drop=True)
+        if _numeric(a) and _numeric(b):
             x, y = a.to_numpy(float), b.to_numpy(float)
-            bad = ~np.isclose(x, y, rtol=RTOL, atol=ATOL, equal_nan=True)
+            rtol = ESTIMATE_RTOL if ("error" in c or c.endswith("_std")) else RTOL
+            scale = float(np.nanmax(np.abs(y), initial=0.0)) or 1.0
+            bad = ~np.isclose(x, y, rtol=0.0, atol=rtol * scale, equal_nan=True)
             if bad.any():
                 i = int(np.argmax(bad))
                 out.append(

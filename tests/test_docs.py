@@ -5,6 +5,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 
@@ -79,9 +82,22 @@ def test_the_figures_check_finds_a_stale_table(tmp_path):
         (d / "f.png").write_bytes(b"")
         (d / "f.csv").write_text(f"theta_I,v,regime\n0.1,{v},rolling\n")
     assert differences(fresh, committed) == []
-    (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.25001,rolling\n")
+    (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.2501,rolling\n")  # 4e-4: ok
+    assert differences(fresh, committed) == []
+    (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.2505,rolling\n")
     assert differences(fresh, committed) and "column v" in differences(fresh, committed)[0]
     (fresh / "f.csv").write_text("theta_I,v,regime\n0.1,0.25,resting\n")
     assert "column regime" in differences(fresh, committed)[0]
+    # a time series sampled at other steps (an adaptive run on another CPU) is compared on
+    # the committed times; a changed one is stale
+    t_old = np.linspace(0, 1, 11)
+    t_new = np.linspace(0, 1, 14)
+    for d, t in ((committed, t_old), (fresh, t_new)):
+        pd.DataFrame({"Lambda": 1.0, "t": t, "distance": 2 * t}).to_csv(d / "f.csv", index=False)
+    assert differences(fresh, committed) == []
+    pd.DataFrame({"Lambda": 1.0, "t": t_new, "distance": 2.1 * t_new}).to_csv(
+        fresh / "f.csv", index=False
+    )
+    assert "column distance" in differences(fresh, committed)[0]
     (fresh / "g.png").write_bytes(b"")
     assert any("g.png" in p for p in differences(fresh, committed))
