@@ -1,0 +1,96 @@
+"""Benchmark: where a `rodsim run` process spends its time before and after the compute.
+
+Each row is the median of fresh processes (``python -c``), measured in one run:
+
+* ``import rodsim`` (the package face: no numpy), ``import rodsim.cli.main`` (``--help``),
+  ``import rodsim.api`` (what a run imports), and the heavy libraries it pulls in, each alone:
+  numpy, pandas, scipy.linalg, scipy.optimize, numba;
+* the first ``rodsim.run`` of ``configs/default.yaml`` in a process (imports done: the kernels
+  load from numba's cache, then the run), and a second one (the compute alone);
+* the whole command, ``rodsim run configs/default.yaml -o DIR --force``.
+
+The difference between the whole command and the second call is what a Makefile pipeline of
+single runs pays on every target (the issue of a run's cost).  Writes
+``docs/bench/startup.csv``.  Usage: python benchmarks/bench_startup.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+from common import ROOT, write
+
+IMPORTS = {
+    "import rodsim (the package face)": "import rodsim",
+    "import rodsim.cli.main (rodsim --help)": "import rodsim.cli.main",
+    "import rodsim.api (what a run imports)": "import rodsim.api",
+    "  of which numpy alone": "import numpy",
+    "  of which pandas alone": "import pandas",
+    "  of which scipy.linalg alone": "import scipy.linalg",
+    "  of which scipy.optimize alone": "import scipy.optimize",
+    "  of which numba alone": "import numba",
+}
+
+FIRST_AND_SECOND = """
+import time, rodsim.api as api
+cfg = api.configure("configs/default.yaml")
+t0 = time.perf_counter(); api.run(cfg); t1 = time.perf_counter(); api.run(cfg)
+t2 = time.perf_counter()
+print(t1 - t0, t2 - t1)
+"""
+
+
+def _python(code: str) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true")
+    reps = 1 if ap.parse_args().quick else 5
+    rows = []
+    base = statistics.median(_python("pass") for _ in range(reps))
+    rows.append({"figure": "python -c pass", "value": base, "unit": "s", "repeats": reps})
+    for name, code in IMPORTS.items():
+        t = statistics.median(_python(code) for _ in range(reps)) - base
+        rows.append({"figure": name + " (beyond python)", "value": t, "unit": "s", "repeats": reps})
+    pairs = []
+    for _ in range(reps):
+        out = subprocess.run(
+            [sys.executable, "-c", FIRST_AND_SECOND], cwd=ROOT, check=True, capture_output=True,
+            text=True,
+        ).stdout.split()  # fmt: skip
+        pairs.append((float(out[0]), float(out[1])))
+    first = statistics.median(p[0] for p in pairs)
+    second = statistics.median(p[1] for p in pairs)
+    rows.append({"figure": "first rodsim.run in a process (kernels load, then the run)",
+                 "value": first, "unit": "s", "repeats": reps})  # fmt: skip
+    rows.append({"figure": "second rodsim.run (the compute)", "value": second, "unit": "s",
+                 "repeats": reps})  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "-o", tmp + "/r",
+               "--force"]  # fmt: skip
+        whole = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, check=False, capture_output=True)
+            whole.append(time.perf_counter() - t0)
+    t_whole = statistics.median(whole)
+    rows.append({"figure": "rodsim run configs/default.yaml (the whole command)",
+                 "value": t_whole, "unit": "s", "repeats": reps})  # fmt: skip
+    rows.append({"figure": "the whole command / the compute", "value": t_whole / second,
+                 "unit": "ratio", "repeats": reps})  # fmt: skip
+    for r in rows:
+        print(f"{r['figure']:62s} {r['value']:8.3f} {r['unit']}")
+    write("startup", rows)
+
+
+if __name__ == "__main__":
+    main()
