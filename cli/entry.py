@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import signal
 
-from rodsim.cli.signals import Terminated, interrupted
+from rodsim.cli.signals import Terminated, interrupted, interruption_in
 
 
 def _terminate(signum, _frame):
@@ -30,6 +30,11 @@ def main() -> None:
         command_line(prog_name="rodsim")
     except KeyboardInterrupt as exc:
         interrupted(getattr(exc, "exit_code", 130))
+    except (ImportError, SystemError) as exc:  # Ctrl-C inside a C extension's import
+        code = interruption_in(exc)
+        if code is None:
+            raise
+        interrupted(code)
     except SystemExit:
         _done()
         raise

@@ -32,7 +32,7 @@ from rodsim.cli.common import (  # noqa: E402
     run_target,
     signals_as_interrupts,
 )
-from rodsim.cli.signals import interrupted  # noqa: E402
+from rodsim.cli.signals import interrupted, interruption_in  # noqa: E402
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
 
@@ -47,6 +47,11 @@ class _Main(click.Group):
             return super().invoke(ctx)
         except KeyboardInterrupt as exc:
             interrupted(exit_code_of(exc))
+        except (ImportError, SystemError) as exc:  # Ctrl-C inside a C extension's import
+            code = interruption_in(exc)
+            if code is None:
+                raise
+            interrupted(code)
 
 
 @click.group(cls=_Main, context_settings=CONTEXT)

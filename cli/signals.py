@@ -7,7 +7,7 @@ import os
 import signal
 import sys
 
-__all__ = ["Terminated", "interrupted"]
+__all__ = ["Terminated", "interrupted", "interruption_in"]
 
 
 def interrupted(code: int = 130) -> None:
@@ -32,3 +32,16 @@ class Terminated(KeyboardInterrupt):
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
         self.exit_code = 128 + int(signum)
+
+
+def interruption_in(exc: BaseException) -> int | None:
+    """The exit code of a signal that ``exc`` stands for, or None.  A Ctrl-C that lands while
+    a C extension initialises (numpy, pandas, numba) comes out as the ``ImportError`` or
+    ``SystemError`` it caused; the interruption is in its chain of causes."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, KeyboardInterrupt):
+            return int(getattr(exc, "exit_code", 130))
+        exc = exc.__cause__ or exc.__context__
+    return None

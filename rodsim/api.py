@@ -351,10 +351,16 @@ def run(
 
 
 def _read_table(path: Path) -> pd.DataFrame:
+    """A table rodsim wrote; empty when the file is absent.  rodsim writes every table with
+    its header, so a file without one (emptied, truncated, not CSV) is a damaged directory:
+    ``ValueError`` naming the file, not an empty table that would read as "nothing
+    happened"."""
     try:
         return pd.read_csv(path)
-    except (FileNotFoundError, pd.errors.EmptyDataError):
+    except FileNotFoundError:
         return pd.DataFrame()
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: not a table rodsim wrote ({exc}): a damaged directory") from None
 
 
 def _load_run(path: Path) -> Run:
@@ -397,6 +403,8 @@ def load(directory: str | Path) -> Run | Sweep:
     ------
     FileNotFoundError
         If ``directory`` is neither, or a run directory lacks a file its meta.json lists.
+    ValueError
+        If one of its tables is not a table rodsim wrote (emptied, truncated).
     """
     path = Path(directory)
     if is_sweep_dir(path):

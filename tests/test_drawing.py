@@ -194,3 +194,18 @@ def test_many_runs_take_colour_by_one_key_and_style_by_the_other(tmp_path):
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert len(legend) == 3 + 4  # three theta_I colours, four Lambda styles
     plt.close("all")
+
+
+def test_a_damaged_table_is_an_error_not_an_empty_run(tmp_path, beam):
+    """An emptied timeseries.csv must not read as a run that recorded nothing (it would be
+    drawn as a static state): load and plot name the file (exit 2)."""
+    import shutil
+
+    damaged = tmp_path / "run"
+    shutil.copytree(beam.path, damaged)
+    (damaged / "timeseries.csv").write_text("")
+    with pytest.raises(ValueError, match="timeseries.csv"):
+        rodsim.load(damaged)
+    r = cli("plot", damaged, "-o", tmp_path / "p.png")
+    assert r.exit_code == 2 and "timeseries.csv" in r.output
+    assert not (tmp_path / "p.png").exists()

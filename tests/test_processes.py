@@ -267,3 +267,35 @@ def test_concurrent_runs_into_one_directory_leave_one_complete_run(tmp_path):
     assert codes == [0, 0, 0, 0], [p.stderr.read() for p in procs]
     assert is_run_dir(out) and sorted(p.name for p in tmp_path.iterdir()) == ["run"]
     assert len(pd.read_csv(out / "shapes.csv")) in (31, 41, 51, 61)
+
+
+def test_an_interruption_inside_a_c_extension_import_is_an_interruption():
+    """Ctrl-C while pandas or numpy initialise surfaces as the ImportError or SystemError it
+    caused; the command line finds the interruption in the chain (exit 130), and only there."""
+    from rodsim.cli.signals import Terminated, interruption_in
+
+    def caused(inner):
+        try:
+            try:
+                raise inner
+            except BaseException as exc:
+                raise ImportError('PyCapsule_Import could not import module "pandas"') from exc
+        except ImportError as outer:
+            return outer
+
+    assert interruption_in(caused(KeyboardInterrupt())) == 130
+    assert interruption_in(caused(Terminated(signal.SIGTERM))) == 143
+    assert interruption_in(caused(ValueError("a real import error"))) is None
+    assert interruption_in(ImportError("no module named nope")) is None
+
+
+@pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
+def test_ctrl_c_at_any_moment_of_the_start_exits_130(tmp_path, delay):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "-o", str(out)]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    said = proc.communicate(timeout=60)[1]
+    assert proc.returncode == 130, said
+    assert b"Traceback" not in said and not out.exists()
