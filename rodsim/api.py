@@ -351,15 +351,17 @@ def run(
 
 
 def _read_table(path: Path) -> pd.DataFrame:
-    """A table rodsim wrote; empty when the file is absent.  rodsim writes every table with
-    its header, so a file without one (emptied, truncated, not CSV) is a damaged directory:
-    ``ValueError`` naming the file, not an empty table that would read as "nothing
-    happened"."""
+    """A table rodsim wrote; empty when the file is absent.  rodsim writes a table with its
+    header, or a table without columns as one empty line, so any other file that does not
+    parse (emptied to 0 bytes, truncated, not CSV) is a damaged directory: ``ValueError``
+    naming the file, not an empty table that would read as "nothing happened"."""
     try:
         return pd.read_csv(path)
     except FileNotFoundError:
         return pd.DataFrame()
     except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        if path.read_bytes() == b"\n":  # a table without columns, as pandas writes it
+            return pd.DataFrame()
         raise ValueError(f"{path}: not a table rodsim wrote ({exc}): a damaged directory") from None
 
 
