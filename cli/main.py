@@ -42,6 +42,13 @@ class _Main(click.Group):
     before a command handles signals itself) exits 130 / 143 with a word, not click's
     "Aborted!" and exit 1."""
 
+    def make_context(self, *args, **kwargs) -> click.Context:
+        """Parsing the command line: Ctrl-C here too is an interruption."""
+        try:
+            return super().make_context(*args, **kwargs)
+        except KeyboardInterrupt as exc:
+            interrupted(exit_code_of(exc))
+
     def invoke(self, ctx: click.Context):
         try:
             return super().invoke(ctx)
