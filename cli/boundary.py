@@ -11,15 +11,13 @@ import click
 from rodsim.cli.common import (
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
-    exit_code_of,
+    computing,
     fail,
     force_option,
-    interrupted_by,
     load,
     note,
     output_option,
     run_target,
-    signals_as_interrupts,
 )
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -78,7 +76,6 @@ def boundary(config, overrides, along, sign, curves, rtol, max_intensity, outdir
     from rodsim.api import boundary as api_boundary
     from rodsim.api import boundary_options, parse_along
     from rodsim.config import ConfigError
-    from rodsim.outputs import OutputError
 
     cfg, stem = load(config, list(overrides))
     names = [c.strip() for c in curves.split(",") if c.strip()]
@@ -86,26 +83,15 @@ def boundary(config, overrides, along, sign, curves, rtol, max_intensity, outdir
     out = outdir or Path("outputs") / f"{stem}-boundary"
     try:
         key, values = parse_along(along)
-        out = run_target(out, cfg, force, boundary_options(key, values, rtol=rtol, **options))
-        t0 = time.perf_counter()
-        with signals_as_interrupts():
-            found = api_boundary(
-                cfg, along=along, rtol=rtol, max_intensity=max_intensity, output=out,
-                force=True, **options,
-            )  # fmt: skip
     except ConfigError as err:
         fail(err.problems)
-    except KeyboardInterrupt as exc:
-        note(f"interrupted: nothing written to {out}")
-        sys.exit(exit_code_of(exc))
-    except (OutputError, OSError) as exc:
-        fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
-    except Exception as exc:  # as in run: no traceback, nothing written
-        stop = interrupted_by()
-        if stop is not None:
-            note(f"interrupted: nothing written to {out}")
-            sys.exit(stop.exit_code)
-        fail(f"boundary failed: {type(exc).__name__}: {exc}", code=1)
+    out = run_target(out, cfg, force, boundary_options(key, values, rtol=rtol, **options))
+    t0 = time.perf_counter()
+    with computing(out, "boundary"):
+        found = api_boundary(
+            cfg, along=along, rtol=rtol, max_intensity=max_intensity, output=out, force=True,
+            **options,
+        )  # fmt: skip
     click.echo(str(out))
     s = found.summary
     note(f"boundary along {s['along']}: {s['curves']}; {time.perf_counter() - t0:.2f} s")

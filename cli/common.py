@@ -101,6 +101,42 @@ def exit_code_of(exc: KeyboardInterrupt) -> int:
     return getattr(exc, "exit_code", 130)
 
 
+@contextlib.contextmanager
+def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
+    """A command's computation, which writes ``out`` only once it has succeeded: signals
+    are interruptions (:func:`signals_as_interrupts`); an interruption, even one raised
+    inside compiled code, says "nothing written" and exits with its code; invalid input
+    exits 2 with its problems; a write error or any other failure exits 1 with the reason,
+    never a traceback.  ``before_exit``: called first (to close a progress bar)."""
+    from rodsim.config import ConfigError
+    from rodsim.outputs import OutputError
+
+    def leave() -> None:
+        if before_exit is not None:
+            before_exit()
+
+    try:
+        with signals_as_interrupts():
+            yield
+    except KeyboardInterrupt as exc:
+        leave()
+        note(f"interrupted: nothing written to {out}")
+        sys.exit(exit_code_of(exc))
+    except ConfigError as err:
+        leave()
+        fail(err.problems)
+    except (OutputError, OSError) as exc:
+        leave()
+        fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
+    except Exception as exc:  # a failed computation writes nothing and says why
+        leave()
+        stop = interrupted_by()
+        if stop is not None:  # a signal that arrived inside compiled code
+            note(f"interrupted: nothing written to {out}")
+            sys.exit(stop.exit_code)
+        fail(f"{what} failed: {type(exc).__name__}: {exc}", code=1)
+
+
 def progress_bar(total: float, desc: str, fmt: str | None = None):
     """A tqdm bar on stderr when it is a terminal, else None.
 

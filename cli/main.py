@@ -21,16 +21,15 @@ from rodsim.cli.common import (  # noqa: E402
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
     check_interrupt,
+    computing,
     exit_code_of,
     fail,
     force_option,
-    interrupted_by,
     load,
     note,
     output_option,
     progress_bar,
     run_target,
-    signals_as_interrupts,
 )
 from rodsim.cli.signals import interrupted, interruption_in  # noqa: E402
 
@@ -122,31 +121,16 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     into the output directory, prints its path on stdout and a one-line summary on stderr.
     """
     from rodsim.api import run as api_run
-    from rodsim.outputs import OutputError
 
     cfg, stem = load(config, list(overrides))
     out = run_target(outdir or Path("outputs") / stem, cfg, force)
     bar, progress = _progress_bar(cfg)
     t0 = time.perf_counter()
-    try:
-        with signals_as_interrupts():
-            result = api_run(cfg, output=out, force=True, progress=progress)
-    except KeyboardInterrupt as exc:
-        if bar is not None:
-            bar.close()
-        note(f"interrupted: nothing written to {out}")
-        sys.exit(exit_code_of(exc))
-    except (OutputError, OSError) as exc:
-        fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
-    except Exception as exc:  # a failed run writes nothing and says why, without a traceback
-        stop = interrupted_by()
-        if stop is not None:  # a signal that arrived inside compiled code
-            note(f"interrupted: nothing written to {out}")
-            sys.exit(stop.exit_code)
-        fail(f"run failed: {type(exc).__name__}: {exc}", code=1)
-    finally:
-        if bar is not None:
-            bar.close()
+    close = bar.close if bar is not None else None
+    with computing(out, "run", before_exit=close):
+        result = api_run(cfg, output=out, force=True, progress=progress)
+    if close is not None:
+        close()
     click.echo(str(out))
     summary = result.summary.to_dict()
     note(_describe(cfg, summary, time.perf_counter() - t0))

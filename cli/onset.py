@@ -13,15 +13,13 @@ from rodsim.cli.common import (
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
     check_interrupt,
-    exit_code_of,
+    computing,
     fail,
     force_option,
-    interrupted_by,
     load,
     note,
     output_option,
     run_target,
-    signals_as_interrupts,
 )
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -72,7 +70,6 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> N
     from rodsim.api import check_onset
     from rodsim.api import onset as api_onset
     from rodsim.config import ConfigError
-    from rodsim.outputs import OutputError
 
     cfg, stem = load(config, list(overrides))
     try:
@@ -82,29 +79,17 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> N
     options = {"sign": sign, "max": max_intensity, "tol": tol, "scan": scan}
     out = run_target(outdir or Path("outputs") / f"{stem}-onset", cfg, force, options)
     t0 = time.perf_counter()
-    try:
-        with signals_as_interrupts():
-            found = api_onset(
-                cfg,
-                sign=1 if sign == "+" else -1,
-                max_intensity=max_intensity,
-                tol=tol,
-                scan=scan,
-                output=out,
-                force=True,
-                progress=_said,
-            )
-    except KeyboardInterrupt as exc:
-        note(f"interrupted: nothing written to {out}")
-        sys.exit(exit_code_of(exc))
-    except (OutputError, OSError) as exc:
-        fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
-    except Exception as exc:  # as in run: no traceback, nothing written
-        stop = interrupted_by()
-        if stop is not None:  # a signal that arrived inside compiled code
-            note(f"interrupted: nothing written to {out}")
-            sys.exit(stop.exit_code)
-        fail(f"onset failed: {type(exc).__name__}: {exc}", code=1)
+    with computing(out, "onset"):
+        found = api_onset(
+            cfg,
+            sign=1 if sign == "+" else -1,
+            max_intensity=max_intensity,
+            tol=tol,
+            scan=scan,
+            output=out,
+            force=True,
+            progress=_said,
+        )
     click.echo(str(out))
     note(_describe(found, time.perf_counter() - t0))
     sys.exit(0 if found.ok else 1)

@@ -172,12 +172,17 @@ def lit_cosine(phi: np.ndarray, theta_I: float, faces: str) -> np.ndarray:
     (and active), zero otherwise.  ``|value|`` is the absorbed fraction ``f``.
     """
     c = np.cos(np.asarray(phi, dtype=float) - theta_I)
+    return np.where(_active(c, faces), c, 0.0)
+
+
+def _active(c: np.ndarray, faces: str) -> np.ndarray:
+    """Where the lit face (top where ``c = cos(phi - theta_I) > 0``) is photo-active."""
     if faces == "both":
-        return c
+        return np.ones(c.shape, dtype=bool)
     if faces == "top":
-        return np.where(c > 0, c, 0.0)
+        return c > 0
     if faces in ("bottom", "outer"):
-        return np.where(c < 0, c, 0.0)
+        return c < 0
     raise ValueError(f"faces must be one of {FACES}, got {faces!r}")
 
 
@@ -186,14 +191,7 @@ def lit_cosine_slope(phi: np.ndarray, theta_I: float, faces: str) -> np.ndarray:
     active, 0 elsewhere (at the lit/dark boundary, ``cos = 0``, the one-sided value of the
     dark side; the factor is continuous there)."""
     d = np.asarray(phi, dtype=float) - theta_I
-    c, s = np.cos(d), -np.sin(d)
-    if faces == "both":
-        return s
-    if faces == "top":
-        return np.where(c > 0, s, 0.0)
-    if faces in ("bottom", "outer"):
-        return np.where(c < 0, s, 0.0)
-    raise ValueError(f"faces must be one of {FACES}, got {faces!r}")
+    return np.where(_active(np.cos(d), faces), -np.sin(d), 0.0)
 
 
 def raycast_visible(
