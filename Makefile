@@ -4,22 +4,25 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: install run test test-numpy test-portable hostile bench lint clean beam-map ring-map figures docs-figures figures-check
+.PHONY: install kernels run test test-numpy test-portable hostile bench lint clean beam-map ring-map figures docs-figures figures-check
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
-	@echo "compiling the kernels (once; numba caches them)"
-	$(BIN)/python -W ignore -m rodsim.warmup
 	touch $(STAMP)
 
-install: $(STAMP)
+# the compiled kernels, ahead of time (rodsim.aot): built once for the kernels' source, two
+# modules in parallel; a no-op when they are built for it
+kernels: $(STAMP)
+	$(BIN)/python -m rodsim.aot_build
 
-run: $(STAMP)
+install: kernels
+
+run: kernels
 	$(BIN)/rodsim run configs/default.yaml -o outputs/default
 
-test: $(STAMP)
+test: kernels
 	$(BIN)/python -m pytest
 
 # the same suite on the numpy reference backend, less the tests of files, processes and the
@@ -29,25 +32,25 @@ NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_
 	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py \
 	test_golden.py test_backends.py test_layers.py test_api.py test_tutorial.py test_drawing.py \
 	test_schema.py test_progress.py test_boundary.py)
-test-numpy: $(STAMP)
+test-numpy: kernels
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 
 # the golden cases and the backend agreement under another code-generation target and BLAS
-# kernel than this machine's own: a result that holds on one CPU only fails here first
-# (numba's cache for that target is kept apart)
-PORTABLE_ENV := NUMBA_CPU_NAME=generic NUMBA_CACHE_DIR=$(VENV)/numba-generic \
-	OPENBLAS_CORETYPE=Nehalem
-test-portable: $(STAMP)
+# kernel: make test runs the kernels built ahead of time for the generic x86-64 model, this
+# runs numba's JIT kernels for this machine's own CPU (and checks the two agree): a result
+# that holds on one CPU only fails here first
+PORTABLE_ENV := RODSIM_KERNELS=jit NUMBA_CACHE_DIR=$(VENV)/numba-host OPENBLAS_CORETYPE=Nehalem
+test-portable: kernels
 	$(PORTABLE_ENV) $(BIN)/python -m pytest tests/test_golden.py tests/test_backends.py \
-	    tests/test_stability.py
+	    tests/test_stability.py tests/test_aot.py
 
 # a hostile user's campaign against the command line (about 180 cases, ~6 min): bad input,
 # paths, signals, concurrency, every command and every default of every scene
-hostile: $(STAMP)
+hostile: kernels
 	$(BIN)/python tests/hostile/campaign.py
 
 # each benchmark writes docs/bench/*.csv; report.py renders them into the docs
-bench: $(STAMP)
+bench: kernels
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_api.py
 	$(BIN)/python benchmarks/bench_startup.py
@@ -70,7 +73,7 @@ clean:
 	rm -rf $(VENV) build *.egg-info
 
 # Sweep -> map pipelines (incremental: Make skips what is up to date).
-outputs/beam-map/results.csv: configs/beam_map.yaml $(STAMP)
+outputs/beam-map/results.csv: configs/beam_map.yaml $(STAMP) | kernels
 	$(BIN)/rodsim sweep configs/beam_map.yaml 'light.theta_I=linspace(0.2,1.4,4)' \
 	    'light.intensity=-10,-6,6,10' -o outputs/beam-map || test $$? -eq 1
 
@@ -79,7 +82,7 @@ outputs/beam-map/map.png: outputs/beam-map/results.csv
 
 beam-map: outputs/beam-map/map.png
 
-outputs/ring-map/results.csv: configs/ring_map.yaml $(STAMP)
+outputs/ring-map/results.csv: configs/ring_map.yaml $(STAMP) | kernels
 	$(BIN)/rodsim sweep configs/ring_map.yaml 'light.theta_I=linspace(0.1,0.5,5)' \
 	    'light.intensity=0.3,1,3' -o outputs/ring-map || test $$? -eq 1
 
@@ -96,37 +99,37 @@ OKFAIL = || test $$? -eq 1
 # a figure is redrawn when its data or the code that draws it changes
 FIGCODE := $(addprefix rodsim/,plots.py run_plots.py sweep_plots.py figures.py drawing.py)
 
-$(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP)
+$(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP) | kernels
 	$(SWEEP) configs/fig_ring.yaml light.theta_I=0.2,0.3 light.intensity=0.5,1,2 \
 	    output.shape_every=0.5 -o $(DATA)/ring-transient $(OKFAIL)
 
-$(DATA)/ring-map/results.csv: configs/fig_ring.yaml $(STAMP)
+$(DATA)/ring-map/results.csv: configs/fig_ring.yaml $(STAMP) | kernels
 	$(SWEEP) configs/fig_ring.yaml 'light.theta_I=linspace(0.05,0.85,17)' \
 	    light.intensity=0.1,0.3,1,2,3,5 ring.method=steady \
 	    -o $(DATA)/ring-map $(OKFAIL)
 
-$(DATA)/ring-profile/results.csv: configs/fig_ring.yaml $(STAMP)
+$(DATA)/ring-profile/results.csv: configs/fig_ring.yaml $(STAMP) | kernels
 	$(SWEEP) configs/fig_ring.yaml light.theta_I=0.3 light.intensity=0.1,0.5,1,2 \
 	    rod.nodes=101 output.shape_every=30 -o $(DATA)/ring-profile $(OKFAIL)
 
-$(DATA)/beam-transient/results.csv: configs/fig_beam.yaml $(STAMP)
+$(DATA)/beam-transient/results.csv: configs/fig_beam.yaml $(STAMP) | kernels
 	$(SWEEP) configs/fig_beam.yaml light.theta_I=pi/4 light.intensity=-20,-10,-6,6,10,20 \
 	    time.t_end=15 output.shape_every=0.1 clamped.stop_when_converged=false \
 	    -o $(DATA)/beam-transient $(OKFAIL)
 
-$(DATA)/beam-map/results.csv: configs/fig_beam.yaml $(STAMP)
+$(DATA)/beam-map/results.csv: configs/fig_beam.yaml $(STAMP) | kernels
 	$(SWEEP) configs/fig_beam.yaml 'light.theta_I=linspace(0.1,1.5,12)' \
 	    light.intensity=-20,-10,-6,-3,3,6,10,20 -o $(DATA)/beam-map $(OKFAIL)
 
 # the boundaries, traced as curves (rodsim boundary), drawn over the grids as their check
 BOUNDARY = $(BIN)/rodsim boundary
-$(DATA)/beam-boundary-pos/boundary.csv: configs/fig_beam.yaml $(STAMP)
+$(DATA)/beam-boundary-pos/boundary.csv: configs/fig_beam.yaml $(STAMP) | kernels
 	$(BOUNDARY) configs/fig_beam.yaml --along 'light.theta_I=linspace(0.05,1.5,30)' --sign + \
 	    --rtol 0.02 -o $(DATA)/beam-boundary-pos $(OKFAIL)
-$(DATA)/beam-boundary-neg/boundary.csv: configs/fig_beam.yaml $(STAMP)
+$(DATA)/beam-boundary-neg/boundary.csv: configs/fig_beam.yaml $(STAMP) | kernels
 	$(BOUNDARY) configs/fig_beam.yaml --along 'light.theta_I=linspace(0.05,1.5,30)' --sign - \
 	    --rtol 0.02 -o $(DATA)/beam-boundary-neg $(OKFAIL)
-$(DATA)/ring-boundary/boundary.csv: configs/fig_ring.yaml $(STAMP)
+$(DATA)/ring-boundary/boundary.csv: configs/fig_ring.yaml $(STAMP) | kernels
 	$(BOUNDARY) configs/fig_ring.yaml --along 'light.intensity=geomspace(0.05,8,20)' --rtol 0.01 \
 	    -o $(DATA)/ring-boundary $(OKFAIL)
 

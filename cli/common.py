@@ -102,6 +102,20 @@ def exit_code_of(exc: KeyboardInterrupt) -> int:
 
 
 @contextlib.contextmanager
+def note_kernels() -> None:
+    """A word on stderr when the compiled kernels are not built ahead of time for this source
+    (:mod:`rodsim.aot`): a run on the compiled backend then waits for numba's JIT."""
+    from rodsim import aot, backend
+
+    if os.environ.get(backend.ENV) == "numpy" or os.environ.get(aot.ENV, "") == "jit":
+        return
+    if aot.load() is None:
+        note(
+            "the compiled kernels are not built for this source: numba compiles them on first "
+            "use (once, about a minute); `python -m rodsim.aot_build` builds them ahead of time"
+        )
+
+
 def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     """A command's computation, which writes ``out`` only once it has succeeded: signals
     are interruptions (:func:`signals_as_interrupts`); an interruption, even one raised
@@ -115,6 +129,7 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
         if before_exit is not None:
             before_exit()
 
+    note_kernels()
     try:
         with signals_as_interrupts():
             yield

@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from rodsim import registry
+from rodsim import aot, registry
 from rodsim import rod as rodmod
 from rodsim.constraints import EndPosition
 from rodsim.equilibrium import (
@@ -58,7 +58,12 @@ def choose(name: str | None = None) -> str:
 
 
 def kernels():
-    """The compiled kernels (imported, and numba loaded, on first use)."""
+    """The compiled kernels: the modules built ahead of time (:mod:`rodsim.aot`) when they are
+    built for this source, else numba's JIT kernels (:mod:`rodsim.kernels`, numba loaded and the
+    kernels compiled or loaded from its cache on first use)."""
+    built = aot.load()
+    if built is not None:
+        return built
     # deferred: importing the kernels loads numba (a second or more), which a numpy run, a
     # config check or ``--help`` never needs
     from rodsim import kernels as module

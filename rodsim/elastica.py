@@ -28,8 +28,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 from scipy.special import ellipe, ellipj, ellipk
+
+from rodsim.roots import brentq
 
 __all__ = ["ClampedElastica", "clamped_first_mode"]
 

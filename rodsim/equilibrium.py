@@ -36,12 +36,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import OptimizeResult
 
 from rodsim import rod as rodmod
 from rodsim.constraints import stack
 from rodsim.linalg import SingularKKT, lowest_eigenvalue, solve_kkt, tridiag_matvec
 from rodsim.rod import Rod
+from rodsim.roots import Result
 from rodsim.stability import lowest_modes, reduced_count
 from rodsim.status import SolveStatus
 
@@ -113,8 +113,9 @@ class EquilibriumProblem:
         return out
 
 
-class EquilibriumResult(OptimizeResult):
-    """Result of :func:`solve_equilibrium` (a :class:`scipy.optimize.OptimizeResult`).
+class EquilibriumResult(Result):
+    """Result of :func:`solve_equilibrium` (a dict whose keys are attributes, in the manner
+    of :class:`scipy.optimize.OptimizeResult`).
 
     Attributes
     ----------

@@ -34,7 +34,6 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from rodsim import backend, registry
 from rodsim import rod as rodmod
@@ -136,7 +135,7 @@ def find_contact(
         # walk downhill from the previous contact node (local minimum of the node distance)
         i, walked = _downhill(r2_nodes, int(round(s_guess / rod.h)) % n)
         return Contact(s_nodes[i], x[i], c, True, walked > NODE_SHIFT_JUMP)
-    spl = CubicSpline(s_nodes, x, bc_type="periodic")
+    spl = _periodic_spline(s_nodes, x)
     curve = (spl, spl.derivative(1), spl.derivative(2))
     ref = _circle_spline(rod.n_nodes, L)
     s, ok = _contact_newton(curve, ref, c, s_guess % L, rod.h, L)
@@ -147,6 +146,15 @@ def find_contact(
         s, ok = _contact_newton(curve, ref, c, s_nodes[i], rod.h, L)
         jumped = True
     return Contact(s, spl(s), c, ok, jumped)
+
+
+def _periodic_spline(s: np.ndarray, x: np.ndarray):
+    """scipy's periodic ``CubicSpline`` through ``x(s)``: the numpy reference's spline,
+    independent of the kernels' own (:func:`rodsim.kernels.periodic_spline`)."""
+    # deferred: scipy.interpolate imports scipy.optimize (0.7 s), which only this path needs
+    from scipy.interpolate import CubicSpline
+
+    return CubicSpline(s, x, bc_type="periodic")
 
 
 def _contact_newton(curve, ref, c: np.ndarray, s: float, h: float, L: float):
@@ -195,7 +203,7 @@ def _circle_spline(n_nodes: int, length: float):
     rod = Rod.ring(n_nodes, length)
     x = rodmod.positions(rod, circle_angles(rod))
     x[-1] = x[0]
-    spl = CubicSpline(np.arange(n_nodes) * rod.h, x, bc_type="periodic")
+    spl = _periodic_spline(np.arange(n_nodes) * rod.h, x)
     return spl, spl.derivative(1), spl.derivative(2), centre_of_mass(x)
 
 

@@ -21,7 +21,8 @@ independent of ``Lambda``; the velocity is ``v = omega R``.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import brentq
+
+from rodsim.roots import brentq
 
 __all__ = ["light_modes", "linear_theory_velocity", "steady_profile"]
 

@@ -28,8 +28,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
+from rodsim.roots import brentq
 from rodsim.status import RunStatus, StepStatus
 from rodsim.steppers import Controller, State, Step, Stepper
 

@@ -35,6 +35,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.records",
         "rodsim.safeyaml",
         "rodsim.version",
+        "rodsim.roots",
     ),
     "numerics": (
         "rodsim.rod",
@@ -45,6 +46,9 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.light",
         "rodsim.prescribed",
         "rodsim.kernels",
+        "rodsim.kernel_signatures",
+        "rodsim.aot",
+        "rodsim.aot_build",
         "rodsim.backend",
         "rodsim.elastica",
         "rodsim.theory",
@@ -102,6 +106,9 @@ LAYERS: dict[str, tuple[str, ...]] = {
 
 DEFERRABLE: dict[str, str] = {
     "rodsim.kernels": "numba: loading the kernels costs a second, and a numpy run never does",
+    "numba": "only where the kernels are built ahead of time (rodsim.aot_build)",
+    "numba.pycc": "only where the kernels are built ahead of time (rodsim.aot_build)",
+    "scipy.interpolate": "the numpy contact only; it imports scipy.optimize (0.7 s)",
     "matplotlib": "optional (rodsim[plot]), and slow to import",
     "PIL": "optional, with matplotlib",
     "dask": "optional (rodsim[dask])",

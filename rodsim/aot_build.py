@@ -1,0 +1,121 @@
+"""Build the compiled kernels ahead of time (:mod:`rodsim.aot`): ``python -m rodsim.aot_build``.
+
+Each group of :data:`~rodsim.kernel_signatures.GROUPS` is compiled by numba's ``pycc`` in a
+process of its own, two at a time, into ``<build dir>/_kernels_<group>_<digest><ext>``: first
+to a temporary file beside it, then renamed, so that a build killed at any moment or two
+builds at once never leave a half-written module where the loader looks.  Modules of an older
+digest in the build directory (rodsim's own products, by their names) are removed.
+
+Usage: ``python -m rodsim.aot_build [--jobs N] [--quiet]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+from rodsim import aot
+from rodsim.kernel_signatures import ENTRIES, GROUPS, Spec
+
+__all__ = ["build", "build_group", "numba_type"]
+
+_NAMES = {"f8": "float64", "i8": "int64", "b1": "boolean"}
+
+
+def numba_type(spec: Spec):
+    """The numba type of ``spec`` (:mod:`rodsim.kernel_signatures`)."""
+    from numba import types  # deferred: numba only where the kernels are built
+
+    if isinstance(spec, tuple):
+        return types.Tuple(tuple(numba_type(s) for s in spec))
+    if spec in _NAMES:
+        return getattr(types, _NAMES[spec])
+    dtype = types.int64 if spec[0] == "I" else types.float64
+    layout = "A" if spec.endswith("a") else "C"
+    return types.Array(dtype, int(spec[1]), layout, readonly=spec.endswith("r"))
+
+
+def build_group(group: str) -> Path:
+    """Compile the entry points of ``group`` into its module; returns its path."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # pycc's pending deprecation
+        from numba.pycc import CC  # deferred: numba only where the kernels are built
+
+        from rodsim import kernels  # deferred: numba
+
+    target = aot.module_path(group)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".building-") as tmp:
+        cc = CC(aot.module_name(group), source_module=kernels)
+        cc.output_dir = tmp
+        cc.verbose = False
+        for name in GROUPS[group]:
+            args, result = ENTRIES[name]
+            signature = numba_type(result)(*(numba_type(a) for a in args))
+            cc.export(name, signature)(getattr(kernels, name).py_func)
+        cc.compile()
+        os.replace(Path(tmp) / target.name, target)
+    return target
+
+
+def _remove_stale(directory: Path) -> None:
+    current = {aot.module_path(g).name for g in GROUPS}
+    for path in directory.glob("_kernels_*"):
+        if path.name not in current and path.is_file():
+            path.unlink(missing_ok=True)
+
+
+def build(jobs: int = 2, quiet: bool = False) -> list[Path]:
+    """Build every group's module that is not built for the current source, ``jobs`` at a time
+    (one process each); returns the modules' paths."""
+    todo = [g for g in GROUPS if not aot.module_path(g).is_file()]
+    if todo and not quiet:
+        print(
+            f"compiling the kernels ahead of time (once for this source; about half a minute "
+            f"on two cores): {', '.join(todo)}",
+            flush=True,
+        )
+    running: list[tuple[str, subprocess.Popen]] = []
+    failed = []
+    started, start = bool(todo), time.perf_counter()
+    while todo or running:
+        while todo and len(running) < max(1, jobs):
+            group = todo.pop(0)
+            cmd = [sys.executable, "-m", "rodsim.aot_build", "--group", group]
+            running.append((group, subprocess.Popen(cmd)))
+        group, proc = running.pop(0)
+        if proc.wait() != 0:
+            failed.append(group)
+    if failed:
+        raise RuntimeError(f"building the kernels failed for: {', '.join(failed)}")
+    _remove_stale(aot.build_dir())
+    if started and not quiet:
+        print(f"kernels built in {time.perf_counter() - start:.0f} s: {aot.build_dir()}")
+    return [aot.module_path(g) for g in GROUPS]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m rodsim.aot_build", description=__doc__)
+    parser.add_argument("--jobs", type=int, default=2, help="processes at once (default 2)")
+    parser.add_argument("--group", choices=sorted(GROUPS), help=argparse.SUPPRESS)
+    parser.add_argument("--quiet", action="store_true")
+    opts = parser.parse_args(argv)
+    if opts.group:
+        build_group(opts.group)
+        return 0
+    try:
+        build(opts.jobs, opts.quiet)
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
