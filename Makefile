@@ -158,7 +158,9 @@ $(FIG)/beam.gif: $(DATA)/beam-transient/results.csv $(FIGCODE)
 FIGURES := $(addprefix $(FIG)/,ring-distance.png ring-velocity.png ring-profile.png \
 	beam-midheight.png beam-regime.png beam-diagram.png ring-diagram.png ring.gif beam.gif)
 
-figures: $(FIGURES)
+# two at a time: a sweep's workers and a figure's drawing keep both cores busy
+figures: kernels
+	$(MAKE) --no-print-directory -j2 $(FIGURES)
 
 # docs/figures holds each figure with the table it plots (NAME.csv); figures-check redraws
 # them all from the configs and fails on any table that is not the committed one

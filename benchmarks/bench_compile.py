@@ -1,13 +1,16 @@
-"""Benchmark: what the compiled kernels cost to get (numba's JIT), and to get again.
+"""Benchmark: what the compiled kernels cost to get on a fresh clone, against what the rest of
+its set-up costs; measured in one run:
 
-* the first call: a new process compiles every kernel a run uses into an empty cache
-  (``NUMBA_CACHE_DIR`` set to a fresh directory), the short runs of
-  :func:`rodsim.warmup.warm` included;
-* a cached call: the same, in another new process, now loading the cache;
-* for comparison, the same short runs on the numpy backend in a new process.
+* ``pip install -e '.[test]'`` into a new virtual environment (what ``make`` does first; the
+  wheels come from pip's cache or index, as on the machine that runs this);
+* the kernels built ahead of time into an empty directory (``python -m rodsim.aot_build``,
+  two modules in parallel: what ``make kernels`` does today);
+* numba's JIT compiling every kernel a run uses into an empty cache (the short runs of
+  :func:`rodsim.warmup.warm`: what ``make install`` did before);
+* a new process running those short runs with the kernels built, and with numba's JIT
+  loading its cache.
 
-``make install`` pays the first call once.  Writes ``docs/bench/compile.csv``.
-Usage: python benchmarks/bench_compile.py
+Writes ``docs/bench/compile.csv``.  Usage: python benchmarks/bench_compile.py [--no-pip]
 """
 
 from __future__ import annotations
@@ -26,37 +29,40 @@ def run(env: dict) -> None:
     subprocess.run([sys.executable, "-c", WARM], cwd=ROOT, env=env, check=True, capture_output=True)
 
 
+def pip_install(tmp: str) -> None:
+    venv = os.path.join(tmp, "venv")
+    subprocess.run([sys.executable, "-m", "venv", venv], check=True, capture_output=True)
+    pip = [os.path.join(venv, "bin", "python"), "-m", "pip", "install", "--quiet"]
+    subprocess.run([*pip, "-e", ".[test]"], cwd=ROOT, check=True, capture_output=True)
+
+
 def main() -> None:
     rows = []
+
+    def row(figure: str, seconds: float, repeats: int) -> None:
+        rows.append({"figure": figure, "seconds": seconds, "repeats": repeats})
+
+    if "--no-pip" not in sys.argv:
+        with tempfile.TemporaryDirectory() as tmp:
+            t, _ = timed(lambda: pip_install(tmp), 1)
+        row("pip install -e '.[test]' into a new virtual environment", t, 1)
+    with tempfile.TemporaryDirectory() as kdir:
+        env = {**os.environ, "RODSIM_KERNEL_DIR": kdir, "RODSIM_KERNELS": "aot"}
+        build = [sys.executable, "-m", "rodsim.aot_build", "--quiet"]
+        t, _ = timed(lambda: subprocess.run(build, cwd=ROOT, env=env, check=True), 1)
+        row("build the kernels ahead of time (empty directory, 2 processes)", t, 1)
+        t, _ = timed(lambda: run(env), 3)
+        row("the short runs in a new process, kernels built ahead of time", t, 3)
     with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        first, _ = timed(lambda: run(env), 1)
-        rows.append(
-            {
-                "figure": "first call: compile every kernel (new process, empty cache)",
-                "seconds": first,
-                "repeats": 1,
-            }
-        )
-        cached, _ = timed(lambda: run(env), 3)
-        rows.append(
-            {
-                "figure": "cached call (new process, kernels loaded from the cache)",
-                "seconds": cached,
-                "repeats": 3,
-            }
-        )
-    numpy_env = {**os.environ, "RODSIM_BACKEND": "numpy"}
-    t_np, _ = timed(lambda: run(numpy_env), 3)
-    rows.append(
-        {
-            "figure": "the same runs on the numpy backend (new process)",
-            "seconds": t_np,
-            "repeats": 3,
-        }
-    )
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache, "RODSIM_KERNELS": "jit"}
+        t, _ = timed(lambda: run(env), 1)
+        row("numba's JIT: compile every kernel a run uses (new process, empty cache)", t, 1)
+        t, _ = timed(lambda: run(env), 3)
+        row("the short runs in a new process, numba's JIT loading its cache", t, 3)
+    t, _ = timed(lambda: run({**os.environ, "RODSIM_BACKEND": "numpy"}), 3)
+    row("the short runs in a new process on the numpy backend", t, 3)
     for r in rows:
-        print(f"{r['figure']:64s} {r['seconds']:7.2f} s")
+        print(f"{r['figure']:72s} {r['seconds']:7.2f} s")
     write("compile", rows)
 
 

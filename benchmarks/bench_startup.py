@@ -6,8 +6,12 @@ Each row is the median of fresh processes (``python -c``), measured in one run:
   ``import rodsim.api`` (what a run imports), and the heavy libraries it pulls in, each alone:
   numpy, pandas, scipy.linalg, scipy.optimize, numba;
 * the first ``rodsim.run`` of ``configs/default.yaml`` in a process (imports done: the kernels
-  load from numba's cache, then the run), and a second one (the compute alone);
-* the whole command, ``rodsim run configs/default.yaml -o DIR --force``.
+  load, then the run), and a second one (the compute alone);
+* the whole command, ``rodsim run configs/default.yaml -o DIR --force``;
+
+the last two for the kernels built ahead of time (:mod:`rodsim.aot`, the default) and for
+numba's JIT loading its cache (``RODSIM_KERNELS=jit``, how every run started before), in
+alternation; and ``rodsim --help`` and ``rodsim show`` (which load no kernel).
 
 The difference between the whole command and the second call is what a Makefile pipeline of
 single runs pays on every target (the issue of a run's cost).  Writes
@@ -17,6 +21,7 @@ single runs pays on every target (the issue of a run's cost).  Writes
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -45,6 +50,19 @@ print(t1 - t0, t2 - t1)
 """
 
 
+COMMANDS = {
+    "rodsim --help": ["--help"],
+    "rodsim show configs/default.yaml (no kernel, no run)": ["show", "configs/default.yaml"],
+}
+
+
+def _command(args: list[str], cwd: str) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "rodsim", *args], cwd=ROOT, check=True,
+                   capture_output=True)  # fmt: skip
+    return time.perf_counter() - t0
+
+
 def _python(code: str) -> float:
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, capture_output=True)
@@ -61,32 +79,42 @@ def main() -> None:
     for name, code in IMPORTS.items():
         t = statistics.median(_python(code) for _ in range(reps)) - base
         rows.append({"figure": name + " (beyond python)", "value": t, "unit": "s", "repeats": reps})
-    pairs = []
-    for _ in range(reps):
-        out = subprocess.run(
-            [sys.executable, "-c", FIRST_AND_SECOND], cwd=ROOT, check=True, capture_output=True,
-            text=True,
-        ).stdout.split()  # fmt: skip
-        pairs.append((float(out[0]), float(out[1])))
-    first = statistics.median(p[0] for p in pairs)
-    second = statistics.median(p[1] for p in pairs)
-    rows.append({"figure": "first rodsim.run in a process (kernels load, then the run)",
-                 "value": first, "unit": "s", "repeats": reps})  # fmt: skip
-    rows.append({"figure": "second rodsim.run (the compute)", "value": second, "unit": "s",
-                 "repeats": reps})  # fmt: skip
+    # the kernels built ahead of time (rodsim.aot, today's default) and numba's JIT loading
+    # its cache (RODSIM_KERNELS=jit, how every run started before), interleaved
+    kinds = {"ahead-of-time kernels": "aot", "numba's JIT kernels, cached": "jit"}
+    pairs = {k: [] for k in kinds}
+    whole = {k: [] for k in kinds}
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "-o", tmp + "/r",
                "--force"]  # fmt: skip
-        whole = []
         for _ in range(reps):
-            t0 = time.perf_counter()
-            subprocess.run(cmd, cwd=ROOT, check=False, capture_output=True)
-            whole.append(time.perf_counter() - t0)
-    t_whole = statistics.median(whole)
-    rows.append({"figure": "rodsim run configs/default.yaml (the whole command)",
-                 "value": t_whole, "unit": "s", "repeats": reps})  # fmt: skip
-    rows.append({"figure": "the whole command / the compute", "value": t_whole / second,
-                 "unit": "ratio", "repeats": reps})  # fmt: skip
+            for label, value in kinds.items():
+                env = {**os.environ, "RODSIM_KERNELS": value}
+                out = subprocess.run(
+                    [sys.executable, "-c", FIRST_AND_SECOND], cwd=ROOT, check=True,
+                    capture_output=True, text=True, env=env,
+                ).stdout.split()  # fmt: skip
+                pairs[label].append((float(out[0]), float(out[1])))
+                t0 = time.perf_counter()
+                subprocess.run(cmd, cwd=ROOT, check=False, capture_output=True, env=env)
+                whole[label].append(time.perf_counter() - t0)
+        for label in kinds:
+            first = statistics.median(p[0] for p in pairs[label])
+            second = statistics.median(p[1] for p in pairs[label])
+            t_whole = statistics.median(whole[label])
+            rows += [
+                {"figure": f"{label}: first rodsim.run in a process (kernels load, then the run)",
+                 "value": first, "unit": "s", "repeats": reps},
+                {"figure": f"{label}: second rodsim.run (the compute)", "value": second,
+                 "unit": "s", "repeats": reps},
+                {"figure": f"{label}: rodsim run configs/default.yaml (the whole command)",
+                 "value": t_whole, "unit": "s", "repeats": reps},
+                {"figure": f"{label}: the whole command / the compute (target 2)",
+                 "value": t_whole / second, "unit": "ratio", "repeats": reps},
+            ]  # fmt: skip
+        for name, args in COMMANDS.items():
+            t = statistics.median(_command(args, tmp) for _ in range(reps))
+            rows.append({"figure": name, "value": t, "unit": "s", "repeats": reps})
     for r in rows:
         print(f"{r['figure']:62s} {r['value']:8.3f} {r['unit']}")
     write("startup", rows)

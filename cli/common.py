@@ -101,21 +101,25 @@ def exit_code_of(exc: KeyboardInterrupt) -> int:
     return getattr(exc, "exit_code", 130)
 
 
-@contextlib.contextmanager
 def note_kernels() -> None:
     """A word on stderr when the compiled kernels are not built ahead of time for this source
     (:mod:`rodsim.aot`): a run on the compiled backend then waits for numba's JIT."""
     from rodsim import aot, backend
 
-    if os.environ.get(backend.ENV) == "numpy" or os.environ.get(aot.ENV, "") == "jit":
+    if os.environ.get(backend.ENV) == "numpy" or os.environ.get(aot.ENV, "").strip() == "jit":
         return
-    if aot.load() is None:
+    try:
+        built = aot.load()
+    except (ValueError, RuntimeError) as exc:  # a bad $RODSIM_KERNELS, or aot not built
+        fail(str(exc))
+    if built is None:
         note(
             "the compiled kernels are not built for this source: numba compiles them on first "
             "use (once, about a minute); `python -m rodsim.aot_build` builds them ahead of time"
         )
 
 
+@contextlib.contextmanager
 def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     """A command's computation, which writes ``out`` only once it has succeeded: signals
     are interruptions (:func:`signals_as_interrupts`); an interruption, even one raised

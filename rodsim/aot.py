@@ -34,10 +34,13 @@ import numpy as np
 
 from rodsim.kernel_signatures import ENTRIES, GROUPS, Spec
 
-__all__ = ["ENV", "build_dir", "digest", "load", "module_path", "wrap"]
+__all__ = ["CHOICES", "ENV", "build_dir", "choice", "digest", "load", "module_path", "wrap"]
 
 ENV = "RODSIM_KERNELS"
-"""``jit`` forces numba's JIT; anything else (or unset) uses the built modules when they are."""
+"""``jit``: numba's JIT kernels; ``aot``: the built modules, an error where they are not built;
+``auto`` (or unset): the built modules where they are built, else the JIT."""
+
+CHOICES = ("auto", "aot", "jit")
 
 DIR_ENV = "RODSIM_KERNEL_DIR"
 """Where the modules are built and looked for (default: ``_build`` in the package)."""
@@ -143,16 +146,35 @@ def _jit(name: str) -> Callable[[], Callable]:
     return get
 
 
+def choice() -> str:
+    """``$RODSIM_KERNELS`` (:data:`CHOICES`; ``auto`` if unset)."""
+    value = os.environ.get(ENV, "").strip().lower() or "auto"
+    if value not in CHOICES:
+        raise ValueError(f"{ENV}={value!r}: expected one of {', '.join(CHOICES)}")
+    return value
+
+
 @cache
 def load() -> types.SimpleNamespace | None:
     """The built kernels, one function per entry of :data:`ENTRIES`, or None if a module is
-    missing for the current source (or ``$RODSIM_KERNELS`` is ``jit``)."""
-    if os.environ.get(ENV, "").strip().lower() == "jit":
+    missing for the current source (or ``$RODSIM_KERNELS`` is ``jit``).
+
+    Raises
+    ------
+    RuntimeError
+        ``$RODSIM_KERNELS`` is ``aot`` and a module is not built for the current source.
+    """
+    if choice() == "jit":
         return None
     functions = {}
     for group, names in GROUPS.items():
         module = _load_module(group)
         if module is None:
+            if choice() == "aot":
+                raise RuntimeError(
+                    f"{ENV}=aot, but the kernels are not built for this source (no "
+                    f"{module_path(group)}): run `python -m rodsim.aot_build`"
+                )
             return None
         for name in names:
             functions[name] = wrap(name, getattr(module, name), _jit(name))

@@ -26,7 +26,7 @@ from rodsim.equilibrium import (
     solve_equilibrium,
 )
 from rodsim.linalg import SingularKKT, solve_kkt
-from rodsim.stability import lowest_modes, reduced_count
+from rodsim.stability import lowest_modes
 from rodsim.status import SolveStatus
 
 __all__ = [
@@ -227,7 +227,7 @@ class CompiledSolver:
             if status != 1:
                 break
             try:
-                nneg = reduced_count(wd, rod.hess_off, a, 0.0)
+                nneg = compiled_reduced_count(wd, rod.hess_off, a, 0.0)
             except SingularKKT:
                 nneg = 0
             if nneg > 0 and mode == "minimize" and escapes < max_escapes:
@@ -240,7 +240,9 @@ class CompiledSolver:
         res = self._result((theta, lam, out[2], nit, status, wd, a, np.vstack(residuals)))
         if status in (0, 2, 3):
             res.stable = status == 0
-            res.n_negative = 0 if res.stable else max(1, int(reduced_count(wd, rod.hess_off, a)))
+            res.n_negative = (
+                0 if res.stable else max(1, compiled_reduced_count(wd, rod.hess_off, a, 0.0))
+            )
         res.escapes = escapes
         return res
 
@@ -273,6 +275,16 @@ _NO_ROWS = np.zeros((0, 1))
 
 def _floor(rod, theta, kappa0) -> float:
     return residual_floor(rod, theta, rod.joint_lengths * kappa0)
+
+
+def compiled_reduced_count(wd, off, a, mu: float) -> int:
+    """:func:`rodsim.stability.reduced_count` by the kernels (the same Haynsworth count, with
+    the kernels' Sturm sequence for LAPACK's bisection)."""
+    k = kernels()
+    count = k.reduced_count(wd, off, k.row_basis(np.ascontiguousarray(a, dtype=float), 1e-10), mu)
+    if count < 0:
+        raise SingularKKT("cannot count reduced eigenvalues: shifted matrix singular")
+    return int(count)
 
 
 def _solve_statuses():

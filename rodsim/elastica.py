@@ -26,13 +26,22 @@ They satisfy ``dU/dl_f = -P`` (virtual work), which the tests check too.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
-from scipy.special import ellipe, ellipj, ellipk
 
 from rodsim.roots import brentq
 
 __all__ = ["ClampedElastica", "clamped_first_mode"]
+
+
+@cache
+def _special():
+    """``scipy.special`` (the complete elliptic integrals and Jacobi's functions), imported on
+    first use: only the elastica needs it, and importing it costs 0.1 to 0.4 s."""
+    import scipy.special  # deferred: see above
+
+    return scipy.special
 
 
 @dataclass(frozen=True)
@@ -45,11 +54,11 @@ class ClampedElastica:
 
     @property
     def K(self) -> float:
-        return float(ellipk(self.k**2))
+        return float(_special().ellipk(self.k**2))
 
     @property
     def E(self) -> float:
-        return float(ellipe(self.k**2))
+        return float(_special().ellipe(self.k**2))
 
     @property
     def end_distance(self) -> float:
@@ -77,13 +86,13 @@ class ClampedElastica:
     def theta(self, s: np.ndarray) -> np.ndarray:
         """Tangent angle along the beam (upward mode: ``theta > 0`` on the first half)."""
         u = np.asarray(s, dtype=float) * 4 * self.K / self.length
-        sn, _, _, _ = ellipj(u, self.k**2)
+        sn, _, _, _ = _special().ellipj(u, self.k**2)
         return 2 * np.arcsin(self.k * sn)
 
     def height(self, s: np.ndarray) -> np.ndarray:
         """Height ``y(s) = 2 k lambda (1 - cn(s / lambda))``."""
         ell = self.length / (4 * self.K)  # lambda = sqrt(B/P) in the module docstring
-        _, cn, _, _ = ellipj(np.asarray(s, dtype=float) / ell, self.k**2)
+        _, cn, _, _ = _special().ellipj(np.asarray(s, dtype=float) / ell, self.k**2)
         return 2 * self.k * ell * (1 - cn)
 
 
@@ -97,7 +106,7 @@ def clamped_first_mode(
 
     def f(k):
         m = k * k
-        return 2 * ellipe(m) / ellipk(m) - 1 - ratio
+        return 2 * _special().ellipe(m) / _special().ellipk(m) - 1 - ratio
 
     k = brentq(f, 1e-12, 1 - 1e-15, xtol=1e-15, rtol=4 * np.finfo(float).eps)
     return ClampedElastica(k=float(k), length=length, stiffness=stiffness)

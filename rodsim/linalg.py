@@ -28,21 +28,30 @@ small correction.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
-from scipy.linalg import eigh_tridiagonal, lapack
 
 __all__ = [
     "KKTSolution",
     "SingularKKT",
     "lowest_eigenvalue",
+    "scipy_linalg",
     "solve_kkt",
     "sturm_count",
     "tridiag_matvec",
 ]
 
-_dgtsv = lapack.dgtsv
-_dstebz = lapack.dstebz
+
+@cache
+def scipy_linalg():
+    """``scipy.linalg`` (LAPACK's ``dgtsv``, ``dstebz``, the triangular and tridiagonal
+    eigen-solvers), imported on first use: the numpy backend and the ring's travelling wave
+    call it, a run on the compiled kernels or a command that draws or checks never does, and
+    importing it costs 0.2 to 0.4 s."""
+    import scipy.linalg  # deferred: see above
+
+    return scipy.linalg
 
 
 class SingularKKT(np.linalg.LinAlgError):
@@ -92,7 +101,7 @@ def solve_kkt(
     rhs = np.empty((diag.size, 1 + k))
     rhs[:, 0] = r
     rhs[:, 1:] = a.T
-    _, _, _, sol, info = _dgtsv(off, diag, off, rhs)
+    _, _, _, sol, info = scipy_linalg().lapack.dgtsv(off, diag, off, rhs)
     if info != 0:
         raise SingularKKT(f"tridiagonal block singular (dgtsv info={info})")
     x0 = sol[:, 0]
@@ -146,7 +155,9 @@ def sturm_count(diag: np.ndarray, off: np.ndarray, mu: float = 0.0) -> int:
         return int(d[0] < mu)
     span = float(np.abs(d).max()) + (2.0 * float(np.abs(e).max()) if e.size else 0.0) + 1.0
     lo = min(-2.0 * span, mu - 1.0)
-    m, _, _, _, info = _dstebz(d, e, 1, lo, float(mu), 0, 0, 4.0 * (span + abs(mu)), "B")
+    m, _, _, _, info = scipy_linalg().lapack.dstebz(
+        d, e, 1, lo, float(mu), 0, 0, 4.0 * (span + abs(mu)), "B"
+    )
     if info != 0:  # pragma: no cover - LAPACK failure
         raise np.linalg.LinAlgError(f"dstebz failed (info={info})")
     return int(m)
@@ -154,4 +165,5 @@ def sturm_count(diag: np.ndarray, off: np.ndarray, mu: float = 0.0) -> int:
 
 def lowest_eigenvalue(diag: np.ndarray, off: np.ndarray) -> float:
     """Smallest eigenvalue of the symmetric tridiagonal ``W`` (LAPACK bisection, ``O(N)``)."""
-    return float(eigh_tridiagonal(diag, off, eigvals_only=True, select="i", select_range=(0, 0))[0])
+    eigh = scipy_linalg().eigh_tridiagonal
+    return float(eigh(diag, off, eigvals_only=True, select="i", select_range=(0, 0))[0])

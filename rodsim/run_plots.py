@@ -271,25 +271,34 @@ def animate_shapes(run: Any, out: Path, fps: int = 10, dpi: int | None = None) -
         line.set_data(f["x"], f["y"])
         if ring:  # node 0, a material point: it turns as the ring rolls
             mark.set_data([f["x"].iloc[0]], [f["y"].iloc[0]])
-        title.set_text(rf"t = {times[i]:.2f} $\tau$")
+        title.set_text(f"t = {times[i]:.2f} \N{GREEK SMALL LETTER TAU}")  # no mathtext per frame
 
-    _save_gif(fig, draw, len(times), out, fps)
+    _save_gif(fig, draw, len(times), out, fps, animated=(line, mark, title))
     plt.close(fig)
     return Path(out)
 
 
-def _save_gif(fig, draw, n_frames: int, out: Path, fps: int) -> None:
+def _save_gif(fig, draw, n_frames: int, out: Path, fps: int, animated=()) -> None:
     """Render ``draw(i)`` for each frame on the Agg canvas and write an animated GIF
-    (atomically, with the :data:`SOFTWARE` comment)."""
+    (atomically, with the :data:`SOFTWARE` comment).
+
+    The figure without its ``animated`` artists (axes, ticks, labels: most of the drawing)
+    is drawn once; each frame restores it and draws only those artists on it (blitting)."""
     from PIL import Image
 
     fig.tight_layout()
+    for artist in animated:
+        artist.set_animated(True)
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
     frames = []
     for i in range(n_frames):
         draw(i)
-        fig.canvas.draw()
-        rgba = np.asarray(fig.canvas.buffer_rgba())
-        frames.append(Image.fromarray(rgba[..., :3].copy()).quantize(colors=64))
+        fig.canvas.restore_region(background)
+        for artist in animated:
+            fig.draw_artist(artist)
+        frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()))
+    frames = _quantized(frames)
     write_file_atomically(
         out,
         lambda p: frames[0].save(
@@ -302,6 +311,20 @@ def _save_gif(fig, draw, n_frames: int, out: Path, fps: int) -> None:
             comment=SOFTWARE.encode(),
         ),
     )
+
+
+def _quantized(frames: list, colors: int = 64) -> list:
+    """The frames on one palette of ``colors``, chosen (median cut) from the first, middle and
+    last frames together, without dithering: the GIF's global colour table."""
+    from PIL import Image
+
+    picks = [frames[0], frames[len(frames) // 2], frames[-1]]
+    w, h = picks[0].size
+    strip = Image.new("RGB", (w, h * len(picks)))
+    for k, frame in enumerate(picks):
+        strip.paste(frame, (0, k * h))
+    palette = strip.quantize(colors=colors)
+    return [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
 
 
 def _uniform_frames(shapes: pd.DataFrame, every: float) -> np.ndarray:

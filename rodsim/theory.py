@@ -20,6 +20,8 @@ independent of ``Lambda``; the velocity is ``v = omega R``.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from rodsim.roots import brentq
@@ -27,15 +29,23 @@ from rodsim.roots import brentq
 __all__ = ["light_modes", "linear_theory_velocity", "steady_profile"]
 
 
+@lru_cache(maxsize=4)
 def light_modes(n: int = 8192) -> np.ndarray:
     """Fourier coefficients of ``min(0, cos psi)`` on ``n`` points: ``f_m`` for the FFT's
-    ``m`` (``m mod n``), the lit outer face's target ``Lambda f(psi)`` in modes."""
+    ``m`` (``m mod n``), the lit outer face's target ``Lambda f(psi)`` in modes (read only:
+    computed once per ``n``)."""
     psi = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    return np.fft.fft(np.minimum(0.0, np.cos(psi))) / n
+    modes = np.fft.fft(np.minimum(0.0, np.cos(psi))) / n
+    modes.setflags(write=False)
+    return modes
 
 
+@lru_cache(maxsize=4096)
 def linear_theory_velocity(theta_I: float, length: float = 1.0, modes: int = 400) -> float:
     """Small-``Lambda`` steady rolling velocity of the ring (L/tau); see the module docstring.
+
+    A pure function of its arguments, remembered (a figure asks for the same ``theta_I`` once
+    per run).
 
     Parameters
     ----------
@@ -62,7 +72,9 @@ def linear_theory_velocity(theta_I: float, length: float = 1.0, modes: int = 400
         return float(np.sum(m / (m**2 - 1) * cm.imag))
 
     grid = np.linspace(-5, 5, 1001)
-    vals = np.array([g(o) for o in grid])
+    # g on the whole grid at once (the same sums, row by row), to bracket the roots
+    cm = (f0[m] * np.exp(-1j * m * theta_I))[None, :] / (1 - 1j * m[None, :] * grid[:, None])
+    vals = np.sum(m / (m**2 - 1) * cm.imag, axis=1)
     idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
     if len(idx) == 0:
         return float("nan")

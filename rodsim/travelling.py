@@ -39,10 +39,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import lapack, solve_triangular
 
 from rodsim import backend
 from rodsim import rod as rodmod
+from rodsim.linalg import scipy_linalg
 from rodsim.ring_geometry import centre_of_mass, circle_angles, rest_angle
 from rodsim.theory import light_modes, linear_theory_velocity
 
@@ -355,7 +355,7 @@ def col_norm(w: np.ndarray) -> float:
 
 
 def _back_substitute(R: np.ndarray, g: np.ndarray) -> np.ndarray:
-    return solve_triangular(R, g)
+    return scipy_linalg().solve_triangular(R, g)
 
 
 def _forcing(res: float, tol: float) -> float:
@@ -546,7 +546,7 @@ def _kkt_columns(wd, off, a, R: np.ndarray) -> np.ndarray:
     """``x`` of ``[W A^T; A 0] [x; y] = [R; 0]`` for every column of ``R`` (one banded LU with
     ``n + k`` right-hand sides, :func:`rodsim.linalg.solve_kkt`)."""
     m = R.shape[1]
-    *_, sol, info = lapack.dgtsv(off, wd, off, np.hstack([R, a.T]))
+    *_, sol, info = scipy_linalg().lapack.dgtsv(off, wd, off, np.hstack([R, a.T]))
     if info != 0:
         raise np.linalg.LinAlgError(f"tridiagonal block singular (dgtsv info={info})")
     X0, XA = sol[:, :m], sol[:, m:]

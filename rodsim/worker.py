@@ -1,14 +1,17 @@
 """The preloaded state of a sweep's worker server (``multiprocessing``'s forkserver).
 
-Importing this module imports what a run needs and loads the compiled kernels
-(:func:`rodsim.warmup.warm`), so that each run forked from the server starts in milliseconds
-instead of importing numpy, pandas and numba and loading the kernels again.
+Importing this module imports what a run needs and loads the compiled kernels (numba's JIT
+kernels by :func:`rodsim.warmup.warm`; the ahead-of-time ones need no warming), so that each
+run forked from the server starts in milliseconds instead of importing numpy and pandas and
+loading the kernels again.
 """
 
 import os
 
-from rodsim import backend, jobs, outputs, warmup  # noqa: F401 - imported for the workers
+from rodsim import aot, backend, jobs, outputs, warmup  # noqa: F401 - imported for the workers
 
-if os.environ.get(backend.ENV, "compiled") == "compiled":
+# numba's JIT kernels load (or compile) on their first call: call them all here, once; the
+# kernels built ahead of time (rodsim.aot) load in a millisecond and need no warming
+if os.environ.get(backend.ENV, "compiled") == "compiled" and aot.load() is None:
     warmup.warm()
 outputs.git_commit()  # once, for every run forked from here

@@ -139,6 +139,20 @@ def test_a_build_removes_only_its_own_stale_modules(tmp_path, monkeypatch):
     assert all(p.exists() for p in theirs) and current.exists()
 
 
+def test_a_bad_choice_or_a_missing_build_is_an_error(tmp_path, monkeypatch):
+    monkeypatch.setenv(aot.ENV, "fast")
+    with pytest.raises(ValueError, match="RODSIM_KERNELS='fast'"):
+        aot.choice()
+    monkeypatch.setenv(aot.ENV, "aot")
+    monkeypatch.setenv(aot.DIR_ENV, str(tmp_path))
+    aot.load.cache_clear()
+    try:
+        with pytest.raises(RuntimeError, match="not built for this source"):
+            aot.load()
+    finally:
+        aot.load.cache_clear()
+
+
 def test_forcing_the_jit_is_honoured(monkeypatch):
     monkeypatch.setenv(aot.ENV, "jit")
     aot.load.cache_clear()

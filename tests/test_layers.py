@@ -109,6 +109,8 @@ DEFERRABLE: dict[str, str] = {
     "numba": "only where the kernels are built ahead of time (rodsim.aot_build)",
     "numba.pycc": "only where the kernels are built ahead of time (rodsim.aot_build)",
     "scipy.interpolate": "the numpy contact only; it imports scipy.optimize (0.7 s)",
+    "scipy.linalg": "LAPACK for the numpy backend and the ring's wave; 0.2 to 0.4 s to import",
+    "scipy.special": "the elastica's elliptic functions only; 0.1 to 0.4 s to import",
     "matplotlib": "optional (rodsim[plot]), and slow to import",
     "PIL": "optional, with matplotlib",
     "dask": "optional (rodsim[dask])",
