@@ -12,6 +12,7 @@ from rodsim.cli.common import (
     exit_code_of,
     fail,
     note,
+    note_kernels,
     output_option,
     progress_bar,
     signals_as_interrupts,
@@ -178,6 +179,8 @@ def sweep(
     dask = _connect(executor, scheduler, nworkers, todo)
     if not todo:
         note(f"{len(tasks)} runs, all cached")
+    else:
+        note_kernels()
     bar, reporter = _reporter(todo)
     try:
         with signals_as_interrupts():

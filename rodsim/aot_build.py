@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -65,15 +66,36 @@ def build_group(group: str) -> Path:
 
 
 def _remove_stale(directory: Path) -> None:
+    """Remove the modules of other digests, and what killed builds left (under the lock, no
+    other build is running)."""
     current = {aot.module_path(g).name for g in GROUPS}
     for path in directory.glob("_kernels_*"):
         if path.name not in current and path.is_file():
             path.unlink(missing_ok=True)
+    for path in directory.glob(".building-*"):
+        shutil.rmtree(path, ignore_errors=True)
 
 
 def build(jobs: int = 2, quiet: bool = False) -> list[Path]:
     """Build every group's module that is not built for the current source, ``jobs`` at a time
-    (one process each); returns the modules' paths."""
+    (one process each); returns the modules' paths.  A second build of the same directory
+    waits for the first (a lock file), then finds the modules built."""
+    directory = aot.build_dir()
+    directory.mkdir(parents=True, exist_ok=True)
+    with open(directory / ".lock", "a") as lock:
+        _lock(lock)
+        return _build(jobs, quiet)
+
+
+def _lock(handle) -> None:
+    try:
+        import fcntl  # deferred: POSIX only
+    except ImportError:  # pragma: no cover - elsewhere, concurrent builds only repeat work
+        return
+    fcntl.flock(handle.fileno(), fcntl.LOCK_EX)
+
+
+def _build(jobs: int, quiet: bool) -> list[Path]:
     todo = [g for g in GROUPS if not aot.module_path(g).is_file()]
     if todo and not quiet:
         print(
@@ -113,6 +135,13 @@ def main(argv: list[str] | None = None) -> int:
         build(opts.jobs, opts.quiet)
     except RuntimeError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        print(
+            f"error: cannot build the kernels in {aot.build_dir()}: {exc.strerror or exc} "
+            f"(set {aot.DIR_ENV} to a writable directory)",
+            file=sys.stderr,
+        )
         return 1
     return 0
 

@@ -134,8 +134,10 @@ def test_a_build_removes_only_its_own_stale_modules(tmp_path, monkeypatch):
     current = aot.module_path("rod")
     for path in [*mine, *theirs, current]:
         path.write_bytes(b"x")
+    (tmp_path / ".building-abc").mkdir()  # what a killed build left
+    (tmp_path / ".building-abc" / "part.o").write_bytes(b"x")
     _remove_stale(tmp_path)
-    assert not any(p.exists() for p in mine)
+    assert not any(p.exists() for p in mine) and not (tmp_path / ".building-abc").exists()
     assert all(p.exists() for p in theirs) and current.exists()
 
 
