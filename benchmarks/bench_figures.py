@@ -25,7 +25,7 @@ def main() -> None:
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     rows = [
-        {"figure": "make figures from scratch: wall", "seconds": wall},
+        {"figure": "make figures from scratch: wall (target 30)", "seconds": wall},
         {"figure": "make figures from scratch: CPU (all processes)", "seconds": cpu},
     ]
     for r in rows:
