@@ -34,7 +34,17 @@ import numpy as np
 
 from rodsim.kernel_signatures import ENTRIES, GROUPS, Spec
 
-__all__ = ["CHOICES", "ENV", "build_dir", "choice", "digest", "load", "module_path", "wrap"]
+__all__ = [
+    "CHOICES",
+    "ENV",
+    "build_dir",
+    "choice",
+    "digest",
+    "load",
+    "load_module",
+    "module_path",
+    "wrap",
+]
 
 ENV = "RODSIM_KERNELS"
 """``jit``: numba's JIT kernels; ``aot``: the built modules, an error where they are not built;
@@ -125,15 +135,22 @@ def wrap(name: str, compiled: Callable, jit: Callable) -> Callable:
     return call
 
 
-def _load_module(group: str):
+def load_module(group: str):
+    """The built module of ``group`` for the current source, or None if there is none or it
+    does not load (a damaged file)."""
     path = module_path(group)
     if not path.is_file():
         return None
     name = module_name(group)
     loader = importlib.machinery.ExtensionFileLoader(name, str(path))
     spec = importlib.util.spec_from_file_location(name, path, loader=loader)
-    module = importlib.util.module_from_spec(spec)
-    loader.exec_module(module)
+    try:
+        module = importlib.util.module_from_spec(spec)
+        loader.exec_module(module)
+    except (ImportError, OSError):
+        return None
+    if not all(hasattr(module, name) for name in GROUPS[group]):
+        return None
     return module
 
 
@@ -168,12 +185,12 @@ def load() -> types.SimpleNamespace | None:
         return None
     functions = {}
     for group, names in GROUPS.items():
-        module = _load_module(group)
+        module = load_module(group)
         if module is None:
             if choice() == "aot":
                 raise RuntimeError(
-                    f"{ENV}=aot, but the kernels are not built for this source (no "
-                    f"{module_path(group)}): run `python -m rodsim.aot_build`"
+                    f"{ENV}=aot, but the kernels are not built for this source ("
+                    f"{module_path(group)} is missing or damaged): run `python -m rodsim.aot_build`"
                 )
             return None
         for name in names:

@@ -96,7 +96,7 @@ def _lock(handle) -> None:
 
 
 def _build(jobs: int, quiet: bool) -> list[Path]:
-    todo = [g for g in GROUPS if not aot.module_path(g).is_file()]
+    todo = [g for g in GROUPS if aot.load_module(g) is None]  # missing, or damaged
     if todo and not quiet:
         print(
             f"compiling the kernels ahead of time (once for this source; about half a minute "

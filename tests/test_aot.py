@@ -155,6 +155,17 @@ def test_a_bad_choice_or_a_missing_build_is_an_error(tmp_path, monkeypatch):
         aot.load.cache_clear()
 
 
+def test_a_damaged_module_is_not_loaded(tmp_path, monkeypatch):
+    monkeypatch.setenv(aot.DIR_ENV, str(tmp_path))
+    for group in kernel_signatures.GROUPS:  # the right names, truncated contents
+        aot.module_path(group).write_bytes(b"\x7fELF truncated")
+    aot.load.cache_clear()
+    try:
+        assert aot.load() is None and aot.load_module("beam") is None
+    finally:
+        aot.load.cache_clear()
+
+
 def test_forcing_the_jit_is_honoured(monkeypatch):
     monkeypatch.setenv(aot.ENV, "jit")
     aot.load.cache_clear()
