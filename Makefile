@@ -159,8 +159,9 @@ $(FIG)/ring.gif: $(DATA)/ring-transient/results.csv $(FIGCODE)
 $(FIG)/beam.gif: $(DATA)/beam-transient/results.csv $(FIGCODE)
 	$(BIN)/rodsim plot $(DATA)/beam-transient --run 4 --gif -o $@
 
-FIGURES := $(addprefix $(FIG)/,ring-distance.png ring-velocity.png ring-profile.png \
-	beam-midheight.png beam-regime.png beam-diagram.png ring-diagram.png ring.gif beam.gif)
+# the longest chains first (the beam's map and its curves), so that two run to the end
+FIGURES := $(addprefix $(FIG)/,beam-diagram.png beam-regime.png ring-diagram.png \
+	ring-velocity.png beam-midheight.png beam.gif ring-distance.png ring.gif ring-profile.png)
 
 # two at a time: a sweep's workers and a figure's drawing keep both cores busy
 figures: kernels

@@ -38,6 +38,8 @@ __all__ = [
     "CHOICES",
     "ENV",
     "build_dir",
+    "check_source",
+    "checker",
     "choice",
     "digest",
     "load",
@@ -86,47 +88,55 @@ def module_path(group: str) -> Path:
 
 # --------------------------------------------------------------------------- argument checks
 
-_SCALARS: dict[str, tuple[type, ...]] = {
-    "f8": (float, int, np.floating, np.integer),
-    "i8": (int, np.integer),
-    "b1": (bool, np.bool_),
+_SCALARS: dict[str, frozenset] = {
+    "f8": frozenset({float, int, np.float64, np.float32, np.int64, np.int32}),
+    "i8": frozenset({int, np.int64, np.int32}),
+    "b1": frozenset({bool, np.bool_}),
 }
-_ARRAYS: dict[str, tuple[np.dtype, int]] = {
-    "F1": (np.dtype(np.float64), 1),
-    "F2": (np.dtype(np.float64), 2),
-    "I1": (np.dtype(np.int64), 1),
+_ARRAYS: dict[str, tuple[str, int]] = {"F1": ("_F8", 1), "F2": ("_F8", 2), "I1": ("_I8", 1)}
+_NAMES = {
+    "_nd": np.ndarray,
+    "_F8": np.dtype(np.float64),
+    "_I8": np.dtype(np.int64),
+    **{f"_{k}": v for k, v in _SCALARS.items()},
 }
 
 
-def _matches(spec: Spec, value) -> bool:
-    """Whether ``value`` is of type ``spec`` (:mod:`rodsim.kernel_signatures`)."""
+def check_source(spec: Spec, expr: str) -> str:
+    """A Python expression, true when ``expr`` is of type ``spec``
+    (:mod:`rodsim.kernel_signatures`): a scalar of one of the exact types of
+    :data:`_SCALARS` (a bool is no number), a C-contiguous array of the exact dtype and
+    dimension (writable unless read only is declared), a tuple of these."""
     if isinstance(spec, tuple):
-        return (
-            isinstance(value, tuple)
-            and len(value) == len(spec)
-            and all(_matches(s, v) for s, v in zip(spec, value, strict=True))
-        )
+        parts = [f"type({expr}) is tuple", f"len({expr}) == {len(spec)}"]
+        parts += [check_source(s, f"{expr}[{i}]") for i, s in enumerate(spec)]
+        return "(" + " and ".join(parts) + ")"
     if spec in _SCALARS:
-        return isinstance(value, _SCALARS[spec]) and not (
-            spec != "b1" and isinstance(value, (bool, np.bool_))
-        )
+        return f"type({expr}) in _{spec}"
     dtype, ndim = _ARRAYS[spec.rstrip("r")]
+    writable = "" if spec.endswith("r") else " and _f.writeable"
     return (
-        type(value) is np.ndarray
-        and value.dtype == dtype
-        and value.ndim == ndim
-        and value.flags.c_contiguous
-        and (spec.endswith("r") or value.flags.writeable)
+        f"(type({expr}) is _nd and {expr}.dtype == {dtype} and {expr}.ndim == {ndim} "
+        f"and (_f := {expr}.flags).c_contiguous{writable})"
     )
+
+
+def checker(name: str) -> Callable[..., bool]:
+    """``check(*args)``: whether the arguments are of the declared types of ``name``, one
+    flat expression compiled once (a kernel is called thousands of times a run)."""
+    spec = ENTRIES[name][0]
+    args = [f"a{i}" for i in range(len(spec))]
+    body = " and ".join(check_source(s, a) for s, a in zip(spec, args, strict=True))
+    return eval(f"lambda {', '.join(args)}: {body}", dict(_NAMES))  # noqa: S307 - our own text
 
 
 def wrap(name: str, compiled: Callable, jit: Callable) -> Callable:
     """``compiled`` for a call whose arguments are of the declared types of ``name``, else
     ``jit()`` (the JIT kernel, loaded then)."""
-    spec = ENTRIES[name][0]
+    n_args, check = len(ENTRIES[name][0]), checker(name)
 
     def call(*args):
-        if len(args) == len(spec) and all(_matches(s, a) for s, a in zip(spec, args, strict=True)):
+        if len(args) == n_args and check(*args):
             return compiled(*args)
         return jit()(*args)
 
