@@ -63,7 +63,7 @@ def main() -> None:
     for name, values in samples.items():
         us = statistics.median(values)
         rows.append({"figure": name, "us_per_step": us, "ratio_to_alone": us / alone})
-    rows[1]["target"] = 1.5
+    rows[2]["target"] = 1.5  # a real run: the companion, the tables and a CSV row per step
     tmp.cleanup()
     for r in rows:
         print(f"{r['figure']:76s} {r['us_per_step']:8.1f} us  {r['ratio_to_alone']:5.2f}x")
