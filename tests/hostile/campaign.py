@@ -1317,7 +1317,9 @@ def _check_concurrent(ctx, results, out):
 @case("concurrent.two-sweeps-one-dir")
 def _(ctx):
     c = ctx.cfg(BEAM)
-    a = ctx.start("sweep", c, "light.intensity=6,8,10", "--workers", "1", "-o", "sw")
+    # enough runs that the first sweep is still running when the second starts
+    grid = "light.intensity=linspace(6,10,12)"
+    a = ctx.start("sweep", c, grid, "--workers", "1", "-o", "sw")
     t0 = time.monotonic()
     while not (ctx.tmp / "sw" / ".rodsim-sweep").exists() and time.monotonic() - t0 < 30:
         if a.poll() is not None:
@@ -1325,7 +1327,7 @@ def _(ctx):
         time.sleep(0.05)
     time.sleep(0.3)
     a_alive = a.poll() is None
-    rb = ctx.run("sweep", c, "light.intensity=6,8,10", "--workers", "1", "-o", "sw")
+    rb = ctx.run("sweep", c, grid, "--workers", "1", "-o", "sw")
     a_alive = a_alive and a.poll() is None
     ra = ctx.finish(a)
     if ra.rc not in (0, 1):
@@ -1336,7 +1338,7 @@ def _(ctx):
         ctx.fail(rb, "expected the second sweep to be refused (exit 2) while the first runs")
     if not re.search(r"pid \d+", rb.err):
         ctx.fail(rb, "the refusal does not name the first sweep's pid")
-    _check_sweep_dir(ctx, ra, ctx.tmp / "sw", n=3)
+    _check_sweep_dir(ctx, ra, ctx.tmp / "sw", n=12)
 
 
 def _results(path: Path) -> list[dict]:
