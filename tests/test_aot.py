@@ -2,8 +2,8 @@
 code as numba's JIT kernels.
 
 ``make test`` runs with the built modules; ``make test-portable`` runs this file with
-``RODSIM_KERNELS=jit`` (numba's JIT for this machine's CPU), where the comparison of the two
-builds runs too.
+``RODSIM_KERNELS=jit`` (numba's JIT for this machine's CPU), and only there the comparison of
+the two builds (it needs the JIT kernels compiled, which that target does anyway).
 """
 
 from __future__ import annotations
@@ -186,6 +186,11 @@ def test_a_run_loads_no_numba():
 
 
 @needs_built
+@pytest.mark.skipif(
+    os.environ.get(aot.ENV) != "jit",
+    reason="make test-portable runs it (RODSIM_KERNELS=jit), where numba compiles the JIT "
+    "kernels anyway",
+)
 def test_ahead_of_time_and_jit_kernels_agree():
     """The generic x86-64 build against numba's JIT for this CPU: the same algorithms, the
     same order of operations (no fast-math), so the runs agree to round-off; over a snap
