@@ -2,7 +2,8 @@
 its set-up costs; measured in one run:
 
 * ``pip install -e '.[test]'`` into a new virtual environment (what ``make`` does first; the
-  wheels come from pip's cache or index, as on the machine that runs this);
+  wheels come from pip's cache or index, as on the machine that runs this), then the kernels
+  built ahead of time in it (numba's first use in that environment);
 * the kernels built ahead of time into an empty directory (``python -m rodsim.aot_build``,
   two modules in parallel: what ``make kernels`` does today);
 * numba's JIT compiling every kernel a run uses into an empty cache (the short runs of
@@ -29,11 +30,19 @@ def run(env: dict) -> None:
     subprocess.run([sys.executable, "-c", WARM], cwd=ROOT, env=env, check=True, capture_output=True)
 
 
-def pip_install(tmp: str) -> None:
+def pip_install(tmp: str) -> str:
+    """A new virtual environment with rodsim installed as ``make`` does; its python."""
     venv = os.path.join(tmp, "venv")
     subprocess.run([sys.executable, "-m", "venv", venv], check=True, capture_output=True)
-    pip = [os.path.join(venv, "bin", "python"), "-m", "pip", "install", "--quiet"]
+    python = os.path.join(venv, "bin", "python")
+    pip = [python, "-m", "pip", "install", "--quiet"]
     subprocess.run([*pip, "-e", ".[test]"], cwd=ROOT, check=True, capture_output=True)
+    return python
+
+
+def build(python: str, env: dict) -> None:
+    cmd = [python, "-m", "rodsim.aot_build", "--quiet"]
+    subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
 
 
 def main() -> None:
@@ -43,13 +52,15 @@ def main() -> None:
         rows.append({"figure": figure, "seconds": seconds, "repeats": repeats})
 
     if "--no-pip" not in sys.argv:
-        with tempfile.TemporaryDirectory() as tmp:
-            t, _ = timed(lambda: pip_install(tmp), 1)
-        row("pip install -e '.[test]' into a new virtual environment", t, 1)
+        with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryDirectory() as kdir:
+            t, python = timed(lambda: pip_install(tmp), 1)
+            row("pip install -e '.[test]' into a new virtual environment", t, 1)
+            env = {**os.environ, "RODSIM_KERNEL_DIR": kdir}
+            t, _ = timed(lambda: build(python, env), 1)
+            row("build the kernels ahead of time in that new environment (numba's first use)", t, 1)
     with tempfile.TemporaryDirectory() as kdir:
         env = {**os.environ, "RODSIM_KERNEL_DIR": kdir, "RODSIM_KERNELS": "aot"}
-        build = [sys.executable, "-m", "rodsim.aot_build", "--quiet"]
-        t, _ = timed(lambda: subprocess.run(build, cwd=ROOT, env=env, check=True), 1)
+        t, _ = timed(lambda: build(sys.executable, env), 1)
         row("build the kernels ahead of time (empty directory, 2 processes)", t, 1)
         t, _ = timed(lambda: run(env), 3)
         row("the short runs in a new process, kernels built ahead of time", t, 3)
