@@ -5,7 +5,7 @@ numba's JIT costs a run, on every new process, about 0.6 s to import numba, 0.5 
 its compiler and 0.1 s to load each cached kernel: more than the default run's compute.  The
 same kernels compiled ahead of time (numba's ``pycc``, for the generic model of the machine's
 architecture, so that the code and its results do not depend on the CPU it was built on) are
-plain extension modules.  ``make install`` builds them (``python -m rodsim.aot_build``, about
+plain extension modules.  ``make kernels`` builds them (``python -m rodsim.aot_build``, about
 half a minute on two cores, the modules of :data:`~rodsim.kernel_signatures.GROUPS` in
 parallel).
 
@@ -61,9 +61,11 @@ HERE = Path(__file__).resolve().parent
 SOURCES = ("kernels.py", "kernel_signatures.py", "aot_build.py")
 
 
+@cache
 def digest() -> str:
     """The first 16 hex digits of the SHA-256 of the kernels' source, their signatures, the
-    build and numpy's version: what a built module must have been built from."""
+    build and numpy's version: what a built module must have been built from (once per
+    process)."""
     h = hashlib.sha256()
     for name in SOURCES:
         h.update((HERE / name).read_bytes())
@@ -159,7 +161,7 @@ def load_module(group: str):
         loader.exec_module(module)
     except (ImportError, OSError):
         return None
-    if not all(hasattr(module, name) for name in GROUPS[group]):
+    if not all(hasattr(module, entry) for entry in GROUPS[group]):
         return None
     return module
 
