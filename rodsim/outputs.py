@@ -72,6 +72,10 @@ __all__ = [
     "write_file_atomically",
 ]
 
+SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+"""libyaml's safe dumper where PyYAML has it (the same text as ``yaml.safe_dump``, four times
+faster: a sweep writes one config per run), else PyYAML's own."""
+
 RUN_FILES = (
     "summary.csv",
     "timeseries.csv",
@@ -676,7 +680,7 @@ def run_files(
         "timeseries.csv": result["timeseries"].to_csv(index=False),
         "events.csv": result["events"].to_csv(index=False),
         "shapes.csv": result["shapes"].to_csv(index=False),
-        "config.yaml": yaml.safe_dump(cfg, sort_keys=True),
+        "config.yaml": yaml.dump(cfg, Dumper=SAFE_DUMPER, sort_keys=True),
         RUN_MARKER: json.dumps(
             {"rodsim_run": FORMAT, "config_key": key, **({"options": options} if options else {})}
         )
