@@ -106,9 +106,11 @@ def note_kernels() -> None:
     (:mod:`rodsim.aot`): a run on the compiled backend then waits for numba's JIT."""
     from rodsim import aot, backend
 
-    if os.environ.get(backend.ENV) == "numpy" or os.environ.get(aot.ENV, "").strip() == "jit":
+    if os.environ.get(backend.ENV) == "numpy":
         return
     try:
+        if aot.choice() == "jit":
+            return
         built = aot.load()
     except (ValueError, RuntimeError) as exc:  # a bad $RODSIM_KERNELS, or aot not built
         fail(str(exc))

@@ -67,18 +67,19 @@ def linear_theory_velocity(theta_I: float, length: float = 1.0, modes: int = 400
     f0 = light_modes()
     m = np.arange(2, modes)
 
-    def g(om: float) -> float:
-        cm = f0[m] * np.exp(-1j * m * theta_I) / (1 - 1j * m * om)
-        return float(np.sum(m / (m**2 - 1) * cm.imag))
+    lit = f0[m] * np.exp(-1j * m * theta_I)
+
+    def rest(om):
+        """The rest condition at ``omega`` (a float, or a column of them: one sum per row)."""
+        cm = lit / (1 - 1j * m * om)
+        return np.sum(m / (m**2 - 1) * cm.imag, axis=-1)
 
     grid = np.linspace(-5, 5, 1001)
-    # g on the whole grid at once (the same sums, row by row), to bracket the roots
-    cm = (f0[m] * np.exp(-1j * m * theta_I))[None, :] / (1 - 1j * m[None, :] * grid[:, None])
-    vals = np.sum(m / (m**2 - 1) * cm.imag, axis=1)
+    vals = rest(grid[:, None])  # the whole grid at once, to bracket the roots
     idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
     if len(idx) == 0:
         return float("nan")
-    roots = [brentq(g, grid[i], grid[i + 1]) for i in idx]
+    roots = [brentq(lambda om: float(rest(om)), grid[i], grid[i + 1]) for i in idx]
     return min(roots, key=abs) * length / (2 * np.pi)
 
 
