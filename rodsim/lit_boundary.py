@@ -46,6 +46,7 @@ import numpy as np
 
 from rodsim import lit_state as ls
 from rodsim.constraints import stack
+from rodsim.roots import brentq
 
 __all__ = [
     "KINDS",
@@ -185,6 +186,11 @@ def _first_of(kinds: list[str]) -> str:
     return kinds[0]
 
 
+MAX_GROWTH = 16
+"""The continuation's step grows (doubling every second step without an event) to this many
+times its first step ``ds``."""
+
+
 def follow(
     lit: ls.LitRod,
     x0: np.ndarray,
@@ -255,7 +261,7 @@ def follow(
             out.reason = f"no event up to |Lambda| = {max_intensity:g} /L"
             return out
         if not refining and work.steps % 2 == 0:
-            step = min(2 * step, 4 * ds)
+            step = min(2 * step, MAX_GROWTH * ds)
     out.reason = f"{max_steps} steps without an event"
     return out
 
@@ -457,17 +463,34 @@ def trace(
     return [q for q in pts if q.param in wanted], ""
 
 
+GROWTH_NEWTON = 8
+"""Newton iterations a warm-started steady solve gets in a search on the growth rate: from a
+state that near, Newton converges in a few; one that has not by then is past the end."""
+
+
 def _growth_at(lit: ls.LitRod, x: np.ndarray, intensity: float, work: Work):
     """``(growth rate, state)`` of the steady state at ``Lambda`` near ``x`` (None: no
     steady state found there).  A state that is no elastic minimum counts as growing, with
     the rate ``+inf``: the rate's jump through infinity at the elastic point is no root."""
-    got = ls.solve(lit, x, intensity)
+    got = ls.solve(lit, x, intensity, maxiter=GROWTH_NEWTON)
     work.jacobians += got.iterations
     work.solves += got.iterations
     if not got.converged:
         return None, x
     st = ls.stability(lit, got.x, intensity)
     return (st.rightmost.real if st.elastic > 0 else np.inf), got.x
+
+
+def _interpolated(states: list[tuple[float, np.ndarray]], lam: float, x: np.ndarray):
+    """A guess of the steady state at ``lam``: the line through the two states found nearest
+    it (the nearest alone, or ``x`` when none is found yet)."""
+    if not states:
+        return x
+    near = sorted(states, key=lambda p: abs(p[0] - lam))[:2]
+    if len(near) < 2 or near[0][0] == near[1][0]:
+        return near[0][1]
+    (la, xa), (lb_, xb) = near
+    return xa + (lam - la) / (lb_ - la) * (xb - xa)
 
 
 def locate_growth(
@@ -479,40 +502,74 @@ def locate_growth(
     param: float = float("nan"),
     maxiter: int = 80,
 ) -> BoundaryPoint:
-    """A ``hopf`` (or ``unstable``) point: where the rightmost eigenvalue's real part
-    crosses zero between ``Lambda = lo`` (stable) and ``hi``, by the Illinois variant of
-    regula falsi on it (bisection while the upper end is not an elastic minimum), each
-    evaluation a steady solve warm started from the last.  It converges only to a true
-    crossing: the rate at both ends of the final bracket is within ``1e-7`` of zero (1/tau);
-    the elastic point, where the rate jumps, is refused (``converged`` False)."""
+    """A ``hopf`` (or ``unstable``) point: where the rightmost eigenvalue's real part ``g``
+    crosses zero between ``Lambda = lo`` (stable) and ``hi``, by Brent's method
+    (:func:`rodsim.roots.brentq`) on ``g / (1 + |g|)`` (bounded, the same sign: the rate
+    rises like a pole toward the elastic point, where it is ``+inf``), each evaluation a
+    steady solve warm started from the nearest state found.  It converges only to a true
+    crossing: the rate at both ends of the final bracket (``1e-11`` of Lambda wide) is within
+    ``1e-7`` of zero (1/tau); the elastic point, where the rate jumps, is refused
+    (``converged`` False)."""
     work = Work()
-    ga, xa = _growth_at(lit, x, lo, work)
-    gb, xb = _growth_at(lit, xa, hi, work)
-    fail = BoundaryPoint(param, 0.5 * (lo + hi), kind, x, x, 0, False, abs(hi - lo), work)
-    if ga is None or gb is None or not ga < 0 <= gb:
-        return fail
-    a, b, side = lo, hi, 0
-    fa, fb = ga, gb  # the rates, as weighted by the Illinois rule
-    for it in range(1, maxiter + 1):
-        c = 0.5 * (a + b) if not np.isfinite(fb) else b - fb * (b - a) / (fb - fa)
-        gc, xc = _growth_at(lit, xa, c, work)
-        if gc is None:
-            break
-        if gc >= 0:
-            b, gb, xb, fb = c, gc, xc, gc
-            fa = fa / 2 if side == -1 else fa
-            side = -1
+    seen: list[tuple[float, float, np.ndarray]] = []
+    states: list[tuple[float, np.ndarray]] = []  # the steady states found
+
+    def rate(lam: float) -> float:
+        g, xs = _growth_at(lit, _interpolated(states, lam, x), lam, work)
+        if g is None:
+            g = np.inf  # no steady state near: past the end
         else:
-            a, ga, xa, fa = c, gc, xc, gc
-            fb = fb / 2 if side == +1 else fb
-            side = +1
-        if abs(b - a) < 1e-11 * max(1.0, abs(b)):
-            true = np.isfinite(gb) and max(abs(ga), abs(gb)) < 1e-7
-            got = BoundaryPoint(param, 0.5 * (a + b), kind, xb, xb, it, bool(true), abs(b - a),
-                                work)  # fmt: skip
-            got.slope = (gb - ga) / (b - a) if true else float("nan")
-            return got
-    return BoundaryPoint(param, 0.5 * (a + b), kind, xb, xb, maxiter, False, abs(b - a), work)
+            states.append((lam, xs))
+        seen.append((lam, g, xs))
+        return g / (1 + abs(g)) if np.isfinite(g) else 1.0
+
+    fail = BoundaryPoint(param, 0.5 * (lo + hi), kind, x, x, 0, False, abs(hi - lo), work)
+    if not (rate(lo) < 0 <= rate(hi)):
+        return fail
+    tol = 1e-11 * max(1.0, abs(lo), abs(hi))
+    try:
+        root = brentq(rate, lo, hi, xtol=tol, maxiter=maxiter)
+    except RuntimeError:
+        return fail
+    below = [p for p in seen if p[1] < 0]
+    above = [p for p in seen if p[1] >= 0]
+    a = min(below, key=lambda p: abs(p[0] - root))
+    b = min(above, key=lambda p: abs(p[0] - root))
+    true = np.isfinite(b[1]) and max(abs(a[1]), abs(b[1])) < 1e-7
+    got = BoundaryPoint(param, root, kind, b[2], b[2], len(seen), bool(true), abs(b[0] - a[0]),
+                        work)  # fmt: skip
+    got.slope = (b[1] - a[1]) / (b[0] - a[0]) if true else float("nan")
+    return got
+
+
+def _stable_below(lit: ls.LitRod, x: np.ndarray, lam: float, work: Work, tries: int = 8):
+    """``(Lambda, state)`` of a stable steady state at ``lam`` or below it (1%, 3%, 7%, ...
+    nearer ``Lambda = 0``), each solve warm started from ``x``; None when none is found."""
+    for k in range(tries):
+        at = lam * (1 - 0.01 * (2**k - 1))
+        g, xs = _growth_at(lit, x, at, work)
+        if g is not None and g < 0:
+            return at, xs
+    return None
+
+
+def _upper_end(lit: ls.LitRod, xa: np.ndarray, lo: float, hi: float, work: Work, tries: int = 40):
+    """``(lo, state at lo, hi)``: a bracket of a loss of stability above the stable ``lo``
+    (state ``xa``), from a first guess ``hi`` farther from ``Lambda = 0``: a stable ``hi``
+    becomes ``lo`` and the step doubles; a ``hi`` without a steady state (past a fold) is
+    halved back; a growing one (or one past the elastic point) ends the search.  None when
+    ``tries`` solves find none."""
+    for _ in range(tries):
+        g, xs = _growth_at(lit, xa, hi, work)
+        if g is None:
+            hi = 0.5 * (lo + hi)
+        elif g < 0:
+            lo, xa, hi = hi, xs, hi + 2 * (hi - lo)
+        else:
+            return lo, xa, hi
+        if abs(hi - lo) < 1e-12 * max(1.0, abs(hi)):
+            break
+    return None
 
 
 def bracket_growth(
@@ -522,26 +579,30 @@ def bracket_growth(
     guess: float,
     param: float,
     slope: float = float("nan"),
-    maxiter: int = 30,
+    maxiter: int = 6,
 ) -> BoundaryPoint:
     """A ``hopf`` point near a predicted ``Lambda``: Newton steps ``-g / s`` on the growth
     rate ``g`` with the previous point's slope ``s`` (a chord method: the slope changes
     little along a curve), updated by the secant of steps longer than ``1e-9`` of Lambda,
     each evaluation a steady solve warm started from the last.  A state past the elastic
     point (``g = +inf``) halves the step back.  It stops when the next step is below
-    ``1e-11`` of Lambda with ``|g| < 1e-7``; :func:`locate_growth` (a bracket) is the fallback."""
+    ``1e-11`` of Lambda with ``|g| < 1e-7``.  Where the rate is too steep for the chord (a
+    Hopf point just before the elastic point) or the guess lies past the state's end, a
+    bracket is found (a stable state at or below the guess, :func:`_stable_below`, then an
+    upper end, :func:`_upper_end`) and :func:`locate_growth` takes over."""
     work = Work()
-    lam, seen = float(guess), []
+    lam, seen, above = float(guess), [], []  # above: past the elastic point
     for _ in range(maxiter):
         g, xs = _growth_at(lit, x, lam, work)
         if g is None:
             break
         if not np.isfinite(g):
+            above.append(lam)
             lam = 0.5 * (lam + seen[-1][0]) if seen else lam * (1 - 1e-2)
             continue
         if seen and abs(lam - seen[-1][0]) > 1e-9 * abs(lam):
             slope = (g - seen[-1][1]) / (lam - seen[-1][0])
-        seen.append((lam, g))
+        seen.append((lam, g, xs))
         x = xs
         if not np.isfinite(slope) or slope == 0:
             lam *= 1 - 1e-3 * np.sign(g or 1.0)
@@ -552,10 +613,25 @@ def bracket_growth(
             got.slope = slope
             return got
         lam += float(np.clip(step, -0.05 * abs(lam), 0.05 * abs(lam)))
+    sgn = np.sign(guess)
     near = [p for p in seen if p[1] < 0]
-    if near:  # the bracket between the last stable state and the predicted end
-        lo = max(near, key=lambda p: p[0] * np.sign(guess))[0]
-        got = locate_growth(lit, kind, x, lo, guess * 1.05, param)
-        got.work.add(work)
-        return got
-    return BoundaryPoint(param, guess, kind, x, x, 0, False, float("inf"), work)
+    if near:  # the stable state nearest the end
+        lo, _, xa = max(near, key=lambda p: p[0] * sgn)
+        below = (lo, xa)
+    else:
+        below = _stable_below(lit, x, guess, work)
+    if below is None:
+        return BoundaryPoint(param, guess, kind, x, x, 0, False, float("inf"), work)
+    lo, xa = below
+    ups = [p[0] for p in seen if p[1] >= 0 and (p[0] - lo) * sgn > 0]
+    ups += [a for a in above if (a - lo) * sgn > 0]
+    if ups:  # a bracket seen already: the nearest growing state above lo
+        hi = min(ups, key=lambda a: abs(a - lo))
+    else:
+        ends = _upper_end(lit, xa, lo, guess * 1.005, work)
+        if ends is None:
+            return BoundaryPoint(param, guess, kind, x, x, 0, False, float("inf"), work)
+        lo, xa, hi = ends
+    got = locate_growth(lit, kind, xa, lo, hi, param)
+    got.work.add(work)
+    return got

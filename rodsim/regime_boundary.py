@@ -16,9 +16,13 @@ that came first would be reported as such.
 
 Errors.  A point's Newton error is its last correction of ``Lambda``; its mesh error the
 Richardson estimate ``1.25 |Lambda_N - Lambda_{N'}| / (r^p - 1)`` (1.25: :data:`SAFETY`)
-against the same curve on the mesh of about half the nodes (``N' = (N + 1) // 2``,
+against the same point on the mesh of about half the nodes (``N' = (N + 1) // 2``,
 ``r = (N - 1) / (N' - 1)``, 2 for an odd ``N``), ``p`` the clamp's order (2 for
 ``second-order``, 1 for ``seed``; the suite checks the order).  ``error`` is their sum.
+Each coarse point is one augmented solve from the fine point carried over to the coarse mesh
+(:func:`restrict`: the angles interpolated in arc length, the end force as it is, since it is
+a force in units of B/L^2 whatever the mesh), checked to be the first loss of stability
+there; where that fails, the coarse point is found afresh by continuation.
 No time step enters.
 
 The curve's rows (:data:`BOUNDARY_COLUMNS`): the varied key and its value, the threshold
@@ -29,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -37,6 +41,7 @@ import pandas as pd
 
 from rodsim import lit_boundary as lb
 from rodsim import lit_state as ls
+from rodsim import rod as rodmod
 from rodsim.light import Light
 from rodsim.scenes.clamped import buckled_state, clamped_problem
 
@@ -167,6 +172,50 @@ def _locate_first(lit: ls.LitRod, path: lb.Followed, value: float) -> lb.Boundar
     return lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value)
 
 
+def restrict(fine: ls.LitRod, coarse: ls.LitRod, x: np.ndarray) -> np.ndarray:
+    """A state ``x = (theta, lam)`` of the rod ``fine`` carried over to the rod ``coarse``:
+    the segment angles (the frozen ones included) interpolated linearly in arc length at the
+    coarse segments' midpoints, the multipliers (the end force, B/L^2) unchanged."""
+    fr, cr = fine.problem.rod, coarse.problem.rod
+    theta, lam = fine.split(x)
+    every = np.interp(cr.segment_s, fr.segment_s, rodmod.segment_angles(fr, theta))
+    return np.concatenate((every[cr.free_slice], lam))
+
+
+def _coarse_point(cfg, nodes, along, q: lb.BoundaryPoint, fine_nodes: int, shift: float):
+    """``(point or None, work)``: the fine point ``q`` solved again on ``nodes``, from its
+    state carried over (:func:`restrict`) and its ``Lambda`` times ``shift`` (the last
+    coarse point's ratio to its fine one: a ``hopf`` point's rate is steep, and the fine
+    ``Lambda`` may lie past the coarse state's end); None when it does not converge or is
+    not the first loss of stability there."""
+    fine, lit = _lit(cfg, fine_nodes, along, q.param), _lit(cfg, nodes, along, q.param)
+    x0 = restrict(fine, lit, q.x)
+    if q.kind in ("elastic", "fold"):
+        null = restrict(fine, lit, q.null)
+        got = lb.locate(lit, q.kind, x0, q.intensity, null, q.param)
+    else:
+        got = lb.bracket_growth(lit, q.kind, x0, q.intensity * shift, q.param, q.slope)
+    work = got.work
+    if not got.converged or not lb.is_first(lit, got, work):
+        return None, work
+    return got, work
+
+
+def _coarse_curve(cfg, nodes, along, fine: Curve, fine_nodes, arch, sign, max_intensity):
+    """The points of ``fine`` solved again on the coarse mesh of ``nodes`` (see the module)."""
+    out, shift = Curve(fine.name), 1.0
+    for q in fine.points:
+        got, work = _coarse_point(cfg, nodes, along, q, fine_nodes, shift)
+        out.work.add(work)
+        if got is None:
+            got, _, _, work = _first_point(cfg, nodes, along, q.param, arch, sign, max_intensity)
+            out.work.add(work)
+        if got is not None:
+            out.points.append(replace(got, param=q.param))
+            shift = got.intensity / q.intensity
+    return out
+
+
 def _curve(cfg, nodes, along, values, arch, sign, max_intensity, name) -> Curve:
     out = Curve(name)
     pt, _, why, work = _first_point(cfg, nodes, along, values[0], arch, sign, max_intensity)
@@ -222,8 +271,7 @@ def beam_boundary(
         fine = _curve(cfg, nodes, along, list(values), arch, sign, max_intensity, name)
         rough = None
         if mesh_error and coarse is not None and fine.points:
-            done = [p.param for p in fine.points]
-            rough = _curve(cfg, coarse, along, done, arch, sign, max_intensity, name)
+            rough = _coarse_curve(cfg, coarse, along, fine, nodes, arch, sign, max_intensity)
         out.append((fine, rough))
     return out
 

@@ -131,6 +131,22 @@ def test_each_curve_point_is_the_one_parameter_continuations():
     assert abs(st.rightmost.real) < 1e-6 and abs(st.rightmost.imag) > 0.5 and st.elastic > 0
 
 
+def test_each_coarse_point_is_the_coarse_meshs_own_continuation():
+    """The mesh error's coarse points, each solved from the fine point carried over to the
+    coarse mesh, are the coarse mesh's own one-parameter continuations: through the onset's
+    change from elastic to hopf (theta_I about 1.15 at N = 41) as elsewhere."""
+    cfg = rodsim.configure("configs/default.yaml", {"rod.nodes": 41})
+    values = [0.6, 1.05, 1.1, 1.15, 1.2, 1.3, 1.45]
+    tb = rodsim.boundary(cfg, along={"light.theta_I": values}, curves=["onset"]).tables[
+        "boundary"
+    ]
+    assert list(tb["varied"]) == values and {"elastic", "hopf"} <= set(tb["kind"])
+    for _, row in tb.iterrows():
+        coarse = first_boundary(lit_rod(21, row["varied"])).intensity
+        mesh = 1.25 * abs(row["threshold"] - coarse) / 3
+        assert row["mesh_error"] == pytest.approx(mesh, rel=1e-6, abs=1e-10), row.to_dict()
+
+
 def test_the_mesh_error_bounds_the_error_of_the_onset():
     cfg = rodsim.configure("configs/default.yaml", {"rod.nodes": 41})
     row = (
