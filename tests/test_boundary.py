@@ -137,9 +137,7 @@ def test_each_coarse_point_is_the_coarse_meshs_own_continuation():
     change from elastic to hopf (theta_I about 1.15 at N = 41) as elsewhere."""
     cfg = rodsim.configure("configs/default.yaml", {"rod.nodes": 41})
     values = [0.6, 1.05, 1.1, 1.15, 1.2, 1.3, 1.45]
-    tb = rodsim.boundary(cfg, along={"light.theta_I": values}, curves=["onset"]).tables[
-        "boundary"
-    ]
+    tb = rodsim.boundary(cfg, along={"light.theta_I": values}, curves=["onset"]).tables["boundary"]
     assert list(tb["varied"]) == values and {"elastic", "hopf"} <= set(tb["kind"])
     for _, row in tb.iterrows():
         coarse = first_boundary(lit_rod(21, row["varied"])).intensity
