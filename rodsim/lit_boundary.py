@@ -45,7 +45,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from rodsim import lit_state as ls
-from rodsim.constraints import stack
 from rodsim.roots import brentq
 
 __all__ = [
@@ -186,7 +185,7 @@ def _first_of(kinds: list[str]) -> str:
     return kinds[0]
 
 
-MAX_GROWTH = 16
+MAX_GROWTH = 64
 """The continuation's step grows (doubling every second step without an event) to this many
 times its first step ``ds``."""
 
@@ -284,14 +283,7 @@ class BoundaryPoint:
 
 
 def _kkt_dense(lit: ls.LitRod, x: np.ndarray) -> np.ndarray:
-    theta, lam = lit.split(x)
-    rod = lit.problem.rod
-    _, a, hd = stack(lit.problem.constraints, theta, lam)
-    n, m = rod.n_free, a.shape[0]
-    k = np.zeros((n + m, n + m))
-    k[:n, :n] = np.diag(rod.hess_diag + hd) + np.diag(rod.hess_off, 1) + np.diag(rod.hess_off, -1)
-    k[:n, n:], k[n:, :n] = a.T, a
-    return k
+    return ls.kkt_matrix(lit, *lit.split(x))[0]
 
 
 def _matrix(lit: ls.LitRod, kind: str, x: np.ndarray, intensity: float) -> np.ndarray:

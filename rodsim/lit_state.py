@@ -50,6 +50,7 @@ __all__ = [
     "dynamics_matrix",
     "elastic_modes",
     "jacobian",
+    "kkt_matrix",
     "natural_curvature",
     "residual",
     "solve",
@@ -124,13 +125,23 @@ def residual(lit: LitRod, x: np.ndarray, intensity: float) -> np.ndarray:
     return np.concatenate((g, c))
 
 
-def _kkt(lit: LitRod, theta: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The KKT matrix at fixed ``kappa0``, dense, and ``A``."""
+def _hessian_into(out: np.ndarray, rod: rodmod.Rod, hd: np.ndarray) -> None:
+    """Write the Lagrangian Hessian ``W`` (tridiagonal: the rod's, plus the constraints'
+    diagonal ``hd``) into the leading ``n x n`` block of the zeroed ``out``."""
+    n = rod.n_free
+    i = np.arange(n)
+    out[i, i] = rod.hess_diag + hd
+    out[i[:-1], i[1:]] = rod.hess_off
+    out[i[1:], i[:-1]] = rod.hess_off
+
+
+def kkt_matrix(lit: LitRod, theta: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The KKT matrix ``K = [[W, A'], [A, 0]]`` at fixed ``kappa0``, dense, and ``A``."""
     rod = lit.problem.rod
     _, a, hd = stack(lit.problem.constraints, theta, lam)
     n, m = rod.n_free, a.shape[0]
     k = np.zeros((n + m, n + m))
-    k[:n, :n] = np.diag(rod.hess_diag + hd) + np.diag(rod.hess_off, 1) + np.diag(rod.hess_off, -1)
+    _hessian_into(k, rod, hd)
     k[:n, n:] = a.T
     k[n:, :n] = a
     return k, a
@@ -150,7 +161,7 @@ def _light_coupling(lit: LitRod, theta: np.ndarray) -> tuple[np.ndarray, np.ndar
 def jacobian(lit: LitRod, x: np.ndarray, intensity: float) -> tuple[np.ndarray, np.ndarray]:
     """``(F_x, F_Lambda)`` at ``x`` (dense)."""
     theta, lam = lit.split(x)
-    k, a = _kkt(lit, theta, lam)
+    k, a = kkt_matrix(lit, theta, lam)
     p, f_lam = _light_coupling(lit, theta)
     n = lit.n_angles
     k[:n, :n] -= intensity * p
@@ -162,7 +173,7 @@ def dynamics_matrix(lit: LitRod, x: np.ndarray, intensity: float) -> np.ndarray:
     steady state (1/tau), ``S = d theta*/d kappa0`` from the KKT system at fixed kappa0."""
     theta, lam = lit.split(x)
     rod = lit.problem.rod
-    k, a = _kkt(lit, theta, lam)
+    k, a = kkt_matrix(lit, theta, lam)
     nj, n = rod.n_joints, lit.n_angles
     rhs = np.zeros((n + a.shape[0], nj))
     rhs[:n] = rodmod.joint_divergence(rod, rod.stiffness * np.eye(nj))
@@ -202,7 +213,8 @@ def elastic_modes(lit: LitRod, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     theta, lam = lit.split(x)
     rod = lit.problem.rod
     _, a, hd = stack(lit.problem.constraints, theta, lam)
-    w = np.diag(rod.hess_diag + hd) + np.diag(rod.hess_off, 1) + np.diag(rod.hess_off, -1)
+    w = np.zeros((rod.n_free, rod.n_free))
+    _hessian_into(w, rod, hd)
     q, _ = np.linalg.qr(a.T, mode="complete")
     z = q[:, a.shape[0] :]
     values, vecs = np.linalg.eigh(z.T @ w @ z)

@@ -31,6 +31,7 @@ key (``light.intensity``) and value, the errors, ``curve``, ``kind`` and the wor
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -120,8 +121,16 @@ def _lit(cfg: dict, nodes: int, along: str, value: float) -> ls.LitRod:
     rod, cl, light = cfg["rod"], cfg["clamped"], Light.from_config(cfg["light"])
     end = value if along == "clamped.end_distance" else cl["end_distance"]
     theta_I = value if along == "light.theta_I" else light.theta_I
-    prob = clamped_problem(nodes, end, rod["length"], rod["stiffness"], rod["clamp"])
-    return ls.LitRod(prob, theta_I, light.faces)
+    return _lit_rod(nodes, end, rod["length"], rod["stiffness"], rod["clamp"], theta_I,
+                    light.faces)  # fmt: skip
+
+
+@functools.lru_cache(maxsize=256)
+def _lit_rod(nodes, end, length, stiffness, clamp, theta_I, faces) -> ls.LitRod:
+    """The lit rod of these settings, built once (a curve asks for each several times; the
+    rod's tangent map is ``O(N^2)`` to build)."""
+    prob = clamped_problem(nodes, end, length, stiffness, clamp)
+    return ls.LitRod(prob, theta_I, faces)
 
 
 def _first_point(cfg, nodes, along, value, arch: int, sign: int, max_intensity: float):
