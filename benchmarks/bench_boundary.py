@@ -146,7 +146,7 @@ def ring_curve() -> list[dict]:
     rodsim.steady(RING, {**over, "light.intensity": 2.0})  # load the kernels
     t_c, c = _wall(lambda: end_of_rolling(cfg, "light.intensity", values, 51), 5)
     t_2, _ = _wall(
-        lambda: [rodsim.steady(RING, {**over, "light.intensity": v}) for v in (1.0, 5.0)]
+        lambda: [rodsim.steady(RING, {**over, "light.intensity": v}) for v in (1.0, 5.0)], 5
     )
     t_e, _ = _wall(lambda: rodsim.boundary(cfg, along={"light.intensity": values}), 3)
     what = "ring: end of rolling, 20 points over Lambda L in [0.01, 50] (N = 51)"

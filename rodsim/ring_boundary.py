@@ -139,16 +139,24 @@ def _solve_at(model, theta, lam, near: Wave) -> Wave:
     return solve_wave(model, theta, lam, near.K * scale, near.v, guess)
 
 
-def _secant(model: WaveModel, kind: str, lam: float, th0: float, prev: RingPoint, value: float):
+def _secant(
+    model: WaveModel,
+    kind: str,
+    lam: float,
+    th0: float,
+    prev: RingPoint,
+    value: float,
+):
     """The indicator's root in ``theta_I`` from ``th0``: Newton steps ``-g / s`` with the
     slope ``s`` of the previous point (a chord method: the slope changes little along the
-    curve), updated by the secant of steps longer than ``1e-6`` rad; without a slope, a
+    curve), updated by the secant of each step whose change of the indicator stands clear of
+    the indicator's error (a hundred times the two evaluations' errors); without a slope, a
     first step of ``1e-3`` rad toward 0 measures it.  It stops when the next step would be
     below :data:`SECANT_TOL`, and reports that step as its error."""
     side = 1.0 if th0 >= 0 else -1.0
     evals, j0 = 0, model.jvps
     slope = prev.slope if math.isfinite(prev.slope) and prev.slope else None
-    th, near, g, th_old = th0, prev.wave, None, th0
+    th, near, g, th_old, err_old = th0, prev.wave, None, th0, 0.0
     seen = []  # (theta, indicator, rest margin) of each wave solved
     for _ in range(25):
         w = _solve_at(model, th, lam, near)
@@ -157,9 +165,9 @@ def _secant(model: WaveModel, kind: str, lam: float, th0: float, prev: RingPoint
             break
         g_new, err, _ = _indicator(model, kind, w)
         seen.append((th, g_new, float(w.margin)))
-        if g is not None and abs(th - th_old) > 1e-6:
+        if g is not None and th != th_old and abs(g_new - g) > 100 * (err + err_old) + 1e-13:
             slope = (g_new - g) / (th - th_old)
-        g, near, th_old = g_new, w, th
+        g, near, th_old, err_old = g_new, w, th, err
         if slope is None or not math.isfinite(slope) or slope == 0:
             th = th - side * 1e-3
             continue
@@ -197,32 +205,47 @@ class RingCurve:
     products: int = 0
 
 
-def _predict(pts: list[RingPoint], value: float, along: str) -> float:
-    """``theta_H`` at ``value``: the polynomial through the last three points of the same
-    kind (two, one), in ``log |p|`` for the intensity, else in ``p``."""
-    f = (lambda p: math.log(abs(p))) if along == "light.intensity" else (lambda p: p)
+def _predict(pts: list[RingPoint], value: float) -> float:
+    """``theta_H`` at ``value``: the polynomial in the varied value through the last three
+    points of the same kind (two, one).  In the value itself, not its logarithm: ``theta_H``
+    is close to linear in ``Lambda`` over decades (its rise from the weak-light limit is
+    proportional to ``Lambda``), which a polynomial in ``log Lambda`` misses by a fraction of
+    each increment (measured: 56 wave solves against 40 for the 20 points of
+    ``benchmarks/bench_boundary.py``)."""
     last = [q for q in pts[-3:] if q.kind == pts[-1].kind]
-    xs = [f(q.param) for q in last]
+    xs = [q.param for q in last]
     if len(set(xs)) < len(xs):
         return pts[-1].theta
     coef = np.polyfit(xs, [q.theta for q in last], len(last) - 1)
-    return float(np.polyval(coef, f(value)))
+    return float(np.polyval(coef, value))
 
 
 def end_of_rolling(cfg: dict, along: str, values: Sequence[float], nodes: int) -> RingCurve:
-    """The end of steady rolling at each of ``values`` of ``along`` on a mesh of ``nodes``."""
+    """The end of steady rolling at each of ``values`` of ``along`` on a mesh of ``nodes``.
+
+    Each point after the first starts its secant a little short of the predicted
+    ``theta_H`` (toward 0, by twice the last prediction's miss), so that its first wave is
+    normally a rolling one within ``1e-3`` rad of the end: the check that the wave just
+    before the end rolls then costs no solve of its own."""
     model = _model(cfg, nodes)
-    out = RingCurve()
+    out, miss = RingCurve(), 1e-4
     for value in values:
         _, lam = _setting(cfg, along, value)
         pt = None
         if out.points and out.points[-1].kind in ("hopf", "unstable", "tumbling"):
             prev = out.points[-1]
-            pt = _secant(model, prev.kind, lam, _predict(out.points, value, along), prev, value)
+            guess = _predict(out.points, value)
+            side = 1.0 if guess >= 0 else -1.0
+            start = guess - side * min(2 * miss + 1e-7, 5e-4)
+            pt = _secant(model, prev.kind, lam, start, prev, value)
             out.evaluations += pt.evaluations
             out.products += pt.products
-            if pt.converged and not (pt.rolled_before or _rolls_before(model, pt, lam)):
-                pt = None
+            if pt.converged and not pt.rolled_before:
+                out.evaluations += 1
+                if not _rolls_before(model, pt, lam):
+                    pt = None
+            if pt is not None and pt.converged:
+                miss = abs(guess - pt.theta)
         if pt is None or not pt.converged:
             pt = _from_branch(model, cfg, along, value)
             out.branches += 1
