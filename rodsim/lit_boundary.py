@@ -185,7 +185,7 @@ def _first_of(kinds: list[str]) -> str:
     return kinds[0]
 
 
-MAX_GROWTH = 64
+MAX_GROWTH = 16
 """The continuation's step grows (doubling every second step without an event) to this many
 times its first step ``ds``."""
 
@@ -222,6 +222,8 @@ def follow(
         does, so the event the path meets first is the one that changes in the last step
         (a complex pair that crosses just before the elastic point is found as ``hopf``; the
         growth rate's jump through infinity at the elastic point itself is not a crossing).
+        A step in which the growth rate alone crosses zero, both ends elastic minima, is
+        not halved: that crossing is located in the step by :func:`locate_growth`.
     """
     work = Work()
     lam_scale = max(1.0, float(np.max(np.abs(x0[lit.n_angles :]), initial=0.0)))
@@ -247,7 +249,8 @@ def follow(
         work.steps += 1
         nxt = arc.state(yn, arc.tangent(yn, cur.tangent))
         kinds = _changed(cur, nxt)
-        if kinds and step > ds_fine:
+        alone = len(kinds) == 1 and kinds[0] in ("hopf", "unstable")
+        if kinds and step > ds_fine and not alone:
             step, refining = 0.5 * step, True  # close in: the first event is then alone
             continue
         if kinds:
