@@ -132,7 +132,7 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     if close is not None:
         close()
     click.echo(str(out))
-    summary = result.summary.to_dict()
+    summary = result.summary_dict()
     note(_describe(cfg, summary, time.perf_counter() - t0))
     why = _why(summary, result.ok)
     if why:

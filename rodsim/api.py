@@ -21,11 +21,10 @@ import os
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
 import yaml
 from tqdm.auto import tqdm
 
@@ -56,9 +55,11 @@ from rodsim.outputs import (
 from rodsim.regime_boundary import CURVES, beam_boundary, boundary_result, check_beam
 from rodsim.registry import SCENES
 from rodsim.ring_boundary import check_ring, ring_result
+from rodsim.runner import TABLES
 from rodsim.runner import run as run_config
 from rodsim.snap_onset import find_onset, onset_result
 from rodsim.steady_ring import solve_branch
+from rodsim.table import as_frame, pd
 
 __all__ = [
     "ConfigError",
@@ -170,7 +171,6 @@ def _headline_text(name: str, value: Any, error: Any) -> str:
     return f"{name} = {value:.6g}{err}{unit.get(name, '')}"
 
 
-@dataclass(repr=False)
 class Run:
     """The result of one run, in the manner of scipy's ``OptimizeResult``.
 
@@ -192,23 +192,67 @@ class Run:
         Where it was saved or loaded from.
     """
 
-    config: dict[str, Any]
-    summary: pd.Series
-    timeseries: pd.DataFrame
-    events: pd.DataFrame
-    shapes: pd.DataFrame
-    tables: dict[str, pd.DataFrame] = field(default_factory=dict)
-    meta: dict[str, Any] = field(default_factory=dict)
-    wall_time: float = math.nan
-    path: Path | None = None
-    options: dict[str, Any] | None = None
+    def __init__(
+        self,
+        config: dict[str, Any],
+        summary: Any,
+        timeseries: Any,
+        events: Any,
+        shapes: Any,
+        tables: dict[str, Any] | None = None,
+        meta: dict[str, Any] | None = None,
+        wall_time: float = math.nan,
+        path: Path | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> None:
+        self.config = config
+        self._summary = dict(summary) if isinstance(summary, dict) else summary.to_dict()
+        self._frames: dict[str, Any] = {"timeseries": timeseries, "events": events,
+                                        "shapes": shapes}  # fmt: skip
+        self._tables = dict(tables or {})
+        self.meta = dict(meta or {})
+        self.wall_time, self.path, self.options = wall_time, path, options
+
+    # The tables are kept as the run made them (rodsim.table.Table: no pandas) and shown as
+    # pandas objects on first use: a run from the command line never imports pandas.
+    @property
+    def summary(self) -> pd.Series:
+        """One value per column of ``summary.csv``."""
+        if "summary" not in self._frames:
+            self._frames["summary"] = pd.Series(self._summary, dtype=object)
+        return self._frames["summary"]
+
+    def _frame(self, name: str) -> pd.DataFrame:
+        self._frames[name] = as_frame(self._frames[name])
+        return self._frames[name]
+
+    @property
+    def timeseries(self) -> pd.DataFrame:
+        return self._frame("timeseries")
+
+    @property
+    def events(self) -> pd.DataFrame:
+        return self._frame("events")
+
+    @property
+    def shapes(self) -> pd.DataFrame:
+        return self._frame("shapes")
+
+    @property
+    def tables(self) -> dict[str, pd.DataFrame]:
+        self._tables = {k: as_frame(v) for k, v in self._tables.items()}
+        return self._tables
+
+    def summary_dict(self) -> dict[str, Any]:
+        """The summary as a dict (without pandas)."""
+        return dict(self._summary)
 
     @classmethod
     def from_result(cls, cfg: dict, result: dict, wall: float, options: dict | None = None) -> Run:
         tables = {k: result[k] for k in EXTRA_TABLES if k in result}
         return cls(
             copy.deepcopy(cfg),
-            pd.Series(result["summary"], dtype=object),
+            result["summary"],
             result["timeseries"],
             result["events"],
             result["shapes"],
@@ -223,7 +267,7 @@ class Run:
     @property
     def status(self) -> str:
         """``ok``, ``inaccurate``, ``incomplete``, ``failed``, ..."""
-        return str(self.summary.get("status", ""))
+        return str(self._summary.get("status", ""))
 
     @property
     def ok(self) -> bool:
@@ -233,32 +277,32 @@ class Run:
     @property
     def message(self) -> str:
         """Why the run ended as it did (empty when there is nothing to say)."""
-        reason = self.summary.get("reason", "")
+        reason = self._summary.get("reason", "")
         return reason if isinstance(reason, str) else ""
 
     @property
     def regime(self) -> str:
-        return str(self.summary.get("regime", ""))
+        return str(self._summary.get("regime", ""))
 
     @property
     def headline(self) -> dict[str, float]:
         """The scene's headline quantities (the beam's first snap time and period, the ring's
         steady velocity); NaN where the run has none."""
         names = self._headline_names()
-        return {k: _number(self.summary.get(k)) for k in names}
+        return {k: _number(self._summary.get(k)) for k in names}
 
     @property
     def errors(self) -> dict[str, float]:
         """The estimated error of each headline quantity (its units)."""
         err = {"onset_intensity": "onset_error"}
         return {
-            k: _number(self.summary.get(err.get(k, f"{k}_error"))) for k in self._headline_names()
+            k: _number(self._summary.get(err.get(k, f"{k}_error"))) for k in self._headline_names()
         }
 
     def _headline_names(self) -> tuple[str, ...]:
-        if "boundary" in self.tables:  # a curve: its points are in tables["boundary"]
+        if "boundary" in self._tables:  # a curve: its points are in tables["boundary"]
             return ()
-        if "onset_intensity" in self.summary:
+        if "onset_intensity" in self._summary:
             return ("onset_intensity",)
         scene = self.config.get("scene", "clamped")
         return tuple(SCENES[scene].HEADLINES) if scene in SCENES else ()
@@ -266,11 +310,9 @@ class Run:
     def result(self) -> dict[str, Any]:
         """The run as :func:`rodsim.runner.run` returns it (for :mod:`rodsim.outputs`)."""
         return {
-            "summary": self.summary.to_dict(),
-            "timeseries": self.timeseries,
-            "events": self.events,
-            "shapes": self.shapes,
-            **self.tables,
+            "summary": dict(self._summary),
+            **{k: self._frames[k] for k in TABLES},
+            **self._tables,
             "ok": self.ok,
         }
 
@@ -343,7 +385,7 @@ def run(
         out.meta = read_json(target.path / "meta.json") or {}
         return out
     t0 = time.perf_counter()
-    result = run_config(cfg, progress=progress)
+    result = run_config(cfg, progress=progress, frames=False)
     return Run.from_result(cfg, result, time.perf_counter() - t0)
 
 

@@ -24,7 +24,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim.accuracy import NO_HEADLINE_REGIMES, format_headline
 from rodsim.config import ConfigError, flatten, resolve
@@ -42,6 +41,7 @@ from rodsim.executors import (
 from rodsim.outputs import open_sweep_dir, remove_stale_temporaries, write_file_atomically
 from rodsim.records import EVENT_COLUMNS
 from rodsim.status import RunStatus
+from rodsim.table import pd
 
 __all__ = [
     "SWEEP_DEFAULTS",

@@ -19,8 +19,6 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
-
 from rodsim.api import Sweep, load
 from rodsim.figures import RECIPES, draw_figure, write_figure
 from rodsim.outputs import check_file_target
@@ -33,6 +31,7 @@ from rodsim.run_plots import (
     plot_wave,
 )
 from rodsim.sweep_plots import plot_branches, plot_map
+from rodsim.table import pd
 
 __all__ = [
     "FIGURES",

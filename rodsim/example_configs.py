@@ -13,7 +13,7 @@ import textwrap
 from importlib.resources import files
 from pathlib import Path
 
-import pandas as pd
+from rodsim.table import pd
 
 __all__ = [
     "SHORT_NAMES",

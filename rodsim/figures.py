@@ -29,7 +29,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim.outputs import write_file_atomically
 from rodsim.plots import (
@@ -51,6 +50,7 @@ from rodsim.sweep_plots import (
     plot_map,
     rolling_rows,
 )
+from rodsim.table import pd
 from rodsim.theory import linear_theory_velocity, steady_profile
 
 __all__ = [

@@ -23,12 +23,12 @@ def run_and_write(
     out: Path, cfg: dict[str, Any], progress: Callable | None = None
 ) -> dict[str, Any]:
     """Run ``cfg`` (:func:`rodsim.runner.run`) and write its outputs atomically into ``out``;
-    returns the runner's result.
+    returns the runner's result, its tables as :class:`rodsim.table.Table` (no pandas).
 
     ``progress(fraction)``, if given, is called as the run advances.
     """
     t0 = time.perf_counter()
-    result = run(cfg, progress=progress)
+    result = run(cfg, progress=progress, frames=False)
     wall = time.perf_counter() - t0
     write_atomically(out, run_files(cfg, result, wall))
     return result

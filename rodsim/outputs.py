@@ -35,6 +35,7 @@ import ctypes
 import errno
 import functools
 import glob
+import importlib.metadata
 import json
 import os
 import platform
@@ -48,11 +49,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 import scipy
 import yaml
 
 from rodsim.config import config_key, flatten
+from rodsim.table import Table
 from rodsim.version import __version__
 
 __all__ = [
@@ -653,7 +654,8 @@ def run_files(
 ) -> dict[str, str]:
     """The text of each file of a run directory (``meta.json`` last); ``options``: the
     command's own settings that shaped the result (the onset's search), kept in the marker."""
-    summary = pd.DataFrame([{**flatten(cfg), **result["summary"]}])
+    row = {**flatten(cfg), **result["summary"]}
+    summary = Table.from_records([row], list(row))
     key = config_key(cfg)
     meta = {
         "rodsim_run": FORMAT,
@@ -662,7 +664,7 @@ def run_files(
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "pandas": pd.__version__,
+        "pandas": importlib.metadata.version("pandas"),
         "git_commit": git_commit(),
         "wall_time_s": wall,
         "status": result["summary"]["status"],

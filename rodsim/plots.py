@@ -27,10 +27,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 import yaml
 
 from rodsim.outputs import write_file_atomically
+from rodsim.table import pd
 
 __all__ = [
     "DEFAULT_DPI",

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from rodsim import registry
+from rodsim.table import pd
 
 __all__ = [
     "PROGRAMS",

@@ -38,13 +38,13 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim import lit_boundary as lb
 from rodsim import lit_state as ls
 from rodsim import rod as rodmod
 from rodsim.light import Light
 from rodsim.scenes.clamped import buckled_state, clamped_problem
+from rodsim.table import pd
 
 __all__ = [
     "BEAM_KEYS",

@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim.outputs import write_file_atomically
 from rodsim.plots import (
@@ -44,6 +43,7 @@ from rodsim.plots import (
     tidy,
 )
 from rodsim.ring_geometry import centre_of_mass
+from rodsim.table import pd
 from rodsim.theory import steady_profile
 
 __all__ = [

@@ -13,13 +13,12 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-import pandas as pd
-
 from rodsim import accuracy, scenes, steady_ring  # noqa: F401 - importing scenes registers them
 from rodsim.config import DEFAULTS, ConfigError
 from rodsim.records import EVENT_COLUMNS
 from rodsim.registry import SCENES
 from rodsim.scenes.base import TimeSettings, run_scene
+from rodsim.table import Table, as_frame
 
 __all__ = ["EVENT_COLUMNS", "HEADLINES", "SCENES", "run", "simulate"]
 
@@ -39,7 +38,13 @@ def _check_resolved(cfg: Any) -> None:
         )
 
 
-def simulate(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]:
+TABLES = ("timeseries", "events", "shapes")
+"""The tables of every run's result."""
+
+
+def simulate(
+    cfg: dict[str, Any], progress: Callable | None = None, frames: bool = True
+) -> dict[str, Any]:
     """Run a validated config *without* the headline error estimate (references,
     benchmarks, companions); ``progress(t, t_end)`` is called as time advances.
 
@@ -47,7 +52,8 @@ def simulate(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str,
     -------
     dict
         ``summary`` (dict), ``timeseries``, ``events``, ``shapes`` (DataFrames with stable
-        columns) and ``ok`` (bool).
+        columns; with ``frames`` False, :class:`rodsim.table.Table`, and pandas is not
+        imported) and ``ok`` (bool).
     """
     _check_resolved(cfg)
     if steady_ring.is_steady(cfg):  # the steady rolling wave, solved directly
@@ -56,21 +62,28 @@ def simulate(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str,
     scene = cls.from_config(cfg)
     if cfg["time"]["t_end"] == 0 and hasattr(scene, "static"):
         out = scene.static()
-        return {
+        result = {
             "summary": out["summary"],
-            "timeseries": pd.DataFrame(columns=cls.TIMESERIES_COLUMNS),
-            "events": pd.DataFrame(columns=cls.EVENT_COLUMNS),
+            "timeseries": Table(cls.TIMESERIES_COLUMNS),
+            "events": Table(cls.EVENT_COLUMNS),
             "shapes": out["shapes"],
             "ok": out["summary"]["status"] == "ok",
         }
-    res = run_scene(scene, TimeSettings.from_config(cfg), progress)
-    return {
-        "summary": res.summary,
-        "timeseries": res.timeseries,
-        "events": res.events,
-        "shapes": res.shapes,
-        "ok": res.ok,
-    }
+    else:
+        res = run_scene(scene, TimeSettings.from_config(cfg), progress)
+        result = {
+            "summary": res.summary,
+            "timeseries": res.timeseries,
+            "events": res.events,
+            "shapes": res.shapes,
+            "ok": res.ok,
+        }
+    return _framed(result) if frames else result
+
+
+def _framed(result: dict[str, Any]) -> dict[str, Any]:
+    """``result`` with its tables as DataFrames."""
+    return {k: as_frame(v) if k in TABLES else v for k, v in result.items()}
 
 
 def _scaled(progress: Callable | None, t_end: float, lo: float, hi: float) -> Callable | None:
@@ -99,7 +112,9 @@ def _estimate_headline_errors(
     ccfg = copy.deepcopy(cfg)
     # the companion is judged by its headline, not by its own (coarser) kappa0 estimate
     ccfg["time"].update(comp.overrides, tolerance=math.inf)
-    other = simulate(ccfg, _scaled(progress, cfg["time"]["t_end"], 2 / 3, 1.0))["summary"]
+    other = simulate(ccfg, _scaled(progress, cfg["time"]["t_end"], 2 / 3, 1.0), frames=False)[
+        "summary"
+    ]
     errs = accuracy.headline_errors(
         heads, cls.headlines(other), meas, comp.divisor, float(s.get("kappa_rel_error", 0.0))
     )
@@ -120,7 +135,9 @@ def _estimate_headline_errors(
         result["ok"] = False
 
 
-def run(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]:
+def run(
+    cfg: dict[str, Any], progress: Callable | None = None, frames: bool = True
+) -> dict[str, Any]:
     """Run a validated config, with the error estimate of its headline quantities.
 
     ``progress(fraction)``, if given, is called as the work advances (0 to 1).
@@ -128,12 +145,12 @@ def run(cfg: dict[str, Any], progress: Callable | None = None) -> dict[str, Any]
     Returns
     -------
     dict
-        As :func:`simulate`, the summary completed with ``<headline>_error``,
-        ``headline_rel_error`` and ``error_companion``.
+        As :func:`simulate` (``frames`` as there), the summary completed with
+        ``<headline>_error``, ``headline_rel_error`` and ``error_companion``.
     """
     _check_resolved(cfg)
     t_end = float(cfg["time"]["t_end"])
-    result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3))
+    result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3), frames=frames)
     if t_end > 0 and not steady_ring.is_steady(cfg):  # a steady wave carries Newton's estimate
         _estimate_headline_errors(cfg, result, progress)
     if progress is not None:

@@ -16,10 +16,9 @@ import math
 import textwrap
 from typing import Any
 
-import pandas as pd
-
 from rodsim.config import DEFAULTS, DRIVES, RULES, SECTIONS, describe, flatten, json_schema
 from rodsim.registry import Rule
+from rodsim.table import pd
 
 __all__ = [
     "COLUMNS",

@@ -24,10 +24,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import pandas as pd
-
 from rodsim import runner
 from rodsim.status import BeamRegime
+from rodsim.table import pd
 
 __all__ = ["ONSET_COLUMNS", "Onset", "find_onset", "onset_result"]
 

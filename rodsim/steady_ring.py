@@ -27,7 +27,6 @@ import math
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim.backend import choose
 from rodsim.continuation import Branch, BranchPoint, follow, start_wave
@@ -35,6 +34,7 @@ from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_records
 from rodsim.ring_geometry import ring_problem
 from rodsim.scenes.ring import RingScene
 from rodsim.status import RingRegime
+from rodsim.table import pd
 from rodsim.travelling import MESH_ORDER, Wave, WaveModel, mesh_error, probe_nodes
 
 __all__ = ["BRANCH_COLUMNS", "branch_key", "branch_table", "is_steady", "solve_branch"]

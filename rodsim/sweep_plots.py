@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim.plots import (
     REGIME_COLOURS,
@@ -31,6 +30,7 @@ from rodsim.plots import (
     swept_keys,
     tidy,
 )
+from rodsim.table import pd
 
 __all__ = [
     "boundary_table",

@@ -36,6 +36,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.safeyaml",
         "rodsim.version",
         "rodsim.roots",
+        "rodsim.table",
     ),
     "numerics": (
         "rodsim.rod",
@@ -116,6 +117,7 @@ DEFERRABLE: dict[str, str] = {
     "dask": "optional (rodsim[dask])",
     "distributed": "optional (rodsim[dask])",
     "fcntl": "POSIX only",
+    "pandas": "0.4 to 0.6 s to import: a run's tables are rodsim.table's, pandas only shows them",
     "rodsim.api": "the package's face loads the API on first use: import rodsim stays fast",
     "rodsim.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
 }

@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim.accuracy import kappa_verdict
 from rodsim.backend import choose
@@ -28,6 +27,7 @@ from rodsim.records import SHAPE_COLUMNS, shape_records
 from rodsim.rod import node_tangents, positions
 from rodsim.status import RunStatus
 from rodsim.steppers import STEPPERS, State, make_stepper
+from rodsim.table import Table
 from rodsim.timeloop import ErrorLog, Hooks, LoopResult, integrate
 
 __all__ = ["Records", "Scene", "SceneRun", "TimeSettings", "run_scene"]
@@ -85,12 +85,12 @@ class Records:
 
 @dataclass
 class SceneRun:
-    """The result of :func:`run_scene`: summary and tables."""
+    """The result of :func:`run_scene`: summary and tables (:class:`rodsim.table.Table`)."""
 
     summary: dict
-    timeseries: pd.DataFrame
-    events: pd.DataFrame
-    shapes: pd.DataFrame
+    timeseries: Table
+    events: Table
+    shapes: Table
 
     @property
     def ok(self) -> bool:
@@ -199,10 +199,10 @@ class Scene(Hooks):
         """Added to the reason of an ``inaccurate`` verdict."""
         return ""
 
-    def tables(self) -> tuple[pd.DataFrame, pd.DataFrame]:
+    def tables(self) -> tuple[Table, Table]:
         """The time-series and events tables, with the scene's columns."""
-        ts = pd.DataFrame(self.records.timeseries, columns=self.TIMESERIES_COLUMNS)
-        return ts, pd.DataFrame(self.records.events, columns=self.EVENT_COLUMNS)
+        ts = Table.from_records(self.records.timeseries, self.TIMESERIES_COLUMNS)
+        return ts, Table.from_records(self.records.events, self.EVENT_COLUMNS)
 
     # ------------------------------------------------------------- the loop's hooks
     def accepted(self, state: State, check, log: ErrorLog) -> str | None:
@@ -250,7 +250,7 @@ def _fail(scene: Scene, status: RunStatus, reason: str) -> SceneRun:
     """A run that could not start: the scene's summary columns, with status and reason."""
     summary = {**scene.empty_summary(), "status": status.value, "reason": reason}
     ts, ev = scene.tables()
-    return SceneRun(summary, ts, ev, pd.DataFrame(scene.records.shapes, columns=SHAPE_COLUMNS))
+    return SceneRun(summary, ts, ev, Table.from_records(scene.records.shapes, SHAPE_COLUMNS))
 
 
 def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = None) -> SceneRun:
@@ -293,7 +293,7 @@ def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = 
         scene.shape(loop.state)
     summary = _summary(scene, settings, loop, model, stepper)
     ts, ev = scene.tables()
-    return SceneRun(summary, ts, ev, pd.DataFrame(scene.records.shapes, columns=SHAPE_COLUMNS))
+    return SceneRun(summary, ts, ev, Table.from_records(scene.records.shapes, SHAPE_COLUMNS))
 
 
 def _summary(scene: Scene, settings: TimeSettings, loop: LoopResult, model, stepper) -> dict:

@@ -21,7 +21,6 @@ import math
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from rodsim import backend, registry
 from rodsim.constraints import EndPosition
@@ -42,6 +41,7 @@ from rodsim.scenes.base import Scene, TimeSettings
 from rodsim.scenes.snap import ModeCheck, mid_height
 from rodsim.status import RunStatus
 from rodsim.steppers import State
+from rodsim.table import Table
 from rodsim.timeloop import Block, BranchEnd, ErrorLog, LoopResult, Resolution
 
 __all__ = [
@@ -538,17 +538,17 @@ class ClampedScene(Scene):
             "exact_force_x": -exact.force,
             "exact_energy": exact.energy,
         }
-        shapes = pd.DataFrame(
+        shapes = Table(
+            SHAPE_COLUMNS,
             {
-                "t": 0.0,
+                "t": np.zeros(rod.n_nodes),
                 "node": np.arange(rod.n_nodes),
                 "s": np.arange(rod.n_nodes) * rod.h,
                 "x": x[:, 0],
                 "y": x[:, 1],
                 "theta": node_tangents(rod, res.theta),
-                "kappa0": 0.0,
+                "kappa0": np.zeros(rod.n_nodes),
             },
-            columns=SHAPE_COLUMNS,
         )
         return {"summary": summary, "shapes": shapes}
 

@@ -271,7 +271,7 @@ class RingScene(Scene):
     def tables(self):
         ts, ev = super().tables()
         if len(ts) > 1:
-            ts["velocity"] = np.gradient(ts["distance"].to_numpy(), ts["t"].to_numpy())
+            ts["velocity"] = np.gradient(ts["distance"].astype(float), ts["t"].astype(float))
         return ts, ev
 
 
