@@ -74,9 +74,7 @@ def test_every_shipped_configs_tables_are_pandas_text(name):
         frame = table.to_frame() if isinstance(table, Table) else table
         assert table.to_csv(index=False) == frame.to_csv(index=False), key
     row = {**flatten(cfg), **lean["summary"]}
-    assert Table.from_records([row], list(row)).to_csv() == pd.DataFrame([row]).to_csv(
-        index=False
-    )
+    assert Table.from_records([row], list(row)).to_csv() == pd.DataFrame([row]).to_csv(index=False)
 
 
 def test_a_command_line_run_never_imports_pandas(tmp_path):
