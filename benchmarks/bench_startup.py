@@ -3,8 +3,9 @@
 Each row is the median of fresh processes (``python -c``), measured in one run:
 
 * ``import rodsim`` (the package face: no numpy), ``import rodsim.cli.main`` (``--help``),
-  ``import rodsim.api`` (what a run imports), and the heavy libraries it pulls in, each alone:
-  numpy, pandas, scipy.linalg, scipy.optimize, numba;
+  ``import rodsim.api`` (what a run imports), and the heavy libraries, each alone: numpy
+  (which a run imports), pandas, scipy.linalg, scipy.optimize and numba (which it no longer
+  does: :mod:`rodsim.table`, :mod:`rodsim.roots`, :mod:`rodsim.aot`);
 * the first ``rodsim.run`` of ``configs/default.yaml`` in a process (imports done: the kernels
   load, then the run), and a second one (the compute alone);
 * the whole command, ``rodsim run configs/default.yaml -o DIR --force``;
@@ -35,10 +36,10 @@ IMPORTS = {
     "import rodsim.cli.main (rodsim --help)": "import rodsim.cli.main",
     "import rodsim.api (what a run imports)": "import rodsim.api",
     "  of which numpy alone": "import numpy",
-    "  of which pandas alone": "import pandas",
-    "  of which scipy.linalg alone": "import scipy.linalg",
-    "  of which scipy.optimize alone": "import scipy.optimize",
-    "  of which numba alone": "import numba",
+    "  pandas alone (a run no longer imports it)": "import pandas",
+    "  scipy.linalg alone (a run no longer imports it)": "import scipy.linalg",
+    "  scipy.optimize alone (a run no longer imports it)": "import scipy.optimize",
+    "  numba alone (a run on the built kernels never imports it)": "import numba",
 }
 
 FIRST_AND_SECOND = """

@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from tqdm.auto import tqdm
 
 from rodsim import campaign, schema_table
 from rodsim import example_configs as shipped
@@ -634,6 +633,8 @@ def _progress(progress: bool | Callable | campaign.Reporter, total: int):
         return None, progress
     if not progress or not total:
         return None, None
+    from tqdm.auto import tqdm  # deferred: tqdm.auto imports asyncio (0.1 s), a run none
+
     bar = tqdm(total=total, desc="runs")
 
     def on_run(done: campaign.Finished) -> None:

@@ -35,10 +35,10 @@ from rodsim.plots import (
     colours,
     describe,
     ok_runs,
-    pyplot,
     run_table,
     save_figure,
     snap_lines,
+    subplots,
     sweep_title,
     swept_keys,
 )
@@ -84,17 +84,16 @@ def ring_distance(sweep: Any):
 
 
 def ring_velocity(sweep: Any):
-    plt = pyplot()
     res = sweep.results
     steady = "wave_velocity" in res
     if steady:  # ring.method steady: the branches through the points, and their departure
-        fig, (ax, dev) = plt.subplots(2, 1, figsize=(6.5, 6.4), sharex=True)
+        fig, (ax, dev) = subplots(2, 1, figsize=(6.5, 6.4), sharex=True)
         tables = branch_tables(sweep)
         draw_branches(ax, tables)
         nodes = int(run_table(sweep, res["key"].iloc[0], "summary")["rod.nodes"].iloc[0])
         _departure(dev, tables, nodes)
     else:
-        fig, ax = plt.subplots(figsize=(6.5, 3.8))
+        fig, ax = subplots(figsize=(6.5, 3.8))
     groups = list(res.groupby("light.intensity"))
     for colour, (intensity, g) in zip(colours(len(groups)), groups, strict=True):
         g = g.sort_values("light.theta_I")
@@ -148,8 +147,7 @@ def _final_profile(sweep: Any, r: pd.Series) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ring_profile(sweep: Any):
-    plt = pyplot()
-    fig, (ax, dev) = plt.subplots(
+    fig, (ax, dev) = subplots(
         2, 1, figsize=(6.5, 5.6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
     )
     runs = ok_runs(sweep).sort_values("light.intensity")
@@ -189,7 +187,7 @@ def beam_midheight(sweep: Any):
     keys = swept_keys(sweep.results) or ["light.intensity"]
     runs = ok_runs(sweep).sort_values(keys)
     per = 1.3 if len(runs) <= 8 else 0.9
-    fig, axes = pyplot().subplots(
+    fig, axes = subplots(
         len(runs),
         1,
         figsize=(6.5, per * len(runs) + 0.8),

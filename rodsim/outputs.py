@@ -35,7 +35,6 @@ import ctypes
 import errno
 import functools
 import glob
-import importlib.metadata
 import json
 import os
 import platform
@@ -646,6 +645,13 @@ EXTRA_TABLES = ("branch", "onset", "boundary")
 regime boundary's curve points (:mod:`rodsim.regime_boundary`)."""
 
 
+def _version(package: str) -> str:
+    """An installed package's version, without importing it (pandas: 0.5 s)."""
+    import importlib.metadata  # deferred: 30 to 60 ms, for meta.json only
+
+    return importlib.metadata.version(package)
+
+
 def run_files(
     cfg: dict[str, Any],
     result: dict[str, Any],
@@ -664,7 +670,7 @@ def run_files(
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "pandas": importlib.metadata.version("pandas"),
+        "pandas": _version("pandas"),
         "git_commit": git_commit(),
         "wall_time_s": wall,
         "status": result["summary"]["status"],

@@ -136,14 +136,20 @@ def tidy(value: float, error: float = math.nan, digits: int = 3) -> str:
 # ----------------------------------------------------------------------------- canvas, files
 
 
-def pyplot():
-    """``matplotlib.pyplot``, on the Agg canvas unless the user chose a backend (pyplot
-    already imported, or ``MPLBACKEND`` set, as a notebook does).  matplotlib is optional:
-    imported here, on the first figure, with a clear error where it is missing."""
+def _matplotlib():
+    """matplotlib (optional: imported on the first figure, with a clear error where it is
+    missing)."""
     try:
         import matplotlib
     except ImportError as exc:  # pragma: no cover - optional extra
         raise RuntimeError("plots need matplotlib: pip install 'rodsim[plot]'") from exc
+    return matplotlib
+
+
+def pyplot():
+    """``matplotlib.pyplot``, on the Agg canvas unless the user chose a backend (pyplot
+    already imported, or ``MPLBACKEND`` set, as a notebook does)."""
+    matplotlib = _matplotlib()
     if "matplotlib.pyplot" not in sys.modules and not os.environ.get("MPLBACKEND"):
         matplotlib.use("Agg")  # a user's choice (a notebook's inline backend) is kept
     import matplotlib.pyplot as plt
@@ -151,11 +157,44 @@ def pyplot():
     return plt
 
 
+def _pyplot_in_use() -> bool:
+    """Whether the user works with pyplot: imported already (a notebook, a script) or a
+    backend chosen (``MPLBACKEND``)."""
+    return "matplotlib.pyplot" in sys.modules or bool(os.environ.get("MPLBACKEND"))
+
+
+def subplots(*args: Any, figsize=None, dpi=None, **kw: Any):
+    """``(figure, axes)`` as ``pyplot.subplots`` makes them.  Where the user works with
+    pyplot (:func:`_pyplot_in_use`) they come from pyplot, so a notebook shows them; else a
+    bare ``Figure`` on the Agg canvas, drawn the same without pyplot's import (0.3 to 0.6 s,
+    which ``make figures`` paid in each of its nine figure processes)."""
+    if _pyplot_in_use():
+        return pyplot().subplots(*args, figsize=figsize, dpi=dpi, **kw)
+    _matplotlib()
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize, dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(*args, **kw)
+
+
+def close_figure(fig) -> None:
+    """Release a figure: pyplot forgets it (a bare Figure holds nothing to release)."""
+    plt = sys.modules.get("matplotlib.pyplot")
+    if plt is not None:
+        plt.close(fig)
+
+
+def colormap(name: str):
+    """A matplotlib colour map by name, without pyplot."""
+    return _matplotlib().colormaps[name]
+
+
 def new_axes(ax, figsize: tuple[float, float]):
     """``(figure, ax)``: the given axes and their figure, or a new figure of ``figsize``."""
     if ax is None:
-        fig, ax = pyplot().subplots(figsize=figsize)
-        return fig, ax
+        return subplots(figsize=figsize)
     return ax.figure, ax
 
 
@@ -244,7 +283,7 @@ def save_figure(
         meta[_DESCRIPTION[fmt]] = description
     write_file_atomically(out, lambda p: fig.savefig(p, format=fmt, dpi=res, metadata=meta))
     if close:
-        pyplot().close(fig)
+        close_figure(fig)
     return Path(out)
 
 
@@ -311,7 +350,7 @@ def colours(n: int) -> list:
     (viridis), so that no two curves share a colour."""
     if n <= 10:
         return [f"C{i}" for i in range(n)]
-    cmap = pyplot().get_cmap("viridis")
+    cmap = colormap("viridis")
     return [cmap(0.9 * i / (n - 1)) for i in range(n)]
 
 
@@ -330,7 +369,7 @@ def series_styles(rows: pd.DataFrame, keys: Sequence[str]) -> list[dict]:
     n = len(rows)
     if n <= 10 or not keys:
         return [{"color": f"C{i % 10}", "ls": "-"} for i in range(n)]
-    cmap = pyplot().get_cmap("viridis")
+    cmap = colormap("viridis")
     first = np.unique(rows[keys[0]].to_numpy())
     rest = _rest(rows, keys)
     others = sorted(set(rest), key=str)

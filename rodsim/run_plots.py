@@ -28,16 +28,17 @@ from rodsim.plots import (
     MAX_CURVES,
     SOFTWARE,
     check_dpi,
+    close_figure,
     describe,
     is_sweep,
     label,
     light_arrow,
     new_axes,
-    pyplot,
     run_table,
     series_styles,
     snap_lines,
     style_legend,
+    subplots,
     sweep_title,
     swept_keys,
     tidy,
@@ -209,7 +210,7 @@ def plot_wave(run: Any, axes: Sequence | None = None):
     """
     frame = _last_frame(run.shapes)
     if axes is None:
-        fig, axes = pyplot().subplots(1, 2, figsize=(9.0, 3.6), width_ratios=[1, 1.5])
+        fig, axes = subplots(1, 2, figsize=(9.0, 3.6), width_ratios=[1, 1.5])
     axes = list(axes)
     fig = axes[0].figure
     light = run.config["light"]
@@ -242,7 +243,6 @@ def plot_wave(run: Any, axes: Sequence | None = None):
 def animate_shapes(run: Any, out: Path, fps: int = 10, dpi: int | None = None) -> Path:
     """Write a run's shapes as an animated GIF at uniform times (the ``output.shape_every``
     grid), axes in units of L, the light's direction, a material mark on a ring."""
-    plt = pyplot()
     sh = run.shapes
     if sh.empty:
         raise ValueError("the run recorded no shapes (shapes.csv is empty)")
@@ -254,7 +254,7 @@ def animate_shapes(run: Any, out: Path, fps: int = 10, dpi: int | None = None) -
     x0, x1 = sh["x"].min() - pad, sh["x"].max() + pad
     y0, y1 = min(sh["y"].min(), 0.0) - pad, sh["y"].max() + 3 * pad
     height = float(np.clip(6.0 * (y1 - y0) / (x1 - x0), 1.2, 4.5)) + 1.0
-    fig, ax = plt.subplots(figsize=(6.5, height), dpi=dpi or 90)
+    fig, ax = subplots(figsize=(6.5, height), dpi=dpi or 90)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
@@ -274,7 +274,7 @@ def animate_shapes(run: Any, out: Path, fps: int = 10, dpi: int | None = None) -
         title.set_text(f"t = {times[i]:.2f} \N{GREEK SMALL LETTER TAU}")  # no mathtext per frame
 
     _save_gif(fig, draw, len(times), out, fps, animated=(line, mark, title))
-    plt.close(fig)
+    close_figure(fig)
     return Path(out)
 
 

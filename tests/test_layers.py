@@ -117,6 +117,8 @@ DEFERRABLE: dict[str, str] = {
     "dask": "optional (rodsim[dask])",
     "distributed": "optional (rodsim[dask])",
     "fcntl": "POSIX only",
+    "tqdm": "a sweep's progress bar only; tqdm.auto imports asyncio (0.1 s)",
+    "importlib.metadata": "the pandas version in meta.json, without importing pandas",
     "pandas": "0.4 to 0.6 s to import: a run's tables are rodsim.table's, pandas only shows them",
     "rodsim.api": "the package's face loads the API on first use: import rodsim stays fast",
     "rodsim.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
