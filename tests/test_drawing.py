@@ -3,7 +3,10 @@ them: what each draws, the formats and resolutions, and that no figure claims mo
 data (issue 22)."""
 
 import importlib
+import os
 import pkgutil
+import subprocess
+import sys
 import types
 
 import numpy as np
@@ -209,3 +212,30 @@ def test_a_damaged_table_is_an_error_not_an_empty_run(tmp_path, beam):
     r = cli("plot", damaged, "-o", tmp_path / "p.png")
     assert r.exit_code == 2 and "timeseries.csv" in r.output
     assert not (tmp_path / "p.png").exists()
+
+
+@pytest.mark.parametrize("what", [["--gif"], ["--y", "mid_height"]])
+def test_a_figure_without_pyplot_is_the_figure_pyplot_draws(beam, tmp_path, what):
+    """In a process that has not imported pyplot (the command line), a figure is a bare
+    Figure on the Agg canvas: pyplot is never imported, and the file is the one pyplot draws
+    (MPLBACKEND set, as a notebook sets it), byte for byte."""
+    suffix = ".gif" if "--gif" in what else ".png"
+    code = (
+        "import sys\nfrom rodsim.cli.main import main\n"
+        "sys.argv = ['rodsim', 'plot', sys.argv[1], *sys.argv[3:], '-o', sys.argv[2]]\n"
+        "try:\n    main()\nexcept SystemExit:\n    pass\n"
+        "print('matplotlib.pyplot' in sys.modules)\n"
+    )
+    outs = {}
+    for way, extra in (("bare", {}), ("pyplot", {"MPLBACKEND": "Agg"})):
+        env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"} | extra
+        out = tmp_path / f"{way}{suffix}"
+        res = subprocess.run(
+            [sys.executable, "-c", code, str(beam.path), str(out), *what],
+            capture_output=True,
+            text=True,
+            env=env,
+        )
+        assert res.stdout.strip().splitlines()[-1] == str(way == "pyplot"), res.stderr
+        outs[way] = out.read_bytes()
+    assert outs["bare"] == outs["pyplot"]
