@@ -43,7 +43,9 @@ def main() -> None:
     steps = round((T1 - T0) / DT)
     tmp = tempfile.TemporaryDirectory()
     ways = {
-        "the step alone (runner.simulate: the loop and its records)": lambda c: simulate(c),
+        "the step alone (runner.simulate: the loop and its records)": lambda c: simulate(
+            c, frames=False
+        ),
         "the step of a real run (rodsim.run: with its error companion and tables)": (
             lambda c: rodsim.run(c)
         ),

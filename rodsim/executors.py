@@ -357,13 +357,27 @@ def _child(job: list[tuple[dict, str]], parent: int) -> None:  # pragma: no cove
         raise SystemExit(1)
 
 
-def _context():
-    """A worker server with rodsim preloaded (forkserver), or plain spawned processes where
-    the platform has none."""
+def preloads(tasks: list[Task]) -> list[str]:
+    """What the worker server loads for ``tasks`` beyond :mod:`rodsim.worker`, so that each
+    run's process does not import it again: a steady ring's branch table and the wave's
+    LAPACK calls (pandas, scipy.linalg: 0.7 s together); a static beam's exact elastica
+    (scipy.special: 0.3 s)."""
+    out = []
+    if any(branch_key(t.cfg) is not None for t in tasks):
+        out += ["pandas", "scipy.linalg"]
+    if any(t.cfg.get("scene") == "clamped" and t.cfg["time"]["t_end"] == 0 for t in tasks):
+        out.append("scipy.special")
+    return out
+
+
+def _context(extra: list[str] | None = None):
+    """A worker server with rodsim preloaded (forkserver; with ``extra``, :func:`preloads`),
+    or plain spawned processes where the platform has none.  The server is the process's: a
+    later sweep in it reuses it as it is."""
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
         # the CLI too: a child re-imports the main script (the rodsim command), which imports it
-        ctx.set_forkserver_preload(["rodsim.worker", "rodsim.cli.main"])
+        ctx.set_forkserver_preload(["rodsim.worker", "rodsim.cli.main", *(extra or [])])
         return ctx
     return mp.get_context("spawn")
 
@@ -381,8 +395,8 @@ def execute(
     non-ok status), ``error`` (it raised) or ``killed`` (its process died, e.g. SIGKILL).
     ``KeyboardInterrupt`` terminates the running children and propagates.
     """
-    ctx = _context()
     pending = jobs(tasks)
+    ctx = _context(preloads(tasks))
     running: dict[int, tuple[list[Task], Any]] = {}
     results: dict[int, tuple[str, str]] = {}
 
@@ -391,29 +405,35 @@ def execute(
         if on_done is not None:
             on_done(task, status, error)
 
+    def fill() -> None:
+        """Start jobs until ``workers`` run (before any bookkeeping: a worker never waits
+        for the sweep's own work, such as its first table, which imports pandas)."""
+        while pending and len(running) < max(1, workers):
+            job = pending.pop(0)
+            dirs = [out / "runs" / t.key for t in job]
+            for rundir in dirs:
+                (rundir / "failed.json").unlink(missing_ok=True)
+            work = [(t.cfg, str(d)) for t, d in zip(job, dirs, strict=True)]
+            p, why = _start_worker(ctx, work)
+            if p is None:
+                for task in job:
+                    report(task, "error", why)
+                continue
+            running[job[0].run_id] = (job, p)
+
     try:
         _start_server(ctx)
         while pending or running:
-            while pending and len(running) < max(1, workers):
-                job = pending.pop(0)
-                dirs = [out / "runs" / t.key for t in job]
-                for rundir in dirs:
-                    (rundir / "failed.json").unlink(missing_ok=True)
-                work = [(t.cfg, str(d)) for t, d in zip(job, dirs, strict=True)]
-                p, why = _start_worker(ctx, work)
-                if p is None:
-                    for task in job:
-                        report(task, "error", why)
-                    continue
-                running[job[0].run_id] = (job, p)
+            fill()
             if not running:
                 continue
             # wake as soon as a worker exits (its sentinel), or every ``poll`` seconds
             mp.connection.wait([p.sentinel for _, p in running.values()], timeout=poll)
-            done = [rid for rid, (_, p) in running.items() if not p.is_alive()]
-            for rid in done:
-                job, p = running.pop(rid)
+            done = [running.pop(rid) for rid, (_, p) in list(running.items()) if not p.is_alive()]
+            for _, p in done:
                 p.join()
+            fill()
+            for job, p in done:
                 for task in job:
                     report(task, *_status_of(out / "runs" / task.key, p.exitcode))
     except BaseException:

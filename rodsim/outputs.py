@@ -645,7 +645,8 @@ EXTRA_TABLES = ("branch", "onset", "boundary")
 regime boundary's curve points (:mod:`rodsim.regime_boundary`)."""
 
 
-def _version(package: str) -> str:
+@functools.cache
+def version_of(package: str) -> str:
     """An installed package's version, without importing it (pandas: 0.5 s)."""
     import importlib.metadata  # deferred: 30 to 60 ms, for meta.json only
 
@@ -670,7 +671,7 @@ def run_files(
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "pandas": _version("pandas"),
+        "pandas": version_of("pandas"),
         "git_commit": git_commit(),
         "wall_time_s": wall,
         "status": result["summary"]["status"],

@@ -15,3 +15,4 @@ from rodsim import aot, backend, jobs, outputs, warmup  # noqa: F401 - imported 
 if os.environ.get(backend.ENV, "compiled") == "compiled" and aot.load() is None:
     warmup.warm()
 outputs.git_commit()  # once, for every run forked from here
+outputs.version_of("pandas")  # likewise, for meta.json

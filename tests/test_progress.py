@@ -10,7 +10,6 @@ import pytest
 from click.testing import CliRunner
 
 import rodsim
-from rodsim import api
 from rodsim.accuracy import (
     NO_HEADLINE_REGIMES,
     format_error,
@@ -290,7 +289,7 @@ def test_python_sweeps_report_the_same_lines(tmp_path, monkeypatch):
         def close(self):
             pass
 
-    monkeypatch.setattr(api, "tqdm", Bar)
+    monkeypatch.setattr("tqdm.auto.tqdm", Bar)  # rodsim.api imports it on use
     grid3 = {"light.intensity": [2, 10, -10]}
     rodsim.sweep(BEAM, grid3, overrides=over, output=tmp_path / "sw", progress=True)
     assert len(postfix) == 2  # the run that ran, then the tally (the cached ones are not run)
