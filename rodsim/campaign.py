@@ -221,15 +221,18 @@ def run_planned(
     reporter = on_done if isinstance(on_done, Reporter) else None
     cached = {t.run_id for t in tasks if t.run_id in status}
     named = varying_keys(tasks, keys)
+    seen: dict[int, tuple] = {}  # the rows read as the runs finished, for the tables
     with open_sweep_dir(out):
         remove_stale_temporaries(out / "runs")
         if reporter is not None and reporter.show_cached:
             for t in tasks:
                 if t.run_id in cached:
-                    reporter.on_run(_finished(out, t, keys, named, *status[t.run_id], True))
-        callback = _callback(out, keys, named, reporter) if reporter is not None else on_done
+                    reporter.on_run(_finished(out, t, keys, named, *status[t.run_id], True, seen))
+        callback = (
+            _callback(out, keys, named, reporter, seen) if reporter is not None else on_done
+        )
         stop = _execute(todo, out, dask, workers, callback, status)
-        rows = _write_tables(out, tasks, keys, status)
+        rows = _write_tables(out, tasks, keys, status, seen)
     if reporter is not None and reporter.on_tally is not None:
         reporter.on_tally(tally_text(rows, cached))
     return [str(r["status"]) for r in rows], stop
@@ -243,19 +246,32 @@ def varying_keys(tasks: Sequence[Task], keys: Sequence[str]) -> list[str]:
 
 
 def _finished(
-    out: Path, t: Task, keys: list[str], named: list[str], st: str, err: str, cached: bool
+    out: Path,
+    t: Task,
+    keys: list[str],
+    named: list[str],
+    st: str,
+    err: str,
+    cached: bool,
+    seen: dict[int, tuple] | None = None,
 ) -> Finished:
-    row = _row(out, t, keys, st, err, {}, events=False)[0]
+    """The run as the sweep reports it; its row and its columns' kinds are kept in ``seen``
+    (by run id, with the status they were read for), so that the tables need not read the
+    run's summary again."""
+    kinds: dict = {}
+    row = _row(out, t, keys, st, err, kinds, events=False)[0]
+    if seen is not None:
+        seen[t.run_id] = ((st, err), dict(row), kinds)
     return Finished(row, describe_row(row, named, cached), cached)
 
 
 def _callback(
-    out: Path, keys: list[str], named: list[str], reporter: Reporter
+    out: Path, keys: list[str], named: list[str], reporter: Reporter, seen: dict | None = None
 ) -> Callable[[Task, str, str], None]:
     """The executors' ``on_done(task, status, error)`` that tells ``reporter``."""
 
     def on_done(task: Task, st: str, err: str) -> None:
-        reporter.on_run(_finished(out, task, keys, named, st, err, False))
+        reporter.on_run(_finished(out, task, keys, named, st, err, False, seen))
 
     return on_done
 
@@ -405,14 +421,49 @@ def write_tables(
     return [str(r["status"]) for r in _write_tables(out, tasks, keys, status)]
 
 
+def _events(out: Path, t: Task):
+    """A finished run's events with its ``run_id`` (None when it has none: a file of its
+    header alone is not parsed)."""
+    path = out / "runs" / t.key / "events.csv"
+    try:
+        if path.read_text().count("\n") < 2:
+            return None
+        ev = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise _Unreadable(str(exc)) from None
+    ev.insert(0, "run_id", t.run_id)
+    return ev
+
+
+class _Unreadable(Exception):
+    """A run's table that cannot be read."""
+
+
 def _write_tables(
-    out: Path, tasks: list[Task], keys: list[str], status: dict[int, tuple[str, str]]
+    out: Path,
+    tasks: list[Task],
+    keys: list[str],
+    status: dict[int, tuple[str, str]],
+    seen: dict[int, tuple] | None = None,
 ) -> list[dict[str, Any]]:
-    """Write ``results.csv`` and ``events.csv``; returns their rows."""
+    """Write ``results.csv`` and ``events.csv``; returns their rows.  A run in ``seen`` (its
+    row read as it finished, for the same status) is not read again but for its events."""
     rows, events, kinds = [], [], {}
+    seen = seen or {}
     for t in tasks:
         st, err = status.get(t.run_id, ("not-run", "interrupted before it finished"))
-        row, ev = _row(out, t, keys, st, err, kinds)
+        known = seen.get(t.run_id)
+        if known is not None and known[0] == (st, err) and known[1]["status"] == st:
+            row = dict(known[1])
+            for c, k in known[2].items():
+                kinds.setdefault(c, set()).update(k)
+            try:
+                ev = _events(out, t) if st in ("ok", "failed") else None
+            except _Unreadable as exc:
+                row.update(status="error", error=f"cannot read the run's tables: {exc}")
+                ev = None
+        else:
+            row, ev = _row(out, t, keys, st, err, kinds)
         rows.append(row)
         if ev is not None:
             events.append(ev)
