@@ -228,9 +228,7 @@ def run_planned(
             for t in tasks:
                 if t.run_id in cached:
                     reporter.on_run(_finished(out, t, keys, named, *status[t.run_id], True, seen))
-        callback = (
-            _callback(out, keys, named, reporter, seen) if reporter is not None else on_done
-        )
+        callback = _callback(out, keys, named, reporter, seen) if reporter is not None else on_done
         stop = _execute(todo, out, dask, workers, callback, status)
         rows = _write_tables(out, tasks, keys, status, seen)
     if reporter is not None and reporter.on_tally is not None:
