@@ -1,9 +1,12 @@
 """Benchmark: the marginal time step of a real run against the step alone, measured in one
 process (issue of a run's cost, last target: within 1.5x).
 
-The flapping beam of ``configs/default.yaml`` (N = 101, exponential Euler, dt = 0.01), before
-its first snap, timed as the difference of two runs (0.2 and 0.9 tau, so that the set-up drops
-out), medians of repeats, interleaved:
+The beam of ``configs/default.yaml`` (N = 101, exponential Euler, dt = 0.01) lit below its
+onset (Lambda = 3 / L: no snap, so that every step is an ordinary one), timed as the
+difference of two runs (1 and 6 tau: 500 steps, tens of milliseconds, so that the set-up drops
+out and the machine's noise does not dominate; the flapping beam snaps after 1 tau, and a
+difference of 70 steps before it was a few milliseconds, within the noise), medians of
+repeats, interleaved:
 
 * the step alone: :func:`rodsim.runner.simulate`, the time loop with its records (what
   ``bench_step.py`` times);
@@ -26,7 +29,8 @@ from common import write
 import rodsim
 from rodsim.runner import simulate
 
-T0, T1, DT = 0.2, 0.9, 0.01
+T0, T1, DT = 1.0, 6.0, 0.01
+BELOW_ONSET = 3.0  # 1/L: the default's onset is at 6.4
 
 
 def _timed(fn) -> float:
@@ -39,7 +43,12 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     reps = 3 if ap.parse_args().quick else 9
-    cfgs = {t: rodsim.configure("configs/default.yaml", {"time": {"t_end": t}}) for t in (T0, T1)}
+    cfgs = {
+        t: rodsim.configure(
+            "configs/default.yaml", {"time": {"t_end": t}, "light": {"intensity": BELOW_ONSET}}
+        )
+        for t in (T0, T1)
+    }
     steps = round((T1 - T0) / DT)
     tmp = tempfile.TemporaryDirectory()
     ways = {

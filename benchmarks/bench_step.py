@@ -44,7 +44,7 @@ def per_step(
     for t_end in spans:
         overrides = [f"rod.nodes={n}", f"time.t_end={t_end}", f"solver.backend={backend}"]
         cfg = load_config(f"configs/{scene}.yaml", [*overrides, *extra])
-        wall, res = timed(lambda cfg=cfg: simulate(cfg, frames=False), reps)
+        wall, res = timed(lambda cfg=cfg: simulate(cfg), reps)
         walls.append((wall, len(res["timeseries"]) - 1))
     (w1, s1), (w2, s2) = walls
     return (w2 - w1) / (s2 - s1)

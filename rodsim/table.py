@@ -90,6 +90,12 @@ def _column_text(values: Sequence[Any]) -> list[str]:
             return ["" if math.isnan(v) else repr(v) for v in values.tolist()]
         return [str(v) for v in values.tolist()]
     vals = list(values)
+    kinds = {type(v) for v in vals}
+    if kinds == {float}:  # the common column, one pass in C: NaN is written empty
+        out = list(map(float.__repr__, vals))
+        return [("" if t == "nan" else t) for t in out] if "nan" in out else out
+    if kinds == {int} or kinds == {bool}:
+        return list(map(str, vals))
     if vals and all(_is_bool(v) for v in vals):
         return [str(bool(v)) for v in vals]
     if vals and all(_is_int(v) for v in vals):
