@@ -41,7 +41,7 @@ from rodsim.executors import (
 from rodsim.outputs import open_sweep_dir, remove_stale_temporaries, write_file_atomically
 from rodsim.records import EVENT_COLUMNS
 from rodsim.status import RunStatus
-from rodsim.table import pd
+from rodsim.table import pandas_module, pd
 
 __all__ = [
     "SWEEP_DEFAULTS",
@@ -218,6 +218,9 @@ def run_planned(
     stopped the runs, if one did (the tables are written all the same: the same call again
     resumes).
     """
+    pandas_module()  # now, before any run: a Ctrl-C inside pandas' import must not come
+    # later, when the tables of an interrupted sweep are written with it (a half-imported
+    # pandas cannot be imported again)
     reporter = on_done if isinstance(on_done, Reporter) else None
     cached = {t.run_id for t in tasks if t.run_id in status}
     named = varying_keys(tasks, keys)

@@ -292,7 +292,8 @@ def test_an_interruption_inside_a_c_extension_import_is_an_interruption():
 @pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.45, 0.6, 0.8])
 def test_ctrl_c_at_any_moment_of_the_start_exits_130(tmp_path, delay):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "-o", str(out)]
+    cmd = [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "time.t_end=200"]
+    cmd += ["-o", str(out)]  # a run of seconds: the last Ctrl-C lands before its end
     proc = subprocess.Popen(cmd, cwd=ROOT, stderr=subprocess.PIPE)
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
