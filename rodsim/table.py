@@ -167,12 +167,18 @@ class Table:
         return buf.getvalue()
 
     def to_frame(self):
-        """The table as a ``pandas.DataFrame`` (pandas imported now)."""
+        """The table as a ``pandas.DataFrame`` (pandas imported now), with the dtypes
+        ``pandas.DataFrame(rows, columns=...)`` gives: a column no row had is NaN."""
         pandas = pandas_module()
-        return pandas.DataFrame(
-            {c: list(v) if not isinstance(v, np.ndarray) else v for c, v in self._data.items()},
-            columns=self.columns,
-        )
+        data = {}
+        for c, v in self._data.items():
+            if isinstance(v, np.ndarray):
+                data[c] = v
+            elif len(v) and all(x is None for x in v):
+                data[c] = np.full(len(v), np.nan)
+            else:
+                data[c] = list(v)
+        return pandas.DataFrame(data, columns=self.columns)
 
 
 def as_frame(table: Any):

@@ -54,9 +54,13 @@ def test_missing_keys_empty_tables_and_arrays_as_pandas():
 
 def test_to_frame_is_the_frame_pandas_builds():
     rows = [{"t": 0.0, "k": 1, "ok": True, "s": "a"}, {"t": 0.5, "k": 2, "ok": False, "s": "b"}]
-    cols = ["t", "k", "ok", "s"]
+    cols = ["t", "k", "ok", "s", "never"]  # a column no row has: NaN, as pandas makes it
     pd.testing.assert_frame_equal(
         Table.from_records(rows, cols).to_frame(), pd.DataFrame(rows, columns=cols)
+    )
+    rows = [{"t": 0.0, "x": None}, {"t": 0.5, "x": 2.0}]  # None among numbers: NaN
+    pd.testing.assert_frame_equal(
+        Table.from_records(rows, ["t", "x"]).to_frame(), pd.DataFrame(rows, columns=["t", "x"])
     )
 
 
