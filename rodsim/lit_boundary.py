@@ -31,8 +31,13 @@ of ``M' w`` along ``v`` (exact to ``O(eps^2)``: Newton's rate, not its root, dep
 ``g_Lambda = 0`` for ``K`` and ``w' P v`` for ``F_x`` (``F`` is affine in ``Lambda``).  In the
 second parameter ``p`` (``theta_I``, the end distance, ...) the boundary is traced point by
 point: a secant predictor from the last two points, then the augmented Newton; a failed
-point halves the step.  A ``hopf`` boundary is located by the secant method on the real part
-of the rightmost eigenvalue (each evaluation a steady solve).
+point halves the step.  A ``hopf`` point is one Newton solve of the standard augmented
+system in ``(x, Lambda, omega, p, q)`` (:func:`locate_hopf`: ``F = 0`` and ``D (p + i q) =
+i omega (p + i q)``, normalised), from the last point's state, frequency and mode, with
+``d(D v)/dx`` from one KKT solve (:func:`rodsim.lit_state.dynamics_derivative`).  The first
+Hopf point of a curve (and any the system misses) is the root of the rightmost eigenvalue's
+real part, bracketed and found by Brent's method (:func:`bracket_growth`,
+:func:`locate_growth`), then solved again by the augmented system (:func:`with_mode`).
 
 References: H. B. Keller (1977); W. Govaerts (2000); E. Allgower and K. Georg (2003).
 """
@@ -56,9 +61,12 @@ __all__ = [
     "follow",
     "is_first",
     "locate",
+    "hopf_point",
     "locate_growth",
+    "locate_hopf",
     "null_guess",
     "trace",
+    "with_mode",
 ]
 
 KINDS = ("elastic", "fold", "hopf", "unstable")
@@ -283,6 +291,8 @@ class BoundaryPoint:
     step: float  # the last Newton correction of Lambda (1/L): the solve's error
     work: Work = field(default_factory=Work)
     slope: float = float("nan")  # d(growth rate)/d Lambda at a hopf point (1/tau per 1/L)
+    omega: float = float("nan")  # a hopf point's frequency (1/tau)
+    mode: np.ndarray | None = None  # and its critical eigenvector (complex, at the joints)
 
 
 def _kkt_dense(lit: ls.LitRod, x: np.ndarray) -> np.ndarray:
@@ -411,7 +421,134 @@ def _next_point(make, pts: list[BoundaryPoint], p: float) -> BoundaryPoint:
     x0, lam0 = _predict(pts, p)
     if a.kind in ("elastic", "fold"):
         return locate(make(p), a.kind, x0, lam0, a.null, p)
+    if a.kind == "hopf":
+        return hopf_point(make(p), x0, lam0, a, p)
     return bracket_growth(make(p), a.kind, x0, lam0, p, a.slope)
+
+
+def hopf_point(
+    lit: ls.LitRod, x: np.ndarray, intensity: float, near: BoundaryPoint, param: float
+) -> BoundaryPoint:
+    """A ``hopf`` point from a guess ``(x, Lambda)`` and a point ``near`` it: the augmented
+    system (:func:`locate_hopf`) from ``near``'s frequency and mode, or, where that does not
+    converge (or ``near`` has no mode), the rate's root by :func:`bracket_growth`, then
+    polished by the augmented system."""
+    if near.mode is not None and np.isfinite(near.omega):
+        got = locate_hopf(lit, x, intensity, near.omega, near.mode, param)
+        if got.converged:
+            return got
+        fallback = bracket_growth(lit, "hopf", x, intensity, param, near.slope)
+        fallback.work.add(got.work)
+    else:
+        fallback = bracket_growth(lit, "hopf", x, intensity, param, near.slope)
+    return with_mode(lit, fallback)
+
+
+def with_mode(lit: ls.LitRod, pt: BoundaryPoint) -> BoundaryPoint:
+    """A ``hopf`` point found by its rate's root, given its frequency and critical mode (the
+    eigenpair of :func:`rodsim.lit_state.dynamics_matrix` nearest the imaginary axis, with
+    ``omega > 0``) and solved again by the augmented system (:func:`locate_hopf`) from them;
+    the point as it was where that does not converge."""
+    if pt.kind != "hopf" or not pt.converged:
+        return pt
+    d = ls.dynamics_matrix(lit, pt.x, pt.intensity)
+    vals, vecs = np.linalg.eig(d)
+    up = np.flatnonzero(vals.imag > 0)
+    if not up.size:
+        return pt
+    k = up[np.argmin(np.abs(vals[up].real))]
+    got = locate_hopf(lit, pt.x, pt.intensity, float(vals[k].imag), vecs[:, k], pt.param)
+    got.work.add(pt.work)
+    if not got.converged or abs(got.intensity - pt.intensity) > 1e-6 * max(1.0, abs(pt.intensity)):
+        return replace(pt, omega=float(vals[k].imag), mode=vecs[:, k])
+    got.slope = pt.slope
+    return got
+
+
+def _hopf_residual(lit, x, lam, om, p, q, c) -> tuple[np.ndarray, np.ndarray]:
+    """``(R, D)``: the augmented Hopf system's residual at ``(x, Lambda, omega, p, q)`` and
+    the dynamics matrix there."""
+    d = ls.dynamics_matrix(lit, x, lam)
+    r = np.concatenate(
+        (ls.residual(lit, x, lam), d @ p + om * q, d @ q - om * p, [c @ p - 1.0, c @ q])
+    )
+    return r, d
+
+
+def _hopf_jacobian(lit, x, lam, om, p, q, c, d, work: Work) -> np.ndarray:
+    """The augmented Hopf system's Jacobian: ``F_x``, ``F_Lambda`` exact; ``d(D v)/dx`` by
+    :func:`rodsim.lit_state.dynamics_derivative` (one KKT solve); ``dD/dLambda =
+    (D + I) / Lambda`` exact (``D`` is affine in ``Lambda`` through ``-I + Lambda M(x)``)."""
+    n, m = x.size, p.size
+    fx, fl = ls.jacobian(lit, x, lam)
+    jac = np.zeros((n + 2 * m + 2, n + 2 * m + 2))
+    jac[:n, :n], jac[:n, n] = fx, fl
+    jac[n : n + m, :n], jac[n + m : n + 2 * m, :n] = ls.dynamics_derivative(
+        lit, x, lam, np.column_stack((p, q))
+    )
+    dl = (d + np.eye(m)) / lam
+    jac[n : n + m, n], jac[n + m : n + 2 * m, n] = dl @ p, dl @ q
+    jac[n : n + m, n + 1], jac[n + m : n + 2 * m, n + 1] = q, -p
+    o = n + 2
+    jac[n : n + m, o : o + m], jac[n : n + m, o + m :] = d, om * np.eye(m)
+    jac[n + m : n + 2 * m, o : o + m], jac[n + m : n + 2 * m, o + m :] = -om * np.eye(m), d
+    jac[-2, o : o + m], jac[-1, o + m :] = c, c
+    work.jacobians += 2
+    return jac
+
+
+def locate_hopf(
+    lit: ls.LitRod,
+    x: np.ndarray,
+    intensity: float,
+    omega: float,
+    mode: np.ndarray,
+    param: float = float("nan"),
+    maxiter: int = 20,
+) -> BoundaryPoint:
+    """A ``hopf`` point as one Newton solve of the standard augmented system (Govaerts 2000,
+    sec. 4.4; Kuznetsov, *Elements of applied bifurcation theory*, sec. 10.2), unknowns
+    ``(x, Lambda, omega, p, q)``::
+
+        F(x; Lambda) = 0,   D p + omega q = 0,   D q - omega p = 0,   c'p = 1,   c'q = 0
+
+    ``D`` the dynamics matrix (:func:`rodsim.lit_state.dynamics_matrix`), ``p + i q`` its
+    eigenvector for ``i omega``, normalised against the real part ``c`` of the first guess
+    ``mode``.  Converged when ``F`` is solved to :func:`rodsim.lit_state.tolerance`, the
+    eigen-residual to ``1e-10`` (scaled) and the last correction of ``Lambda`` is below
+    ``1e-11`` of it; that correction is the point's ``step`` (its error)."""
+    work = Work()
+    x = np.array(x, dtype=float)
+    mode = np.asarray(mode, dtype=complex)
+    c = mode.real / max(float(np.linalg.norm(mode.real)), 1e-300)
+    scale = c @ mode
+    fail = BoundaryPoint(param, intensity, "hopf", x, x, 0, False, float("inf"), work)
+    if abs(scale) < 1e-12 or not (np.isfinite(omega) and omega > 0 and intensity != 0):
+        return fail
+    v = mode / scale
+    p, q, lam, om = v.real.copy(), v.imag.copy(), float(intensity), float(omega)
+    n, m = x.size, p.size
+    tol = ls.tolerance(lit)
+    r, d = _hopf_residual(lit, x, lam, om, p, q, c)
+    for it in range(1, maxiter + 1):
+        jac = _hopf_jacobian(lit, x, lam, om, p, q, c, d, work)
+        try:
+            step = np.linalg.solve(jac, -r)
+        except np.linalg.LinAlgError:
+            return replace(fail, iterations=it)
+        work.solves += 1
+        x, lam, om = x + step[:n], lam + step[n], om + step[n + 1]
+        p, q = p + step[n + 2 : n + 2 + m], q + step[n + 2 + m :]
+        if not (np.all(np.isfinite(step)) and om > 0):
+            return replace(fail, iterations=it)
+        r, d = _hopf_residual(lit, x, lam, om, p, q, c)
+        eig = float(np.linalg.norm(r[n:-2])) / (1.0 + om) / max(float(np.linalg.norm(p)), 1.0)
+        dl = abs(float(step[n]))
+        if np.linalg.norm(r[:n]) < tol and eig < 1e-10 and dl < 1e-11 * max(1.0, abs(lam)):
+            got = BoundaryPoint(param, lam, "hopf", x, x, it, True, dl, work)
+            got.omega, got.mode = om, p + 1j * q
+            return got
+    return replace(fail, x=x, intensity=lam, iterations=maxiter)
 
 
 def trace(

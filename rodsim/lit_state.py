@@ -47,6 +47,7 @@ __all__ = [
     "LitRod",
     "LitStability",
     "Solve",
+    "dynamics_derivative",
     "dynamics_matrix",
     "elastic_modes",
     "jacobian",
@@ -181,6 +182,58 @@ def dynamics_matrix(lit: LitRod, x: np.ndarray, intensity: float) -> np.ndarray:
     phi_map, _ = lit.tangent_map
     slope = lit_cosine_slope(lit.tangents(theta), lit.theta_I, lit.faces)
     return -np.eye(nj) + intensity * slope[:, None] * (phi_map @ s)
+
+
+def dynamics_derivative(
+    lit: LitRod, x: np.ndarray, intensity: float, vecs: np.ndarray
+) -> list[np.ndarray]:
+    """``d(D v)/dx`` for each column ``v`` of ``vecs`` (joints x k), ``D`` the dynamics
+    matrix (:func:`dynamics_matrix`) at the steady state ``x``: each ``n_joints x x.size``.
+
+    With ``s = f'(phi)`` and ``u = K^{-1} [B v; 0]`` (so that ``S v = u_theta``)::
+
+        D v = -v + Lambda s * (Phi u_theta)
+        d(D v)/dx_j = Lambda [ f''(phi) Phi_j * (Phi u_theta) - s * (Phi (K^{-1} G)_theta,j) ]
+
+    ``G = d(K(x) u)/dx`` (``K`` depends on ``x`` through the constraints' Jacobian ``A`` and
+    Hessian diagonal only, so each column is one ``O(N)`` evaluation of them, by forward
+    difference), and ``f'' = -cos(phi - theta_I)`` where the face is lit.  One KKT solve for
+    all columns: ``O(N^3)``, where differencing ``D`` itself would be ``O(N^4)``."""
+    theta, lam = lit.split(x)
+    rod = lit.problem.rod
+    k, a = kkt_matrix(lit, theta, lam)
+    n, nj, nx = lit.n_angles, rod.n_joints, x.size
+    phi_map, _ = lit.tangent_map
+    phi = lit.tangents(theta)
+    s = lit_cosine_slope(phi, lit.theta_I, lit.faces)
+    lit_now = s != 0.0
+    s2 = np.where(lit_now, -np.cos(phi - lit.theta_I), 0.0)
+    vecs = np.asarray(vecs, dtype=float).reshape(nj, -1)
+    rhs = np.zeros((nx, vecs.shape[1]))
+    rhs[:n] = rodmod.joint_divergence(rod, rod.stiffness * vecs)
+    u = np.linalg.solve(k, rhs)
+
+    def k_times(xx: np.ndarray) -> np.ndarray:
+        th, la = lit.split(xx)
+        _, aa, hd = stack(lit.problem.constraints, th, la)
+        top = (hd * 1.0)[:, None] * u[:n] + aa.T @ u[n:]
+        return np.vstack((top, aa @ u[:n]))
+
+    base = k_times(x)
+    eps = 1e-7 * max(1.0, float(np.max(np.abs(x))))
+    g = np.empty((nx, nx, vecs.shape[1]))
+    for j in range(nx):
+        xe = x.copy()
+        xe[j] += eps
+        g[:, j] = (k_times(xe) - base) / eps
+    du = np.linalg.solve(k, g.reshape(nx, -1)).reshape(nx, nx, -1)[:n]
+    out = []
+    for col in range(vecs.shape[1]):
+        z = phi_map @ u[:n, col]
+        first = np.zeros((nj, nx))
+        first[:, :n] = (s2 * z)[:, None] * phi_map
+        out.append(intensity * (first - s[:, None] * (phi_map @ du[:, :, col])))
+    return out
 
 
 @dataclass(frozen=True)

@@ -178,7 +178,7 @@ def _locate_first(lit: ls.LitRod, path: lb.Followed, value: float) -> lb.Boundar
     a, b = path.bracket
     if path.kind in ("elastic", "fold"):
         return lb.locate(lit, path.kind, b.x, b.intensity, lb.null_guess(lit, path.kind, b), value)
-    return lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value)
+    return lb.with_mode(lit, lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value))
 
 
 def restrict(fine: ls.LitRod, coarse: ls.LitRod, x: np.ndarray) -> np.ndarray:
@@ -189,6 +189,15 @@ def restrict(fine: ls.LitRod, coarse: ls.LitRod, x: np.ndarray) -> np.ndarray:
     theta, lam = fine.split(x)
     every = np.interp(cr.segment_s, fr.segment_s, rodmod.segment_angles(fr, theta))
     return np.concatenate((every[cr.free_slice], lam))
+
+
+def restrict_mode(fine: ls.LitRod, coarse: ls.LitRod, mode: np.ndarray | None):
+    """A mode of the natural curvature at the joints of ``fine`` carried over to those of
+    ``coarse`` (interpolated in arc length, real and imaginary parts); None stays None."""
+    if mode is None:
+        return None
+    fs, cs = fine.problem.rod.joint_s, coarse.problem.rod.joint_s
+    return np.interp(cs, fs, mode.real) + 1j * np.interp(cs, fs, mode.imag)
 
 
 def _coarse_point(cfg, nodes, along, q: lb.BoundaryPoint, fine_nodes: int, shift: float):
@@ -202,6 +211,9 @@ def _coarse_point(cfg, nodes, along, q: lb.BoundaryPoint, fine_nodes: int, shift
     if q.kind in ("elastic", "fold"):
         null = restrict(fine, lit, q.null)
         got = lb.locate(lit, q.kind, x0, q.intensity, null, q.param)
+    elif q.kind == "hopf":
+        near = replace(q, mode=restrict_mode(fine, lit, q.mode))
+        got = lb.hopf_point(lit, x0, q.intensity * shift, near, q.param)
     else:
         got = lb.bracket_growth(lit, q.kind, x0, q.intensity * shift, q.param, q.slope)
     work = got.work

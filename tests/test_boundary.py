@@ -68,6 +68,40 @@ def test_the_jacobian_and_the_dynamics_matrix_match_finite_differences():
     assert np.abs(np.column_stack(cols) - d[:, 1:-1]).max() < 1e-5
 
 
+def test_the_dynamics_derivative_and_the_augmented_hopf_point():
+    """d(D v)/dx (one KKT solve) against central differences of D itself; a Hopf point of
+    the augmented system has a critical pair on the imaginary axis at its omega, and is the
+    root of the rightmost eigenvalue's real part found by bracketing it."""
+    lit = lit_rod(21, 1.3)
+    x = ls.solve(lit, unlit(lit), 4.0).x
+    v = np.random.default_rng(1).normal(size=(lit.problem.rod.n_joints, 2))
+    got = ls.dynamics_derivative(lit, x, 4.0, v)
+    for col in range(2):
+        fd = np.zeros_like(got[col])
+        for j in range(x.size):
+            e = np.zeros(x.size)
+            e[j] = 1e-6
+            fd[:, j] = (
+                (ls.dynamics_matrix(lit, x + e, 4.0) - ls.dynamics_matrix(lit, x - e, 4.0))
+                @ v[:, col]
+                / 2e-6
+            )
+        assert np.max(np.abs(got[col] - fd)) < 1e-4 * np.max(np.abs(fd))
+    back = lit_rod(21, 1.0)  # the return curve (the down arch at Lambda > 0) is a Hopf one
+    bracketed = first_boundary(back, arch=-1)
+    assert bracketed.kind == "hopf" and bracketed.converged
+    pt = lb.with_mode(back, bracketed)  # the augmented system, from the bracketed point
+    assert pt.converged and pt.mode is not None and pt.step < 1e-9
+    assert pt.intensity == pytest.approx(bracketed.intensity, rel=1e-9)
+    vals = np.linalg.eigvals(ls.dynamics_matrix(back, pt.x, pt.intensity))
+    k = np.argmax(vals.real)
+    assert abs(vals[k].real) < 1e-9 and abs(abs(vals[k].imag) - pt.omega) < 1e-8 * pt.omega
+    near = lb.locate_hopf(lit_rod(21, 1.05), pt.x, pt.intensity, pt.omega, pt.mode)
+    assert near.converged and near.iterations <= 8  # the next curve point: one Newton solve
+    alone = first_boundary(lit_rod(21, 1.05), arch=-1)
+    assert near.intensity == pytest.approx(alone.intensity, rel=1e-9)
+
+
 def test_the_steady_state_is_where_the_dynamics_settle(tmp_path):
     """Time stepping at Lambda = 4 settles on the Newton solution of the steady problem."""
     over = {"rod.nodes": 21, "light.intensity": 4.0, "time.t_end": 40, "time.dt": 0.02}
