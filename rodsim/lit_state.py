@@ -184,6 +184,27 @@ def dynamics_matrix(lit: LitRod, x: np.ndarray, intensity: float) -> np.ndarray:
     return -np.eye(nj) + intensity * slope[:, None] * (phi_map @ s)
 
 
+def _kkt_sensitivity(lit: LitRod, theta, lam, u: np.ndarray) -> np.ndarray:
+    """``G[:, j, c] = d(K(x) u_c)/dx_j`` (see :func:`dynamics_derivative`)."""
+    cons = lit.problem.constraints
+    n, mc = theta.size, lam.size
+    eps = 1e-7 * max(1.0, float(np.max(np.abs(theta))))
+    _, a0, h0 = stack(cons, theta, lam)
+    _, a1, h1 = stack(cons, theta + eps, lam)
+    da, dh = (a1 - a0) / eps, (np.asarray(h1) - np.asarray(h0)) / eps * np.ones(n)
+    ut, ul = u[:n], u[n:]
+    g = np.zeros((n + mc, n + mc, u.shape[1]))
+    idx = np.arange(n)
+    g[idx, idx] = dh[:, None] * ut + da.T @ ul  # the diagonal: theta_j moves entry j alone
+    g[n:, :n] = da[:, :, None] * ut[None, :, :]
+    for k in range(mc):  # h is linear in lam: its part along lam_k, times u_theta
+        e = np.zeros(mc)
+        e[k] = 1.0
+        hk = np.asarray(stack(cons, theta, e)[2]) * np.ones(n)
+        g[:n, n + k] = hk[:, None] * ut
+    return g
+
+
 def dynamics_derivative(
     lit: LitRod, x: np.ndarray, intensity: float, vecs: np.ndarray
 ) -> list[np.ndarray]:
@@ -195,10 +216,13 @@ def dynamics_derivative(
         D v = -v + Lambda s * (Phi u_theta)
         d(D v)/dx_j = Lambda [ f''(phi) Phi_j * (Phi u_theta) - s * (Phi (K^{-1} G)_theta,j) ]
 
-    ``G = d(K(x) u)/dx`` (``K`` depends on ``x`` through the constraints' Jacobian ``A`` and
-    Hessian diagonal only, so each column is one ``O(N)`` evaluation of them, by forward
-    difference), and ``f'' = -cos(phi - theta_I)`` where the face is lit.  One KKT solve for
-    all columns: ``O(N^3)``, where differencing ``D`` itself would be ``O(N^4)``."""
+    ``G = d(K(x) u)/dx``: ``K`` depends on ``x`` only through the constraints' Jacobian ``A``
+    and Hessian diagonal ``h``, whose entry (column) ``i`` depends on ``theta_i`` alone (sums
+    over segments, as :class:`rodsim.constraints.EndPosition`), and ``h`` is linear in ``lam``.
+    So one forward difference with every angle moved at once gives all the angle columns, and
+    one evaluation per multiplier the rest.  ``f'' = -cos(phi - theta_I)`` where the face is
+    lit.  One KKT solve for all columns: ``O(N^3)``, where differencing ``D`` itself would
+    be ``O(N^4)``."""
     theta, lam = lit.split(x)
     rod = lit.problem.rod
     k, a = kkt_matrix(lit, theta, lam)
@@ -212,20 +236,7 @@ def dynamics_derivative(
     rhs = np.zeros((nx, vecs.shape[1]))
     rhs[:n] = rodmod.joint_divergence(rod, rod.stiffness * vecs)
     u = np.linalg.solve(k, rhs)
-
-    def k_times(xx: np.ndarray) -> np.ndarray:
-        th, la = lit.split(xx)
-        _, aa, hd = stack(lit.problem.constraints, th, la)
-        top = (hd * 1.0)[:, None] * u[:n] + aa.T @ u[n:]
-        return np.vstack((top, aa @ u[:n]))
-
-    base = k_times(x)
-    eps = 1e-7 * max(1.0, float(np.max(np.abs(x))))
-    g = np.empty((nx, nx, vecs.shape[1]))
-    for j in range(nx):
-        xe = x.copy()
-        xe[j] += eps
-        g[:, j] = (k_times(xe) - base) / eps
+    g = _kkt_sensitivity(lit, theta, lam, u)
     du = np.linalg.solve(k, g.reshape(nx, -1)).reshape(nx, nx, -1)[:n]
     out = []
     for col in range(vecs.shape[1]):

@@ -200,19 +200,23 @@ def restrict_mode(fine: ls.LitRod, coarse: ls.LitRod, mode: np.ndarray | None):
     return np.interp(cs, fs, mode.real) + 1j * np.interp(cs, fs, mode.imag)
 
 
-def _coarse_point(cfg, nodes, along, q: lb.BoundaryPoint, fine_nodes: int, shift: float):
+def _coarse_point(cfg, nodes, along, q: lb.BoundaryPoint, fine_nodes: int, shift: float, prev=None):
     """``(point or None, work)``: the fine point ``q`` solved again on ``nodes``, from its
     state carried over (:func:`restrict`) and its ``Lambda`` times ``shift`` (the last
     coarse point's ratio to its fine one: a ``hopf`` point's rate is steep, and the fine
-    ``Lambda`` may lie past the coarse state's end); None when it does not converge or is
-    not the first loss of stability there."""
+    ``Lambda`` may lie past the coarse state's end); a ``hopf`` point from the frequency and
+    mode of the last coarse point ``prev`` where it is one, else of ``q`` carried over.
+    None when it does not converge or is not the first loss of stability there."""
     fine, lit = _lit(cfg, fine_nodes, along, q.param), _lit(cfg, nodes, along, q.param)
     x0 = restrict(fine, lit, q.x)
     if q.kind in ("elastic", "fold"):
         null = restrict(fine, lit, q.null)
         got = lb.locate(lit, q.kind, x0, q.intensity, null, q.param)
     elif q.kind == "hopf":
-        near = replace(q, mode=restrict_mode(fine, lit, q.mode))
+        if prev is not None and prev.kind == "hopf" and prev.mode is not None:
+            near = prev
+        else:
+            near = replace(q, mode=restrict_mode(fine, lit, q.mode))
         got = lb.hopf_point(lit, x0, q.intensity * shift, near, q.param)
     else:
         got = lb.bracket_growth(lit, q.kind, x0, q.intensity * shift, q.param, q.slope)
@@ -226,7 +230,8 @@ def _coarse_curve(cfg, nodes, along, fine: Curve, fine_nodes, arch, sign, max_in
     """The points of ``fine`` solved again on the coarse mesh of ``nodes`` (see the module)."""
     out, shift = Curve(fine.name), 1.0
     for q in fine.points:
-        got, work = _coarse_point(cfg, nodes, along, q, fine_nodes, shift)
+        prev = out.points[-1] if out.points else None
+        got, work = _coarse_point(cfg, nodes, along, q, fine_nodes, shift, prev)
         out.work.add(work)
         if got is None:
             got, _, _, work = _first_point(cfg, nodes, along, q.param, arch, sign, max_intensity)
