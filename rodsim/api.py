@@ -400,7 +400,9 @@ def _read_table(path: Path) -> pd.DataFrame:
         return pd.read_csv(path)
     except FileNotFoundError:
         return pd.DataFrame()
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+    except ValueError as exc:  # pandas' EmptyDataError, ParserError; UnicodeDecodeError
+        # (no pd.errors here: naming them would import pandas again after a Ctrl-C inside
+        # its first import, and a half-imported pandas fails with a traceback)
         if path.read_bytes() == b"\n":  # a table without columns, as pandas writes it
             return pd.DataFrame()
         raise ValueError(f"{path}: not a table rodsim wrote ({exc}): a damaged directory") from None

@@ -297,7 +297,9 @@ def read_table(path: Path, **kw) -> pd.DataFrame:
         return pd.read_csv(path, **kw)
     except FileNotFoundError:
         raise ValueError(f"{path}: missing (not a complete rodsim directory)") from None
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+    except ValueError as exc:  # pandas' EmptyDataError, ParserError; UnicodeDecodeError
+        # (no pd.errors here: naming them would import pandas again after a Ctrl-C inside
+        # its first import, and a half-imported pandas fails with a traceback)
         raise ValueError(f"{path}: cannot be read as a table ({exc})") from None
 
 
