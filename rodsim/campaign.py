@@ -393,17 +393,13 @@ def _row(out: Path, t: Task, keys: list[str], st: str, err: str, kinds: dict, ev
         try:
             table = pd.read_csv(rundir / "summary.csv")
             summ = table.iloc[0].to_dict()
-            ev = pd.read_csv(rundir / "events.csv") if events else pd.DataFrame()
-        except (OSError, ValueError, IndexError) as exc:
+            ev = _events(out, t) if events else None
+        except (OSError, ValueError, IndexError, _Unreadable) as exc:
             row.update(status="error", error=f"cannot read the run's tables: {exc}")
             return row, None
         for c in table.columns:
             kinds.setdefault(c, set()).add(table[c].dtype.kind)
         row.update({k: v for k, v in summ.items() if k not in flat and k != "status"})
-        if len(ev):
-            ev.insert(0, "run_id", t.run_id)
-        else:
-            ev = None
     return row, ev
 
 
@@ -424,14 +420,18 @@ def write_tables(
 
 def _events(out: Path, t: Task):
     """A finished run's events with its ``run_id`` (None when it has none: a file of its
-    header alone is not parsed)."""
+    header line alone is not parsed); :class:`_Unreadable` when the file cannot be read as a
+    table (missing, emptied, not CSV)."""
     path = out / "runs" / t.key / "events.csv"
     try:
-        if path.read_text().count("\n") < 2:
+        text = path.read_text()
+        if text.count("\n") == 1 and text.endswith("\n") and text.strip():
             return None
         ev = pd.read_csv(path)
     except (OSError, ValueError) as exc:
         raise _Unreadable(str(exc)) from None
+    if not len(ev):
+        return None
     ev.insert(0, "run_id", t.run_id)
     return ev
 

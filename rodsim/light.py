@@ -64,6 +64,7 @@ __all__ = [
     "PROFILES",
     "Light",
     "lit_cosine",
+    "lit_cosine_curvature",
     "lit_cosine_slope",
     "raycast_visible",
     "target",
@@ -192,6 +193,14 @@ def lit_cosine_slope(phi: np.ndarray, theta_I: float, faces: str) -> np.ndarray:
     dark side; the factor is continuous there)."""
     d = np.asarray(phi, dtype=float) - theta_I
     return np.where(_active(np.cos(d), faces), -np.sin(d), 0.0)
+
+
+def lit_cosine_curvature(phi: np.ndarray, theta_I: float, faces: str) -> np.ndarray:
+    """``d^2/dphi^2`` of :func:`lit_cosine`: ``-cos(phi - theta_I)`` where the factor is lit
+    and active, 0 elsewhere (one-sided at the lit/dark boundary, as the slope)."""
+    d = np.asarray(phi, dtype=float) - theta_I
+    c = np.cos(d)
+    return np.where(_active(c, faces), -c, 0.0)
 
 
 def raycast_visible(

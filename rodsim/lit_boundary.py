@@ -433,14 +433,14 @@ def hopf_point(
     system (:func:`locate_hopf`) from ``near``'s frequency and mode, or, where that does not
     converge (or ``near`` has no mode), the rate's root by :func:`bracket_growth`, then
     polished by the augmented system."""
+    spent = Work()
     if near.mode is not None and np.isfinite(near.omega):
         got = locate_hopf(lit, x, intensity, near.omega, near.mode, param)
         if got.converged:
             return got
-        fallback = bracket_growth(lit, "hopf", x, intensity, param, near.slope)
-        fallback.work.add(got.work)
-    else:
-        fallback = bracket_growth(lit, "hopf", x, intensity, param, near.slope)
+        spent = got.work
+    fallback = bracket_growth(lit, "hopf", x, intensity, param, near.slope)
+    fallback.work.add(spent)
     return with_mode(lit, fallback)
 
 

@@ -41,7 +41,7 @@ import numpy as np
 from rodsim import rod as rodmod
 from rodsim.constraints import EndPosition, stack
 from rodsim.equilibrium import EquilibriumProblem
-from rodsim.light import lit_cosine, lit_cosine_slope
+from rodsim.light import lit_cosine, lit_cosine_curvature, lit_cosine_slope
 
 __all__ = [
     "LitRod",
@@ -230,8 +230,7 @@ def dynamics_derivative(
     phi_map, _ = lit.tangent_map
     phi = lit.tangents(theta)
     s = lit_cosine_slope(phi, lit.theta_I, lit.faces)
-    lit_now = s != 0.0
-    s2 = np.where(lit_now, -np.cos(phi - lit.theta_I), 0.0)
+    s2 = lit_cosine_curvature(phi, lit.theta_I, lit.faces)
     vecs = np.asarray(vecs, dtype=float).reshape(nj, -1)
     rhs = np.zeros((nx, vecs.shape[1]))
     rhs[:n] = rodmod.joint_divergence(rod, rod.stiffness * vecs)

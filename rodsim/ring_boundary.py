@@ -139,14 +139,7 @@ def _solve_at(model, theta, lam, near: Wave) -> Wave:
     return solve_wave(model, theta, lam, near.K * scale, near.v, guess)
 
 
-def _secant(
-    model: WaveModel,
-    kind: str,
-    lam: float,
-    th0: float,
-    prev: RingPoint,
-    value: float,
-):
+def _secant(model: WaveModel, kind: str, lam: float, th0: float, prev: RingPoint, value: float):
     """The indicator's root in ``theta_I`` from ``th0``: Newton steps ``-g / s`` with the
     slope ``s`` of the previous point (a chord method: the slope changes little along the
     curve), updated by the secant of each step whose change of the indicator stands clear of
