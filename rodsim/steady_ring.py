@@ -30,7 +30,7 @@ import numpy as np
 
 from rodsim.backend import choose
 from rodsim.continuation import Branch, BranchPoint, follow, start_wave
-from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_records
+from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_block, shape_log
 from rodsim.ring_geometry import ring_problem
 from rodsim.scenes.ring import RingScene
 from rodsim.status import RingRegime
@@ -289,8 +289,9 @@ def _shape(model: WaveModel, bp: BranchPoint) -> pd.DataFrame:
         else model.evaluate(w.K, w.v, w.theta_I, w.intensity, (w.eq.theta, w.eq.multipliers))
     )
     lab, tangents = model.pose(p)
-    rows = shape_records(0.0, model.h, lab, tangents, model.rod.kappa0_at_nodes(w.K))
-    return pd.DataFrame(rows, columns=SHAPE_COLUMNS)
+    shapes = shape_log()
+    shapes.extend(shape_block(0.0, model.h, lab, tangents, model.rod.kappa0_at_nodes(w.K)))
+    return shapes.table().to_frame()
 
 
 def _timeseries_columns() -> list[str]:

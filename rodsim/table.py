@@ -82,13 +82,21 @@ def _field(v: Any) -> str:
     return str(v)
 
 
+def _plain(values: Sequence[Any]) -> bool:
+    """A numeric array column, whose fields never need CSV quoting."""
+    return isinstance(values, np.ndarray) and values.dtype.kind in "fiub"
+
+
 def _column_text(values: Sequence[Any]) -> list[str]:
     """The fields of one column (see the module)."""
     if isinstance(values, np.ndarray) and values.dtype.kind in "fiub":
         kind = values.dtype.kind
         if kind == "f":
-            return ["" if math.isnan(v) else repr(v) for v in values.tolist()]
-        return [str(v) for v in values.tolist()]
+            out = list(map(float.__repr__, values.astype(float, copy=False).tolist()))
+            return [("" if t == "nan" else t) for t in out] if "nan" in out else out
+        if kind == "b":
+            return list(map(str, values.tolist()))
+        return list(map(int.__repr__, values.tolist()))
     vals = list(values)
     kinds = {type(v) for v in vals}
     if kinds == {float}:  # the common column, one pass in C: NaN is written empty
@@ -157,12 +165,15 @@ class Table:
         """The table as CSV text, as pandas' ``to_csv(index=False)`` writes it."""
         if index:
             raise ValueError("a Table has no index: to_csv(index=False)")
-        buf = io.StringIO()
-        w = csv.writer(buf, lineterminator="\n")
         if not self.columns:
             return "\n"
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.columns)
         cols = [_column_text(self._data[c]) for c in self.columns]
+        if all(_plain(self._data[c]) for c in self.columns):  # numbers: nothing to quote
+            lines = map(",".join, zip(*cols, strict=True))
+            return buf.getvalue() + "".join(line + "\n" for line in lines)
         w.writerows(zip(*cols, strict=True))
         return buf.getvalue()
 

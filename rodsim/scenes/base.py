@@ -12,8 +12,8 @@ tables.  A new scene is one file: subclass :class:`Scene`, fill in the hooks.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -23,7 +23,7 @@ from rodsim.backend import choose
 from rodsim.dynamics import QuasiStatic
 from rodsim.light import Light
 from rodsim.prescribed import program_from_config
-from rodsim.records import SHAPE_COLUMNS, shape_records
+from rodsim.records import RowLog, shape_block, shape_log
 from rodsim.rod import node_tangents, positions
 from rodsim.status import RunStatus
 from rodsim.steppers import STEPPERS, State, make_stepper
@@ -64,23 +64,32 @@ class TimeSettings:
         return {"integrator": self.integrator, "dt": self.dt, "rtol": self.rtol}
 
 
-@dataclass
 class Records:
-    """What a run records: time-series rows, events, shapes (plain lists of dicts)."""
+    """What a run records: time-series rows and shapes (:class:`rodsim.records.RowLog`),
+    events (dicts: a few per run).
 
-    shape_every: float = 0.0
-    timeseries: list = field(default_factory=list)
-    events: list = field(default_factory=list)
-    shapes: list = field(default_factory=list)
-    next_shape: float = 0.0
+    Parameters
+    ----------
+    shape_every : float
+        The interval between recorded shapes (tau; 0: the first only).
+    columns : sequence of str
+        The time series' columns (the scene's ``TIMESERIES_COLUMNS``).
+    """
+
+    def __init__(self, shape_every: float = 0.0, columns: Sequence[str] = ()) -> None:
+        self.shape_every = shape_every
+        self.timeseries = RowLog(columns)
+        self.events: list[dict] = []
+        self.shapes = shape_log()
+        self.next_shape = 0.0
 
     def shape(self, rod, t: float, x: np.ndarray, tangents: np.ndarray, kappa0: np.ndarray):
         """Record the shape at ``t`` (lab positions, tangents, ``kappa0`` at the joints)."""
-        self.shapes.extend(shape_records(t, rod.h, x, tangents, rod.kappa0_at_nodes(kappa0)))
+        self.shapes.extend(shape_block(t, rod.h, x, tangents, rod.kappa0_at_nodes(kappa0)))
 
     @property
     def last_shape_time(self) -> float | None:
-        return self.shapes[-1]["t"] if self.shapes else None
+        return self.shapes.last("t") if len(self.shapes) else None
 
 
 @dataclass
@@ -121,7 +130,7 @@ class Scene(Hooks):
         self.light = light
         self.program = program
         self.backend = choose(backend)
-        self.records = Records()
+        self.records = Records(columns=self.TIMESERIES_COLUMNS)
         self.progress: Callable[[float, float], None] | None = None
         self.settings = TimeSettings(0.0, 1.0)  # set by run_scene
         self.t_end = 0.0
@@ -201,7 +210,7 @@ class Scene(Hooks):
 
     def tables(self) -> tuple[Table, Table]:
         """The time-series and events tables, with the scene's columns."""
-        ts = Table.from_records(self.records.timeseries, self.TIMESERIES_COLUMNS)
+        ts = self.records.timeseries.table()
         return ts, Table.from_records(self.records.events, self.EVENT_COLUMNS)
 
     # ------------------------------------------------------------- the loop's hooks
@@ -250,7 +259,7 @@ def _fail(scene: Scene, status: RunStatus, reason: str) -> SceneRun:
     """A run that could not start: the scene's summary columns, with status and reason."""
     summary = {**scene.empty_summary(), "status": status.value, "reason": reason}
     ts, ev = scene.tables()
-    return SceneRun(summary, ts, ev, Table.from_records(scene.records.shapes, SHAPE_COLUMNS))
+    return SceneRun(summary, ts, ev, scene.records.shapes.table())
 
 
 def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = None) -> SceneRun:
@@ -258,7 +267,7 @@ def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = 
 
     ``progress(t, t_end)``, if given, is called at every accepted step.
     """
-    scene.records = Records(settings.shape_every)
+    scene.records = Records(settings.shape_every, scene.TIMESERIES_COLUMNS)
     scene.progress, scene.settings, scene.t_end = progress, settings, settings.t_end
     why = _unstable_up_front(scene, settings)
     if why is not None:
@@ -293,7 +302,7 @@ def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = 
         scene.shape(loop.state)
     summary = _summary(scene, settings, loop, model, stepper)
     ts, ev = scene.tables()
-    return SceneRun(summary, ts, ev, Table.from_records(scene.records.shapes, SHAPE_COLUMNS))
+    return SceneRun(summary, ts, ev, scene.records.shapes.table())
 
 
 def _summary(scene: Scene, settings: TimeSettings, loop: LoopResult, model, stepper) -> dict:

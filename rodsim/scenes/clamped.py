@@ -329,17 +329,15 @@ class ClampedScene(Scene):
         if self.mu0 is None:
             self.mu0 = float(check.mu)
         mid, antisym = self.observables(eq.theta)
-        self.records.timeseries.append(
-            {
-                "t": state.t,
-                "mid_height": mid,
-                "force_x": float(eq.force[0]),
-                "force_y": float(eq.force[1]),
-                "lowest_eigenvalue": check.mu,
-                "energy": eq.energy,
-                "antisym_amplitude": antisym,
-                "mean_kappa0": float(np.mean(state.y)),
-            }
+        self.records.timeseries.add(
+            state.t,
+            mid,
+            float(eq.force[0]),
+            float(eq.force[1]),
+            check.mu,
+            eq.energy,
+            antisym,
+            float(np.mean(state.y)),
         )
         return self._converged(state, check)
 
@@ -448,8 +446,7 @@ class ClampedScene(Scene):
         t, y, rate, theta, lam, wd, a, v, energy, err, nit = end
         eq = solver._result((theta, lam, energy, nit, 1, wd, a, np.zeros((0, 2))))
         state = State(t, y, rate, eq)
-        cols = self.TIMESERIES_COLUMNS
-        self.records.timeseries.extend(dict(zip(cols, row, strict=True)) for row in rows.tolist())
+        self.records.timeseries.extend(rows)
         log.t.extend(rows[:, 0].tolist())
         log.error.extend(logs[:, 0].tolist())
         log.kappa_max.extend(logs[:, 1].tolist())

@@ -16,6 +16,7 @@ theory is in :mod:`rodsim.theory`.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -212,17 +213,11 @@ class RingScene(Scene):
         lab, tang, s = self.tracker.update(state.t, state.eq.theta)
         self._pose = (lab, tang)
         com = centre_of_mass(lab)
-        self.records.timeseries.append(
-            {
-                "t": state.t,
-                "contact_s": s,
-                "distance": self.tracker.X,
-                "com_x": com[0],
-                "com_y": com[1],
-                "energy": state.eq.energy,
-                "mean_kappa0": float(np.mean(state.y)),
-            }
-        )
+        velocity = math.nan  # from the distance, once the run is over (:meth:`tables`)
+        self.records.timeseries.add(
+            state.t, s, self.tracker.X, velocity, com[0], com[1], state.eq.energy,
+            float(np.mean(state.y)),
+        )  # fmt: skip
         recent = [tj for tj in self.tracker.jumps if tj > state.t - self.window]
         if len(recent) >= TUMBLE_JUMPS:
             return (
@@ -259,7 +254,7 @@ class RingScene(Scene):
         return summary["regime"] != RingRegime.TUMBLING.value
 
     def inaccuracy_note(self, summary: dict) -> str:
-        t_last = self.records.timeseries[-1]["t"]
+        t_last = self.records.timeseries.last("t")
         late = [tj for tj in self.tracker.round_jumps if tj > t_last - 2 * self.window]
         if not late:
             return ""
@@ -302,7 +297,7 @@ def _steady_summary(
         return {**base, "regime": RingRegime.TUMBLING.value}
     if status != "completed":
         return base
-    t = np.array([r["t"] for r in ts])
+    t = ts.column("t")
     why = _why_not_rolling(t[-1], window, tracker)
     if why is not None:
         regime, reason = why
@@ -310,7 +305,7 @@ def _steady_summary(
         if regime == RingRegime.NONE.value:  # too short to measure: no headline, not ok
             out["status"] = RunStatus.INCOMPLETE.value
         return out
-    out = {**base, **_velocity(t, np.array([r["distance"] for r in ts]), window, rtol)}
+    out = {**base, **_velocity(t, ts.column("distance"), window, rtol)}
     out["node_shift_error"] = _node_shift_error(t, window, out, tracker)
     return out
 
