@@ -70,6 +70,16 @@ class Companion:
     label: str  # e.g. "dt=0.02" (for messages)
 
 
+EMBEDDED_SAFETY = 1.5
+"""The embedded estimate's headline errors are its first-order differences times this: it
+reads 0.82 to 1.6 of the true error in a survey of 66 headlines (theta_I 0.3 to 1.4, Lambda
+-20 to 20 / L, dt 0.05 and 0.2, N = 31), the higher orders it leaves out."""
+
+EMBEDDED = Companion({}, 1.0 / EMBEDDED_SAFETY, "embedded")
+"""The run's own estimate (:mod:`rodsim.global_error`): the headlines of the exact solution
+to first order in the step, ``D = 1 / EMBEDDED_SAFETY``; its label in ``error_companion``."""
+
+
 def companion(time_cfg: dict[str, Any]) -> Companion:
     """The companion of a run with time settings ``time_cfg`` (the ``time`` section)."""
     method = INTEGRATORS[time_cfg["integrator"]]

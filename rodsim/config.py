@@ -112,6 +112,7 @@ DEFAULTS: dict[str, Any] = {
         "rtol": 1e-5,
         "atol": 1e-7,
         "tolerance": 0.05,
+        "error_estimate": "auto",
         "max_steps": 500_000,
     },
     "output": {"shape_every": 0.0},
@@ -140,6 +141,9 @@ DEFAULTS = _with_sections(DEFAULTS, "rod", {n: sec.defaults for n, sec in SECTIO
 SCENE_DEFAULTS: dict[str, dict[str, Any]] = {n: sec.scene_defaults for n, sec in SECTIONS.items()}
 """Defaults that depend on the scene, applied where the config leaves the key unset (a
 callable is given the resolved config)."""
+
+ERROR_ESTIMATES: tuple[str, ...] = ("auto", "companion")
+"""The values of ``time.error_estimate`` (:mod:`rodsim.accuracy`)."""
 
 DRIVES: tuple[str, ...] = ("light", "prescribed")
 """What may set the natural curvature (the key ``drive``); each drive reads the section of its
@@ -237,6 +241,13 @@ RULES: dict[str, Rule] = {
         "largest estimated relative error of the headline (period, "
         "snap time, velocity) for status ok",
         **POSITIVE,
+    ),
+    "time.error_estimate": rule(
+        "choice",
+        "how the headline errors are estimated: auto (the run's own embedded estimate where "
+        "its scheme has one: the beam with exponential Euler under uniform light; a companion "
+        "run elsewhere) or companion (always a companion run at a coarser step)",
+        choices=ERROR_ESTIMATES,
     ),
     "time.max_steps": rule("int", "refuse runs of more steps than this", lo=1, hi=10**9),
     "solver.backend": rule(
@@ -649,7 +660,7 @@ def resolve(
     return validate(cfg, source=source)
 
 
-MODEL_VERSION = "rodsim-model-2"  # bumped: ring contact, error estimates, statuses
+MODEL_VERSION = "rodsim-model-3"  # bumped: the beam's embedded error estimate
 """Bumped whenever a change alters results; part of every config key."""
 
 

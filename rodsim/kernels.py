@@ -917,6 +917,40 @@ def _beam_target(theta, ends, frozen, h, nodes, light):
 
 
 @njit(cache=True)
+def _target_derivative(theta, d_theta, ends, frozen, nodes, light):
+    """``dT`` at the joints for a change ``d_theta`` of the angles: the uniform Lambert
+    target differentiated along the node tangents
+    (:func:`rodsim.global_error.target_derivative`)."""
+    on, intensity, theta_i, face, _, _, _ = light
+    out = np.zeros(nodes.size)
+    if not on or intensity == 0.0:
+        return out
+    phi = node_tangents(theta, ends, frozen, False)
+    d_phi = node_tangents(theta + d_theta, ends, frozen, False) - phi
+    for j in range(nodes.size):
+        d = phi[nodes[j]] - theta_i
+        c = np.cos(d)
+        if face == 2 or (face == 0 and c > 0) or (face == 1 and c < 0):
+            out[j] = -intensity * np.sin(d) * d_phi[nodes[j]]
+    return out
+
+
+@njit(cache=True)
+def _carried(w, step, decay, y, rate, y1, rate1, theta, blocks, light, geom, ends):
+    """The global error's part ``w`` after an exponential-Euler step
+    (:meth:`rodsim.global_error.ErrorCarrier.step`): ``e^{-h} w + (1 - e^{-h}) J w - d``."""
+    stiffness, frozen, nodes, _ = geom
+    jw = np.zeros(w.size)
+    if np.any(w != 0.0):
+        x, _, ok = predictor(blocks[0], blocks[1], blocks[2], w, stiffness, ends)
+        if not ok or not np.all(np.isfinite(x)):
+            return w * np.nan
+        jw = _target_derivative(theta, x, ends, frozen, nodes, light)
+    phi = (step - 1.0 + decay) / step
+    return decay * w + (1.0 - decay) * jw - phi * ((rate1 + y1) - (rate + y))
+
+
+@njit(cache=True)
 def _beam_step(
     exponential, t, step, y, rate, theta, lam, blocks, v, bounds, light, geom, rodt, cont, tolt
 ):
@@ -951,21 +985,23 @@ def _beam_step(
 
 @njit(cache=True)
 def beam_block(
-    exponential, t, dt, stops, max_rows, state, err, bounds, light, geom, rodt, cont, tolt
+    exponential, carry, t, dt, stops, max_rows, state, err, bounds, light, geom, rodt, cont, tolt
 ):
     """Accept ordinary steps of the beam until something needs the Python loop: the same
     kernel calls, in the same order, as one :func:`rodsim.timeloop.integrate` step each of
     :class:`rodsim.steppers.ExponentialEuler` (or forward Euler), the quasi-static solve, the
     light target, the stability check and the time-series row.
 
-    ``stops = (next_stop, next_shape)``; ``state = (y, rate, theta, lam, (wd, off, a), v)``.
+    ``stops = (next_stop, next_shape)``; ``state = (y, rate, theta, lam, (wd, off, a), v, w)``,
+    ``w`` the global error's part the block carries when ``carry`` (exponential Euler:
+    :class:`rodsim.global_error.ErrorCarrier`).
     Stops (``stop``) before a step that lands on ``next_stop`` (1: a breakpoint or t_end),
     before a step that fails (2: diverged, no equilibrium, off the branch or unstable, which
     the loop then takes itself), after a step at or past ``next_shape`` (3) or after
     ``max_rows`` steps (4).  Returns ``(n, stop, rows, log, state, nit)``.
     """
     next_stop, next_shape = stops
-    y, rate, theta, lam, blocks, v = state
+    y, rate, theta, lam, blocks, v, w = state
     ends, frozen, h, length = rodt[4], geom[1], cont[1], geom[3]
     rows = np.empty((max_rows, BLOCK_COLUMNS))
     log = np.empty((max_rows, 2))  # error estimate, max |kappa0|
@@ -997,6 +1033,10 @@ def beam_block(
             stop = 2
             break
         err = np.exp(-step) * err + local
+        if carry:
+            w = _carried(
+                w, step, np.exp(-step), y, rate, y1, rate1, theta, blocks, light, geom, ends
+            )
         t = t + step
         y, rate, theta, lam, blocks, v, energy = y1, rate1, theta1, lam1, blocks1, v1, energy1
         nit_total += nit
@@ -1007,5 +1047,5 @@ def beam_block(
         if t >= next_shape - 1e-12:
             stop = 3
             break
-    end = (t, y, rate, theta, lam, blocks[0], blocks[2], v, energy, err, nit)
+    end = (t, y, rate, theta, lam, blocks[0], blocks[2], v, energy, err, nit, w)
     return n, stop, rows[:n].copy(), log[:n].copy(), end, nit_total

@@ -77,6 +77,7 @@ def simulate(
             "events": res.events,
             "shapes": res.shapes,
             "ok": res.ok,
+            "estimate": res.estimate,
         }
     return _framed(result) if frames else result
 
@@ -108,13 +109,18 @@ def _estimate_headline_errors(
         return
     if s.get("status") not in ("ok", "inaccurate"):
         return  # the run did not finish: there is no headline to vouch for
-    comp = accuracy.companion(cfg["time"])
-    ccfg = copy.deepcopy(cfg)
-    # the companion is judged by its headline, not by its own (coarser) kappa0 estimate
-    ccfg["time"].update(comp.overrides, tolerance=math.inf)
-    other = simulate(ccfg, _scaled(progress, cfg["time"]["t_end"], 2 / 3, 1.0), frames=False)[
-        "summary"
-    ]
+    estimate = result.pop("estimate", None)
+    if estimate is not None:  # the run's own estimate (rodsim.global_error)
+        comp = accuracy.EMBEDDED
+        other = {**s, **estimate, "status": "ok"}
+    else:
+        comp = accuracy.companion(cfg["time"])
+        ccfg = copy.deepcopy(cfg)
+        # the companion is judged by its headline, not by its own (coarser) kappa0 estimate
+        ccfg["time"].update(comp.overrides, tolerance=math.inf)
+        other = simulate(ccfg, _scaled(progress, cfg["time"]["t_end"], 2 / 3, 1.0), frames=False)[
+            "summary"
+        ]
     errs = accuracy.headline_errors(
         heads, cls.headlines(other), meas, comp.divisor, float(s.get("kappa_rel_error", 0.0))
     )

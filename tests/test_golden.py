@@ -24,6 +24,24 @@ from rodsim.config import load_config  # noqa: E402
 _DENSE = "rk23 steps are checked one by one and snaps bracketed on their dense output"
 _EXTRAPOLATE = "kappa0 past a snap is the scheme's own update (was exponential Euler's)"
 _GRID = "a breakpoint inside a step is a step's end (the old loop split the step)"
+_EMBEDDED = (
+    "a beam's headline errors under exponential Euler are its own embedded estimate "
+    "(rodsim.global_error, 1.5 times the first-order shift of its snaps), not a companion "
+    "run's difference (test_accuracy.py: honest in every hard case, and the shift within a few "
+    "per cent of the true error)"
+)
+EMBEDDED_CASES = (
+    "beam_map",
+    "beam_periodic",
+    "beam_periodic-neg",
+    "beam_single-snap",
+    "beam_static",
+    "beam_static-neg",
+    "default",
+    "fig_beam",
+    "beam-seed-clamps",
+    "beam-down-negative",
+)
 MOVED: dict[tuple[str, str], str] = {
     ("beam-rk23", "summary"): _DENSE,
     ("beam-rk23", "events"): _DENSE,
@@ -31,6 +49,12 @@ MOVED: dict[tuple[str, str], str] = {
     ("beam-euler", "lowest_eigenvalue_before"): _EXTRAPOLATE,
     ("beam-raycast-schedule", "summary"): _GRID,
     ("beam-raycast-schedule", "timeseries"): _GRID,
+    **{
+        (case, col): _EMBEDDED
+        for case in EMBEDDED_CASES
+        for col in ("error_companion", "first_snap_time_error", "period_error")
+    },
+    **{(case, "headline_rel_error"): _EMBEDDED for case in EMBEDDED_CASES},
     **{
         ("ring-node-shift", col): "a ring whose velocity still changes at t_end has no "
         "headline: incomplete, not ok, and no companion run estimates the error of a headline "

@@ -58,6 +58,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.dynamics",
         "rodsim.steppers",
         "rodsim.timeloop",
+        "rodsim.global_error",
         "rodsim.accuracy",
         "rodsim.ring_geometry",
         "rodsim.travelling",

@@ -45,6 +45,7 @@ class TimeSettings:
     tolerance: float = 0.05
     max_steps: int = 10_000_000
     shape_every: float = 0.0
+    error_estimate: str = "auto"  # "auto": embedded where the scheme has one; "companion"
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any]) -> TimeSettings:
@@ -58,6 +59,7 @@ class TimeSettings:
             t["tolerance"],
             t["max_steps"],
             cfg["output"]["shape_every"],
+            t["error_estimate"],
         )
 
     def as_dict(self) -> dict[str, Any]:
@@ -100,6 +102,7 @@ class SceneRun:
     timeseries: Table
     events: Table
     shapes: Table
+    estimate: dict | None = None  # the embedded estimate (:meth:`Scene.headline_estimate`)
 
     @property
     def ok(self) -> bool:
@@ -208,6 +211,12 @@ class Scene(Hooks):
         """Added to the reason of an ``inaccurate`` verdict."""
         return ""
 
+    def headline_estimate(self, summary: dict) -> dict[str, float] | None:
+        """The headlines of the exact solution as the run's own (embedded) error estimate
+        sees them, their differences from ``summary``'s being the estimate of their errors;
+        None when the scene has no such estimate (a companion run then gives it)."""
+        return None
+
     def tables(self) -> tuple[Table, Table]:
         """The time-series and events tables, with the scene's columns."""
         ts = self.records.timeseries.table()
@@ -302,7 +311,8 @@ def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = 
         scene.shape(loop.state)
     summary = _summary(scene, settings, loop, model, stepper)
     ts, ev = scene.tables()
-    return SceneRun(summary, ts, ev, scene.records.shapes.table())
+    estimate = scene.headline_estimate(summary)
+    return SceneRun(summary, ts, ev, scene.records.shapes.table(), estimate)
 
 
 def _summary(scene: Scene, settings: TimeSettings, loop: LoopResult, model, stepper) -> dict:

@@ -32,6 +32,7 @@ from rodsim.equilibrium import (
     EquilibriumProblem,
     EquilibriumResult,
 )
+from rodsim.global_error import ErrorCarrier
 from rodsim.prescribed import discretize
 from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS
 from rodsim.registry import POSITIVE, Section, rule
@@ -246,6 +247,7 @@ class ClampedScene(Scene):
         self.direction, self.continuation_steps = direction, continuation_steps
         self.snap_xtol, self.steady_tol, self.max_snaps = snap_xtol, steady_tol, max_snaps
         self.max_jump, self.jump_tol = max_jump, math.inf
+        self.carrier: ErrorCarrier | None = None
 
     @classmethod
     def from_config(cls, cfg: dict[str, Any]) -> ClampedScene:
@@ -289,7 +291,21 @@ class ClampedScene(Scene):
             return f"initial state: {eq.message}"
         jump = 0.25 * float(np.max(np.abs(eq.theta))) + 0.02
         self.jump_tol = self.max_jump if self.max_jump is not None else jump
+        self.carrier = self._carrier()
         return k0, eq
+
+    def _carrier(self) -> ErrorCarrier | None:
+        """The embedded error estimate's carrier, where the run has one
+        (:mod:`rodsim.global_error`): exponential Euler under uniform, locally shadowed
+        light; None otherwise (the headline errors then come from a companion run)."""
+        light = self.light
+        if light is None or self.program is not None or getattr(self, "settings", None) is None:
+            return None
+        if self.settings.integrator != "exponential" or self.settings.error_estimate != "auto":
+            return None
+        if light.profile != "uniform" or light.shadowing != "local":
+            return None
+        return ErrorCarrier(self.problem, light, self.backend)
 
     def target(self):
         if self.light is None:
@@ -407,8 +423,10 @@ class ClampedScene(Scene):
             light.width,
         )
         wd, off, a = self.problem.lagrangian_hessian(state.eq.theta, state.eq.multipliers, state.eq)
+        carrier = self.carrier
         n, stop, rows, logs, end, nit_total = backend.kernels().beam_block(
             stepper.name == "exponential",
+            carrier is not None,
             state.t,
             self.settings.dt,
             (next_stop, self.records.next_shape),
@@ -420,6 +438,7 @@ class ClampedScene(Scene):
                 state.eq.multipliers,
                 (wd, off, np.ascontiguousarray(a)),
                 check.v,
+                carrier.error if carrier is not None else np.zeros(0),
             ),
             log.current,
             (stepper.kappa_bound, model.max_jump, 0.5 * model.max_jump),
@@ -443,9 +462,11 @@ class ClampedScene(Scene):
 
     def _block(self, n, stop, rows, logs, end, nit_total, solver, model, log) -> Block:
         """Take a compiled block's steps into the records, the log and the model."""
-        t, y, rate, theta, lam, wd, a, v, energy, err, nit = end
+        t, y, rate, theta, lam, wd, a, v, energy, err, nit, carried = end
         eq = solver._result((theta, lam, energy, nit, 1, wd, a, np.zeros((0, 2))))
         state = State(t, y, rate, eq)
+        if self.carrier is not None:
+            self.carrier.carried(state, carried)
         self.records.timeseries.extend(rows)
         log.t.extend(rows[:, 0].tolist())
         log.error.extend(logs[:, 0].tolist())
@@ -463,13 +484,56 @@ class ClampedScene(Scene):
     def branch_end(self, ctx: BranchEnd) -> Resolution:
         return snap.resolve(self, ctx)
 
+    def accepted(self, state: State, check, log: ErrorLog) -> str | None:
+        if self.carrier is not None:
+            self.carrier.step(state)
+        return super().accepted(state, check, log)
+
+    def headline_estimate(self, summary: dict) -> dict[str, float] | None:
+        """The headlines at the exact solution's snap times (the embedded estimate,
+        :mod:`rodsim.global_error`), or None when the run has none, or when it grazed a fold
+        (:func:`rodsim.scenes.snap.near_miss`: whether it snaps there is what a companion
+        run at another step tells)."""
+        shifted = self.carrier.shifted(self.records.events) if self.carrier else None
+        if shifted is None or not self.mu0:
+            return None
+        ts = self.records.timeseries
+        times = [e["t"] for e in self.records.events]
+        if snap.near_miss(ts.column("t"), ts.column("lowest_eigenvalue"), times, self.mu0):
+            return None
+        out = {}
+        if shifted:
+            out["first_snap_time"] = shifted[0]["t"]
+        if _finite(summary.get("period")):
+            times = np.array([e["t"] for e in shifted])
+            stopped = self.converged is not None and _finite(self.converged[1])
+            periodic = snap.periodic(shifted, float(summary["t_final"]))
+            if stopped:  # the last same-direction period
+                out["period"] = float(times[-1] - times[-3])
+            else:
+                out["period"] = periodic["period"] if periodic else math.nan
+        return out
+
     def restart(
-        self, ctx: BranchEnd, state: State, error: float, next_step, check=None, v0=None
+        self,
+        ctx: BranchEnd,
+        state: State,
+        error: float,
+        next_step,
+        check=None,
+        v0=None,
+        snapped=None,
     ) -> Resolution:
         """Continue from ``state`` (after a snap, on a branch that goes on, or from the last
-        probe on the branch): record it and hand it back to the loop."""
+        probe on the branch): record it and hand it back to the loop.  ``snapped``: the
+        bracket of the snap that led to ``state``, if any."""
         if state.rate is None and self.program is None:
             state = State(state.t, state.y, ctx.stepper.rate(state.t, state.y, state.eq), state.eq)
+        if self.carrier is not None:
+            if snapped is None:
+                self.carrier.step(state)
+            else:
+                self.carrier.snap(snapped.state, snapped.check.v, state)
         if check is None:
             _, check = self.modes(state.eq, v0=v0)
         ctx.log.current = error

@@ -185,7 +185,7 @@ def resolve(scene, ctx: BranchEnd) -> Resolution:
     if why is not None:
         return Resolution("stop", status=RunStatus.OTHER, message=why)
     # go on with the step that was being tried
-    res = scene.restart(ctx, State(t_snap, y_hi, None, new), b.error, ctx.dt)
+    res = scene.restart(ctx, State(t_snap, y_hi, None, new), b.error, ctx.dt, snapped=b)
     scene.shape(res.state)
     return res
 
@@ -224,12 +224,37 @@ def classify(
         }
     if steady and n == 1:
         return {**base, "regime": BeamRegime.SINGLE_SNAP.value}
-    periodic = _periodic(events, t)
-    if periodic is not None:
-        return {**base, **periodic, "regime": BeamRegime.PERIODIC.value}
+    found = periodic(events, t)
+    if found is not None:
+        return {**base, **found, "regime": BeamRegime.PERIODIC.value}
     if steady:
         return {**base, "regime": BeamRegime.OTHER.value, "reason": f"{n} snaps, then steady"}
     return {**base, "regime": BeamRegime.OTHER.value, "reason": f"{n} snaps, not periodic by t_end"}
+
+
+NEAR_MISS = 0.25
+"""A state whose lowest eigenvalue is below this fraction of the initial one is near a snap:
+within a few per cent of the light that would snap it (``mu ~ sqrt`` of the distance to the
+fold), where a run's regime may depend on its time step."""
+
+
+def near_miss(t: np.ndarray, mu: np.ndarray, snap_times, mu0: float) -> bool:
+    """Whether the lowest eigenvalue ``mu`` (at the recorded times ``t``) came within
+    :data:`NEAR_MISS` of zero, relative to ``mu0``, without a snap ending that approach (it
+    rose again, or the run ended there): a trajectory that grazes a fold, whose exact
+    counterpart may snap where it did not, or not where it did."""
+    low = np.asarray(mu) < NEAR_MISS * mu0
+    if not low.any():
+        return False
+    t, snaps = np.asarray(t), np.asarray(sorted(snap_times), dtype=float)
+    ends = np.flatnonzero(low & ~np.append(low[1:], False))  # the last point of each dip
+    for i in ends:
+        if i + 1 >= t.size:
+            return True  # the run ended in the dip
+        lo, hi = t[i] - 1e-12, t[i + 1] + 1e-12
+        if not np.any((snaps > lo) & (snaps <= hi)):
+            return True  # mu rose again: no snap ended this approach
+    return False
 
 
 CONVERGED_CYCLES = 3
@@ -260,7 +285,8 @@ def converged_period(events, rtol: float) -> tuple[float, float] | None:
     return (float(p[-1]), float(err)) if err <= rtol * p[-1] else None
 
 
-def _periodic(events, t: float) -> dict | None:
+def periodic(events, t: float) -> dict | None:
+    """The period of a periodic run's snaps (``period``, ``period_std``, ``cycles``), or None."""
     n = len(events)
     times = np.array([e["t"] for e in events])
     dirs = [e["direction"] for e in events]
