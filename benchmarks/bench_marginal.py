@@ -3,16 +3,19 @@ process (issue of a run's cost, last target: within 1.5x).
 
 The beam of ``configs/default.yaml`` (N = 101, exponential Euler, dt = 0.01) lit below its
 onset (Lambda = 3 / L: no snap, so that every step is an ordinary one), timed as the
-difference of two runs (1 and 6 tau: 500 steps, tens of milliseconds, so that the set-up drops
-out and the machine's noise does not dominate; the flapping beam snaps after 1 tau, and a
+difference of two runs (1 and 6 tau: 500 steps, tens of milliseconds, so that the set-up
+drops out and the machine's noise does not dominate; the flapping beam snaps after 1 tau, and a
 difference of 70 steps before it was a few milliseconds, within the noise), medians of
 repeats, interleaved:
 
-* the step alone: :func:`rodsim.runner.simulate`, the time loop with its records (what
-  ``bench_step.py`` times);
-* the step of a real run: :func:`rodsim.run`, which adds the companion run of the headline
-  error estimate (at twice the step) and the tables;
-* the same, with the run's files written (``Run.save``).
+* the bare step: :func:`rodsim.runner.simulate` with ``time.error_estimate: companion``, the
+  time loop and its records, no error carried;
+* the step with its embedded error estimate (:mod:`rodsim.global_error`: one more tangent
+  solve a step), what a run's kernel now computes; the ratios are to this step, and also
+  given to the bare one;
+* before: a real run the way it was, its headline error from a companion run at twice the
+  step (``time.error_estimate: companion``), its files written (``Run.save``);
+* after: a real run with its embedded estimate, without, then with its files.
 
 Writes ``docs/bench/marginal.csv``.  Usage: python benchmarks/bench_marginal.py [--quick]
 """
@@ -31,6 +34,8 @@ from rodsim.runner import simulate
 
 T0, T1, DT = 1.0, 6.0, 0.01
 BELOW_ONSET = 3.0  # 1/L: the default's onset is at 6.4
+BARE = "the bare step (runner.simulate: the loop, its records, no error carried)"
+KERNEL = "the step with its embedded error estimate (runner.simulate)"
 
 
 def _timed(fn) -> float:
@@ -44,40 +49,52 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     reps = 3 if ap.parse_args().quick else 9
     cfgs = {
-        t: rodsim.configure(
-            "configs/default.yaml", {"time": {"t_end": t}, "light": {"intensity": BELOW_ONSET}}
+        (t, mode): rodsim.configure(
+            "configs/default.yaml",
+            {"time": {"t_end": t, "error_estimate": mode}, "light": {"intensity": BELOW_ONSET}},
         )
         for t in (T0, T1)
+        for mode in ("auto", "companion")
     }
     steps = round((T1 - T0) / DT)
     tmp = tempfile.TemporaryDirectory()
+
+    def saved(c):
+        rodsim.run(c).save(tempfile.mkdtemp(dir=tmp.name))
+
     ways = {
-        "the step alone (runner.simulate: the loop and its records)": lambda c: simulate(
-            c, frames=False
-        ),
-        "the step of a real run (rodsim.run: with its error companion and tables)": (
-            lambda c: rodsim.run(c)
-        ),
-        "the same, the run's files written (Run.save)": lambda c: rodsim.run(c).save(
-            tempfile.mkdtemp(dir=tmp.name)
-        ),
+        BARE: ("companion", lambda c: simulate(c, frames=False)),
+        KERNEL: ("auto", lambda c: simulate(c, frames=False)),
+        "before: a real run with a companion run, its files written": ("companion", saved),
+        "after: a real run with its embedded estimate (rodsim.run)": ("auto", rodsim.run),
+        "after: the same, its files written (Run.save)": ("auto", saved),
     }
-    for fn in ways.values():  # the kernels loaded, the first calls paid
-        fn(cfgs[T0])
+    for mode, fn in ways.values():  # the kernels loaded, the first calls paid
+        fn(cfgs[T0, mode])
     samples = {name: [] for name in ways}
     for _ in range(reps):
-        for name, fn in ways.items():
-            dt = _timed(lambda fn=fn: fn(cfgs[T1])) - _timed(lambda fn=fn: fn(cfgs[T0]))
+        for name, (mode, fn) in ways.items():
+            dt = _timed(lambda fn=fn, m=mode: fn(cfgs[T1, m])) - _timed(
+                lambda fn=fn, m=mode: fn(cfgs[T0, m])
+            )
             samples[name].append(dt / steps * 1e6)
-    rows = []
-    alone = statistics.median(samples[next(iter(ways))])
-    for name, values in samples.items():
-        us = statistics.median(values)
-        rows.append({"figure": name, "us_per_step": us, "ratio_to_alone": us / alone})
-    rows[2]["target"] = 1.5  # a real run: the companion, the tables and a CSV row per step
+    med = {name: statistics.median(v) for name, v in samples.items()}
+    rows = [
+        {
+            "figure": name,
+            "us_per_step": us,
+            "ratio_to_kernel": us / med[KERNEL],
+            "ratio_to_bare_step": us / med[BARE],
+        }
+        for name, us in med.items()
+    ]
+    rows[-1]["target"] = 1.5  # a real run: its estimate, its tables and a CSV row per step
     tmp.cleanup()
     for r in rows:
-        print(f"{r['figure']:76s} {r['us_per_step']:8.1f} us  {r['ratio_to_alone']:5.2f}x")
+        print(
+            f"{r['figure']:70s} {r['us_per_step']:7.1f} us  {r['ratio_to_kernel']:5.2f}x"
+            f"  {r['ratio_to_bare_step']:5.2f}x"
+        )
     write("marginal", rows)
 
 

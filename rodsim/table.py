@@ -87,13 +87,31 @@ def _plain(values: Sequence[Any]) -> bool:
     return isinstance(values, np.ndarray) and values.dtype.kind in "fiub"
 
 
+REPEATS = 4
+"""A float column of at least this many values per distinct value is formatted once per
+value (a shape's time and arc length: ``repr`` of a double costs about half a microsecond)."""
+
+
+def _float_text(values: np.ndarray) -> list[str]:
+    """The fields of a float array: the shortest repr of each value, NaN written empty; a
+    column of repeated values formats each distinct one once (not where it holds ``-0.0``,
+    which :func:`numpy.unique` merges with ``0.0``)."""
+    if values.size >= 64:
+        distinct, where = np.unique(values, return_inverse=True)
+        zero = values == 0.0
+        if distinct.size * REPEATS <= values.size and not np.signbit(values[zero]).any():
+            texts = [("" if t == "nan" else t) for t in map(float.__repr__, distinct.tolist())]
+            return [texts[i] for i in where.ravel().tolist()]
+    out = list(map(float.__repr__, values.tolist()))
+    return [("" if t == "nan" else t) for t in out] if "nan" in out else out
+
+
 def _column_text(values: Sequence[Any]) -> list[str]:
     """The fields of one column (see the module)."""
     if isinstance(values, np.ndarray) and values.dtype.kind in "fiub":
         kind = values.dtype.kind
         if kind == "f":
-            out = list(map(float.__repr__, values.astype(float, copy=False).tolist()))
-            return [("" if t == "nan" else t) for t in out] if "nan" in out else out
+            return _float_text(values.astype(float, copy=False))
         if kind == "b":
             return list(map(str, values.tolist()))
         return list(map(int.__repr__, values.tolist()))

@@ -9,6 +9,7 @@ run whose true error exceeds the tolerance is never ``ok``.
 
 import math
 
+import numpy as np
 import pytest
 
 from rodsim.config import load_config
@@ -108,3 +109,76 @@ def test_prescribed_programs_state_only_their_bisection_error():
     assert s["status"] == "ok" and s["n_snaps"] >= 1
     assert s["first_snap_time_error"] == pytest.approx(1e-7)
     assert s["error_companion"] == ""
+
+
+# -- the beam's embedded estimate (rodsim.global_error) -------------------------------------
+
+FLAPPING = ["configs/fig_beam.yaml", "rod.nodes=31", "time.t_end=10", "light.theta_I=pi/4"]
+TIGHT = ["time.integrator=rk23", "time.rtol=1e-7", "time.atol=1e-9"]
+
+
+@pytest.mark.parametrize("intensity", [10, 20])
+def test_embedded_shift_is_the_first_order_error(intensity):
+    """At dt = 0.01 the headlines at the shifted snap times differ from the run's by its true
+    error to a few per cent (the error is first order: 1.4e-3 tau on the first snap, 1.4e-2
+    on the period at Lambda = 20), the period's drift over 13 snaps included."""
+    base = FLAPPING + [f"light.intensity={intensity}"]
+    ref = simulate(load_config(base[0], base[1:] + TIGHT))["summary"]
+    res = simulate(load_config(base[0], base[1:] + ["time.dt=0.01"]))
+    s, est = res["summary"], res["estimate"]
+    for name in ("first_snap_time", "period"):
+        true, stated = s[name] - ref[name], s[name] - est[name]
+        assert abs(true) > 1e-3, (name, true)  # a real error to estimate
+        assert stated == pytest.approx(true, rel=0.05), (name, true, stated)
+
+
+def test_the_compiled_block_carries_the_error_as_the_python_loop():
+    base = FLAPPING + ["light.intensity=20", "time.dt=0.02"]
+    est = {
+        b: simulate(load_config(base[0], base[1:] + [f"solver.backend={b}"]))["estimate"]
+        for b in ("numpy", "compiled")
+    }
+    for name in ("first_snap_time", "period"):
+        assert est["compiled"][name] == pytest.approx(est["numpy"][name], rel=1e-10, abs=1e-12)
+
+
+@pytest.mark.parametrize(
+    "overrides, label",
+    [
+        ([], "embedded"),
+        (["time.error_estimate=companion"], "dt=0.04"),
+        (["time.integrator=euler"], "dt=0.04"),
+        (["time.integrator=rk23"], "rtol=0.0001, atol=1e-06"),
+        (["light.profile=gaussian", "light.width=0.3"], "dt=0.04"),
+    ],
+)
+def test_a_companion_run_where_there_is_no_embedded_estimate(overrides, label):
+    cfg = load_config(FLAPPING[0], FLAPPING[1:] + ["light.intensity=10"] + overrides)
+    s = run(cfg)["summary"]
+    assert s["error_companion"] == label, (overrides, s["error_companion"])
+    assert 0 < s["first_snap_time_error"] < 0.05 * s["first_snap_time"]
+
+
+@pytest.mark.parametrize("intensity, label", [(3.0, "embedded"), (6.3, "dt=0.02")])
+def test_a_run_that_grazes_a_fold_gets_its_companion(intensity, label):
+    """Lambda = 6.3 / L is 1.5% below the default beam's onset: its lowest eigenvalue falls
+    to a tenth of its initial value and rises again, and whether the exact solution snaps
+    there is what a run at another step tells; far below (3 / L) the estimate is the run's."""
+    cfg = load_config("configs/default.yaml", [f"light.intensity={intensity}", "time.t_end=6"])
+    s = run(cfg)["summary"]
+    assert s["n_snaps"] == 0 and s["status"] == "ok"
+    assert s["error_companion"] == label
+
+
+def test_near_miss_tells_a_grazing_dip_from_an_approach_to_a_snap():
+    from rodsim.scenes.snap import near_miss
+
+    t = np.linspace(0.0, 3.0, 31)
+    dip = 1.0 - 0.95 * np.exp(-(((t - 1.5) / 0.2) ** 2))  # down to 0.05 and up again
+    assert near_miss(t, dip, [], 1.0)
+    snap = np.where(t < 1.5, 1.0 - 0.6 * t, 1.0)  # down to 0.1, a snap, then stable
+    assert not near_miss(t, snap, [1.45], 1.0)
+    assert near_miss(t, snap, [], 1.0)  # the same fall without its snap
+    assert near_miss(t, np.linspace(1.0, 0.1, 31), [], 1.0)  # the run ends in the dip
+    assert not near_miss(t, np.full(31, 0.5), [], 1.0)
+    assert not near_miss(t, np.linspace(1.0, 0.1, 31), [], 1.0, at_end=False)

@@ -499,7 +499,9 @@ class ClampedScene(Scene):
             return None
         ts = self.records.timeseries
         times = [e["t"] for e in self.records.events]
-        if snap.near_miss(ts.column("t"), ts.column("lowest_eigenvalue"), times, self.mu0):
+        periodic = summary.get("regime") == "periodic"
+        mu = ts.column("lowest_eigenvalue")
+        if snap.near_miss(ts.column("t"), mu, times, self.mu0, at_end=not periodic):
             return None
         out = {}
         if shifted:
@@ -507,11 +509,11 @@ class ClampedScene(Scene):
         if _finite(summary.get("period")):
             times = np.array([e["t"] for e in shifted])
             stopped = self.converged is not None and _finite(self.converged[1])
-            periodic = snap.periodic(shifted, float(summary["t_final"]))
+            found = snap.periodic(shifted, float(summary["t_final"]))
             if stopped:  # the last same-direction period
                 out["period"] = float(times[-1] - times[-3])
             else:
-                out["period"] = periodic["period"] if periodic else math.nan
+                out["period"] = found["period"] if found else math.nan
         return out
 
     def restart(

@@ -238,11 +238,15 @@ within a few per cent of the light that would snap it (``mu ~ sqrt`` of the dist
 fold), where a run's regime may depend on its time step."""
 
 
-def near_miss(t: np.ndarray, mu: np.ndarray, snap_times, mu0: float) -> bool:
+def near_miss(
+    t: np.ndarray, mu: np.ndarray, snap_times, mu0: float, at_end: bool = True
+) -> bool:
     """Whether the lowest eigenvalue ``mu`` (at the recorded times ``t``) came within
     :data:`NEAR_MISS` of zero, relative to ``mu0``, without a snap ending that approach (it
-    rose again, or the run ended there): a trajectory that grazes a fold, whose exact
-    counterpart may snap where it did not, or not where it did."""
+    rose again, or, with ``at_end``, the run ended there): a trajectory that grazes a fold,
+    whose exact counterpart may snap where it did not, or not where it did.  A periodic
+    run ends on its way to the next snap, which its regime does not hang on (``at_end``
+    False)."""
     low = np.asarray(mu) < NEAR_MISS * mu0
     if not low.any():
         return False
@@ -250,7 +254,7 @@ def near_miss(t: np.ndarray, mu: np.ndarray, snap_times, mu0: float) -> bool:
     ends = np.flatnonzero(low & ~np.append(low[1:], False))  # the last point of each dip
     for i in ends:
         if i + 1 >= t.size:
-            return True  # the run ended in the dip
+            return at_end  # the run ended in the dip
         lo, hi = t[i] - 1e-12, t[i + 1] + 1e-12
         if not np.any((snaps > lo) & (snaps <= hi)):
             return True  # mu rose again: no snap ended this approach
