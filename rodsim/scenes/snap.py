@@ -238,9 +238,7 @@ within a few per cent of the light that would snap it (``mu ~ sqrt`` of the dist
 fold), where a run's regime may depend on its time step."""
 
 
-def near_miss(
-    t: np.ndarray, mu: np.ndarray, snap_times, mu0: float, at_end: bool = True
-) -> bool:
+def near_miss(t: np.ndarray, mu: np.ndarray, snap_times, mu0: float, at_end: bool = True) -> bool:
     """Whether the lowest eigenvalue ``mu`` (at the recorded times ``t``) came within
     :data:`NEAR_MISS` of zero, relative to ``mu0``, without a snap ending that approach (it
     rose again, or, with ``at_end``, the run ended there): a trajectory that grazes a fold,
