@@ -38,6 +38,7 @@ the compiled block of steps, :func:`rodsim.kernels.beam_block`, carries it the s
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -115,10 +116,15 @@ class ErrorCarrier:
         Uniform, locally shadowed light.
     backend_name : {"numpy", "compiled"}
         Where the sensitivity solves run (:func:`rodsim.backend.predict`).
+    target : callable ``target(t, kappa0, eq)``
+        The light's target (:func:`rodsim.dynamics.light_target`): at a step that ends where
+        the light switches, the local error takes the target the step saw, not the one after
+        the switch (a jump of the right-hand side is no error of the scheme's).
     """
 
-    def __init__(self, problem, light, backend_name: str) -> None:
+    def __init__(self, problem, light, backend_name: str, target: Callable) -> None:
         self.problem, self.light, self.backend = problem, light, backend_name
+        self.target = target
         self.phase = 0.0  # s: the error's part s y'(t), a shift of the trajectory in time
         self.error = np.zeros(problem.rod.n_joints)  # w: the rest of it (1/L)
         self.state = None  # the accepted state the error is at
@@ -141,7 +147,10 @@ class ErrorCarrier:
                 self.ok = False
             else:
                 jac = target_derivative(self.problem.rod, self.light, eq.theta, pred[0])
-        local = local_error_vector(h, prev.rate + prev.y, state.rate + state.y)
+        end = state.rate + state.y
+        if self.light.is_on(prev.t + 0.5 * h) != self.light.is_on(state.t):
+            end = self.target(prev.t + 0.5 * h, state.y, state.eq)  # before the switch
+        local = local_error_vector(h, prev.rate + prev.y, end)
         self.error = propagate(self.error, h, jac, local)
 
     def carried(self, state, error: np.ndarray) -> None:

@@ -48,7 +48,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy
 import yaml
 
 from rodsim.config import config_key, flatten
@@ -647,7 +646,8 @@ regime boundary's curve points (:mod:`rodsim.regime_boundary`)."""
 
 @functools.cache
 def version_of(package: str) -> str:
-    """An installed package's version, without importing it (pandas: 0.5 s)."""
+    """An installed package's version, without importing it (pandas: 0.5 s, scipy: 10 to
+    20 ms, which a run on the compiled kernels does not otherwise import)."""
     import importlib.metadata  # deferred: 30 to 60 ms, for meta.json only
 
     return importlib.metadata.version(package)
@@ -670,7 +670,7 @@ def run_files(
         "rodsim_version": __version__,
         "python": platform.python_version(),
         "numpy": np.__version__,
-        "scipy": scipy.__version__,
+        "scipy": version_of("scipy"),
         "pandas": version_of("pandas"),
         "git_commit": git_commit(),
         "wall_time_s": wall,

@@ -16,3 +16,4 @@ if os.environ.get(backend.ENV, "compiled") == "compiled" and aot.load() is None:
     warmup.warm()
 outputs.git_commit()  # once, for every run forked from here
 outputs.version_of("pandas")  # likewise, for meta.json
+outputs.version_of("scipy")

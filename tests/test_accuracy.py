@@ -117,12 +117,17 @@ FLAPPING = ["configs/fig_beam.yaml", "rod.nodes=31", "time.t_end=10", "light.the
 TIGHT = ["time.integrator=rk23", "time.rtol=1e-7", "time.atol=1e-9"]
 
 
-@pytest.mark.parametrize("intensity", [10, 20])
-def test_embedded_shift_is_the_first_order_error(intensity):
+@pytest.mark.parametrize(
+    "extra",
+    [["light.intensity=10"], ["light.intensity=20"], ["light.intensity=10", "light.t_on=0.5"]],
+)
+def test_embedded_shift_is_the_first_order_error(extra):
     """At dt = 0.01 the headlines at the shifted snap times differ from the run's by its true
     error to a few per cent (the error is first order: 1.4e-3 tau on the first snap, 1.4e-2
-    on the period at Lambda = 20), the period's drift over 13 snaps included."""
-    base = FLAPPING + [f"light.intensity={intensity}"]
+    on the period at Lambda = 20), the period's drift over 13 snaps included; a light that
+    switches on is a jump of the target, not an error of the step (it read 8 times the error
+    when the step onto the switch took the target after it)."""
+    base = FLAPPING + extra
     ref = simulate(load_config(base[0], base[1:] + TIGHT))["summary"]
     res = simulate(load_config(base[0], base[1:] + ["time.dt=0.01"]))
     s, est = res["summary"], res["estimate"]

@@ -305,7 +305,7 @@ class ClampedScene(Scene):
             return None
         if light.profile != "uniform" or light.shadowing != "local":
             return None
-        return ErrorCarrier(self.problem, light, self.backend)
+        return ErrorCarrier(self.problem, light, self.backend, self.target())
 
     def target(self):
         if self.light is None:
