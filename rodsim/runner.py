@@ -53,7 +53,9 @@ def simulate(
     dict
         ``summary`` (dict), ``timeseries``, ``events``, ``shapes`` (DataFrames with stable
         columns; with ``frames`` False, :class:`rodsim.table.Table`, and pandas is not
-        imported) and ``ok`` (bool).
+        imported), ``ok`` (bool) and, for a time-stepped run, ``estimate``: its headlines
+        at the exact solution as its embedded error estimate sees them, or None
+        (:meth:`rodsim.scenes.base.Scene.headline_estimate`).
     """
     _check_resolved(cfg)
     if steady_ring.is_steady(cfg):  # the steady rolling wave, solved directly
@@ -159,6 +161,7 @@ def run(
     result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3), frames=frames)
     if t_end > 0 and not steady_ring.is_steady(cfg):  # a steady wave carries Newton's estimate
         _estimate_headline_errors(cfg, result, progress)
+    result.pop("estimate", None)  # used: the errors are in the summary
     if progress is not None:
         progress(1.0)
     return result
