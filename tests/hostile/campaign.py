@@ -1317,8 +1317,9 @@ def _check_concurrent(ctx, results, out):
 @case("concurrent.two-sweeps-one-dir")
 def _(ctx):
     c = ctx.cfg(BEAM)
-    # enough runs that the first sweep is still running when the second starts
-    grid = "light.intensity=linspace(6,10,12)"
+    # enough runs that the first sweep is still running when the second starts, and ends
+    # (40: the beam's runs got twice faster without their companion, and 12 no longer did)
+    grid = "light.intensity=linspace(6,10,40)"
     a = ctx.start("sweep", c, grid, "--workers", "1", "-o", "sw")
     t0 = time.monotonic()
     while not (ctx.tmp / "sw" / ".rodsim-sweep").exists() and time.monotonic() - t0 < 30:
@@ -1338,7 +1339,7 @@ def _(ctx):
         ctx.fail(rb, "expected the second sweep to be refused (exit 2) while the first runs")
     if not re.search(r"pid \d+", rb.err):
         ctx.fail(rb, "the refusal does not name the first sweep's pid")
-    _check_sweep_dir(ctx, ra, ctx.tmp / "sw", n=12)
+    _check_sweep_dir(ctx, ra, ctx.tmp / "sw", n=40)
 
 
 def _results(path: Path) -> list[dict]:
