@@ -14,8 +14,8 @@ Ostermann, Acta Numerica 19, 2010, for the local error of exponential Euler):
   ``[W A^T; A 0] [d theta; d lam] = [div(B e); 0]``), turned into the change of the node
   tangents and of the Lambert factor (:func:`target_derivative`);
 * ``d_n = phi(h) (T_{n+1} - T_n)``, ``phi(h) = (h - 1 + e^{-h}) / h``, the local error
-  (the first neglected term for a target varying linearly over the step, the same
-  quantity whose norm :mod:`rodsim.timeloop` logs).
+  (the first neglected term for a target varying linearly over the step,
+  :func:`rodsim.steppers.exponential_local_error`, whose norm :mod:`rodsim.timeloop` logs).
 
 A snap happens where the followed branch folds.  Near the fold, with ``v`` the critical mode,
 the fold condition moves with ``kappa0`` as ``<v, div(B dy)>`` (the KKT system's right-hand
@@ -45,21 +45,14 @@ import numpy as np
 from rodsim import backend
 from rodsim import rod as rodmod
 from rodsim.light import lit_cosine_slope
+from rodsim.steppers import exponential_local_error
 
 __all__ = [
     "ErrorCarrier",
-    "local_error_vector",
     "propagate",
     "snap_shift",
     "target_derivative",
 ]
-
-
-def local_error_vector(h: float, target_before: np.ndarray, target_after: np.ndarray):
-    """The local error ``d = phi(h) (T_{n+1} - T_n)`` of an exponential-Euler step of length
-    ``h`` (tau), ``phi(h) = (h - 1 + e^{-h}) / h`` (1/L; see the module)."""
-    phi = (h - 1.0 + math.exp(-h)) / h if h > 0 else 0.0
-    return phi * (np.asarray(target_after) - np.asarray(target_before))
 
 
 def propagate(error: np.ndarray, h: float, jacobian_error: np.ndarray, local: np.ndarray):
@@ -87,11 +80,10 @@ def snap_shift(rod, mode: np.ndarray, error: np.ndarray, rate: np.ndarray) -> fl
     global error of ``kappa0`` there and ``y'`` its rate (see the module).  NaN when the
     trajectory meets the fold tangentially (``<v, div(B y')> = 0``: a symmetric bifurcation),
     where the shift is not first order in the error."""
-    along = float(mode @ rodmod.joint_divergence(rod, rod.stiffness * np.asarray(rate)))
+    pushed = rodmod.joint_divergence(rod, rod.stiffness * np.asarray(rate))
+    along = float(mode @ pushed)
     moved = float(mode @ rodmod.joint_divergence(rod, rod.stiffness * np.asarray(error)))
-    scale = float(np.linalg.norm(mode)) * float(
-        np.linalg.norm(rodmod.joint_divergence(rod, rod.stiffness * np.asarray(rate)))
-    )
+    scale = float(np.linalg.norm(mode) * np.linalg.norm(pushed))
     if not (scale > 0 and abs(along) > 1e-6 * scale):
         return math.nan
     return moved / along
@@ -138,8 +130,9 @@ class ErrorCarrier:
         if prev is None or not state.t > prev.t:
             return
         h = state.t - prev.t
+        mid = prev.t + 0.5 * h  # the light the step saw
         jac = np.zeros_like(self.error)
-        if self.light.is_on(prev.t + 0.5 * h) and np.any(self.error):
+        if self.light.is_on(mid) and np.any(self.error):
             eq = prev.eq
             wd, off, a = self.problem.lagrangian_hessian(eq.theta, eq.multipliers, eq)
             pred = backend.predict(self.problem, wd, off, a, self.error, self.backend)
@@ -147,10 +140,10 @@ class ErrorCarrier:
                 self.ok = False
             else:
                 jac = target_derivative(self.problem.rod, self.light, eq.theta, pred[0])
-        end = state.rate + state.y
-        if self.light.is_on(prev.t + 0.5 * h) != self.light.is_on(state.t):
-            end = self.target(prev.t + 0.5 * h, state.y, state.eq)  # before the switch
-        local = local_error_vector(h, prev.rate + prev.y, end)
+        end = state.rate + state.y  # the rate after a breakpoint at state.t ...
+        if self.light.is_on(mid) != self.light.is_on(state.t):  # ... a switch: the one before
+            end = self.target(mid, state.y, state.eq)
+        local = exponential_local_error(h, prev.rate + prev.y, end)
         self.error = propagate(self.error, h, jac, local)
 
     def carried(self, state, error: np.ndarray) -> None:

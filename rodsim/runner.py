@@ -97,7 +97,10 @@ def _scaled(progress: Callable | None, t_end: float, lo: float, hi: float) -> Ca
 
 
 def _estimate_headline_errors(
-    cfg: dict[str, Any], result: dict[str, Any], progress: Callable | None
+    cfg: dict[str, Any],
+    result: dict[str, Any],
+    progress: Callable | None,
+    estimate: dict[str, float] | None,
 ) -> None:
     """Add each headline's error estimate to the summary; downgrade the status when it fails."""
     cls, s = SCENES[cfg["scene"]], result["summary"]
@@ -111,7 +114,6 @@ def _estimate_headline_errors(
         return
     if s.get("status") not in ("ok", "inaccurate"):
         return  # the run did not finish: there is no headline to vouch for
-    estimate = result.pop("estimate", None)
     if estimate is not None:  # the run's own estimate (rodsim.global_error)
         comp = accuracy.EMBEDDED
         other = {**s, **estimate, "status": "ok"}
@@ -159,9 +161,9 @@ def run(
     _check_resolved(cfg)
     t_end = float(cfg["time"]["t_end"])
     result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3), frames=frames)
+    estimate = result.pop("estimate", None)  # the errors go into the summary
     if t_end > 0 and not steady_ring.is_steady(cfg):  # a steady wave carries Newton's estimate
-        _estimate_headline_errors(cfg, result, progress)
-    result.pop("estimate", None)  # used: the errors are in the summary
+        _estimate_headline_errors(cfg, result, progress, estimate)
     if progress is not None:
         progress(1.0)
     return result

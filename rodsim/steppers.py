@@ -36,7 +36,15 @@ import numpy as np
 from rodsim import registry
 from rodsim.status import StepStatus
 
-__all__ = ["STEPPERS", "Controller", "State", "Step", "Stepper", "make_stepper"]
+__all__ = [
+    "STEPPERS",
+    "Controller",
+    "State",
+    "Step",
+    "Stepper",
+    "exponential_local_error",
+    "make_stepper",
+]
 
 
 @dataclass
@@ -191,8 +199,18 @@ class ExponentialEuler(Stepper):
         return decay * state.y + (1.0 - decay) * self.model.target(state.t, state.y, state.eq)
 
     def local_error(self, state, dt, end, full) -> float:
-        phi = (dt - 1.0 + np.exp(-dt)) / dt
-        return phi * float(np.max(np.abs((end.rate + end.y) - (state.rate + state.y))))
+        d = exponential_local_error(dt, state.rate + state.y, end.rate + end.y)
+        return float(np.max(np.abs(d)))
+
+
+def exponential_local_error(
+    dt: float, target_before: np.ndarray, target_after: np.ndarray
+) -> np.ndarray:
+    """Exponential Euler's local error ``phi(dt) (T_{n+1} - T_n)``, ``phi(dt) = (dt - 1 +
+    e^{-dt}) / dt`` (1/L; see the module), as a vector: its norm is what the loop logs, the
+    vector what :mod:`rodsim.global_error` carries."""
+    phi = (dt - 1.0 + np.exp(-dt)) / dt if dt > 0 else 0.0
+    return phi * (np.asarray(target_after) - np.asarray(target_before))
 
 
 class BogackiShampine(Stepper):

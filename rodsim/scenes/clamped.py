@@ -299,7 +299,7 @@ class ClampedScene(Scene):
         (:mod:`rodsim.global_error`): exponential Euler under uniform, locally shadowed
         light; None otherwise (the headline errors then come from a companion run)."""
         light = self.light
-        if light is None or self.program is not None or getattr(self, "settings", None) is None:
+        if light is None or self.program is not None:
             return None
         if self.settings.integrator != "exponential" or self.settings.error_estimate != "auto":
             return None
@@ -494,25 +494,20 @@ class ClampedScene(Scene):
         :mod:`rodsim.global_error`), or None when the run has none, or when it grazed a fold
         (:func:`rodsim.scenes.snap.near_miss`: whether it snaps there is what a companion
         run at another step tells)."""
-        shifted = self.carrier.shifted(self.records.events) if self.carrier else None
+        events = self.records.events
+        shifted = self.carrier.shifted(events) if self.carrier else None
         if shifted is None or not self.mu0:
             return None
-        ts = self.records.timeseries
-        times = [e["t"] for e in self.records.events]
-        periodic = summary.get("regime") == "periodic"
-        mu = ts.column("lowest_eigenvalue")
-        if snap.near_miss(ts.column("t"), mu, times, self.mu0, at_end=not periodic):
+        ts, periodic = self.records.timeseries, summary.get("regime") == "periodic"
+        t, mu = ts.column("t"), ts.column("lowest_eigenvalue")
+        if snap.near_miss(t, mu, [e["t"] for e in events], self.mu0, at_end=not periodic):
             return None
-        out = {}
-        if shifted:
-            out["first_snap_time"] = shifted[0]["t"]
+        out = {"first_snap_time": shifted[0]["t"]} if shifted else {}
         if _finite(summary.get("period")):
-            times = np.array([e["t"] for e in shifted])
-            stopped = self.converged is not None and _finite(self.converged[1])
-            found = snap.periodic(shifted, float(summary["t_final"]))
-            if stopped:  # the last same-direction period
-                out["period"] = float(times[-1] - times[-3])
+            if self.converged is not None and _finite(self.converged[1]):
+                out["period"] = shifted[-1]["t"] - shifted[-3]["t"]  # the last period
             else:
+                found = snap.periodic(shifted, float(summary["t_final"]))
                 out["period"] = found["period"] if found else math.nan
         return out
 
