@@ -1,9 +1,18 @@
 """The ``rodsim`` console entry point: the command line (:mod:`rodsim.cli.main`), with Ctrl-C
-at any moment, even while the modules load, an interruption (exit 130, no traceback)."""
+at any moment, even while the modules load, an interruption (exit 130, no traceback).
+
+A command that has ended exits without Python's teardown of every module and object it
+loaded (15 to 20 ms once numpy is loaded: a tenth of what ``rodsim run`` costs beyond its
+compute, ``docs/bench/startup.csv``), see :func:`exit_now`.
+"""
 
 from __future__ import annotations
 
+import atexit
+import os
 import signal
+import sys
+import threading
 
 from rodsim.cli.signals import Terminated, interrupted, interruption_in
 
@@ -18,6 +27,48 @@ def _done() -> None:
     for name in ("SIGINT", "SIGTERM", "SIGHUP"):
         if hasattr(signal, name):
             signal.signal(getattr(signal, name), signal.SIG_IGN)
+
+
+def _watched() -> bool:
+    """Whether a profiler, a tracer or a :mod:`sys.monitoring` tool watches this process."""
+    if sys.getprofile() is not None or sys.gettrace() is not None:
+        return True
+    monitoring = getattr(sys, "monitoring", None)  # Python 3.12 on
+    return monitoring is not None and any(monitoring.get_tool(i) for i in range(6))
+
+
+def exit_now(code: object) -> None:
+    """Exit with ``code`` at once: the ``atexit`` functions run, stdout and stderr are
+    flushed, then :func:`os._exit` skips the interpreter's teardown (the files of a run are
+    written, fsynced and closed by then, :func:`rodsim.outputs.write_atomically`).
+
+    Returns without exiting, for the ordinary exit, where a teardown could matter: a thread
+    other than this one runs, :mod:`multiprocessing` is loaded (a sweep: its workers and
+    their finalizers), a profiler or a tracer watches (cProfile, coverage: they write when
+    the interpreter ends), ``code`` is not an exit status, or a flush fails (stdout closed
+    by ``| head``: Python's own exit reports that).
+    """
+    if code is None:
+        code = 0
+    run_exitfuncs = getattr(atexit, "_run_exitfuncs", None)
+    if (
+        not isinstance(code, int)
+        or isinstance(code, bool)
+        or not 0 <= code <= 255
+        or run_exitfuncs is None
+        or threading.active_count() > 1
+        or "multiprocessing" in sys.modules
+        or _watched()
+    ):
+        return
+    run_exitfuncs()
+    try:
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:
+                stream.flush()
+    except (OSError, ValueError):
+        return
+    os._exit(code)
 
 
 def main() -> None:
@@ -35,7 +86,9 @@ def main() -> None:
         if code is None:
             raise
         interrupted(code)
-    except SystemExit:
+    except SystemExit as exc:
         _done()
+        exit_now(exc.code)
         raise
     _done()
+    exit_now(0)

@@ -26,7 +26,7 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outd
     exits 2 on any problem (:func:`rodsim.api.plan_sweep`)."""
     from rodsim.api import plan_sweep
     from rodsim.config import ConfigError
-    from rodsim.executors import SweepError, parse_axis
+    from rodsim.grid import SweepError, parse_axis
     from rodsim.outputs import OutputError
 
     try:
@@ -42,7 +42,7 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outd
 
 def _workers(requested: int | None) -> int:
     from rodsim.api import local_workers
-    from rodsim.executors import SweepError
+    from rodsim.grid import SweepError
 
     try:
         n = local_workers(requested)
@@ -98,7 +98,8 @@ def _reporter(todo):
 def _connect(executor: str, scheduler: str | None, nworkers: int, todo):
     """The Dask client and cluster of ``--executor dask`` (None, None otherwise), connected
     before the sweep directory is touched: exit 2 if there is no scheduler to use."""
-    from rodsim.executors import SweepError, connect_dask
+    from rodsim.executors import connect_dask
+    from rodsim.grid import SweepError
 
     if executor != "dask" or not todo:
         return None, None
@@ -163,7 +164,7 @@ def sweep(
     regimes; stdout only the sweep directory.
     """
     from rodsim.campaign import run_planned, split_cached
-    from rodsim.executors import MAX_RUNS, SweepError
+    from rodsim.grid import MAX_RUNS, SweepError
     from rodsim.outputs import OutputError
 
     if not axes:

@@ -23,12 +23,11 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from rodsim import campaign, schema_table
-from rodsim import example_configs as shipped
+from rodsim import schema_table
 from rodsim.config import (
     ConfigError,
     config_yaml,
@@ -37,7 +36,7 @@ from rodsim.config import (
     read_raw,
     resolve,
 )
-from rodsim.executors import MAX_RUNS, SweepError, connect_dask
+from rodsim.grid import MAX_RUNS, SweepError
 from rodsim.jobs import run_and_write
 from rodsim.outputs import (
     EXTRA_TABLES,
@@ -47,18 +46,24 @@ from rodsim.outputs import (
     is_run_dir,
     is_sweep_dir,
     missing_files,
+    read_config_file,
     read_json,
     run_files,
     write_atomically,
 )
-from rodsim.regime_boundary import CURVES, beam_boundary, boundary_result, check_beam
 from rodsim.registry import SCENES
-from rodsim.ring_boundary import check_ring, ring_result
 from rodsim.runner import TABLES
 from rodsim.runner import run as run_config
-from rodsim.snap_onset import find_onset, onset_result
-from rodsim.steady_ring import solve_branch
+from rodsim.status import BEAM_CURVES
 from rodsim.table import as_frame, pd
+
+if TYPE_CHECKING:
+    from rodsim.campaign import Reporter
+
+# A single run loads none of what only the other front doors need: the sweep's machinery
+# (rodsim.campaign, rodsim.executors: multiprocessing, 25 ms), the steady ring's branch,
+# the onset's search, the regime boundaries, the shipped examples.  Those functions import
+# them when called (tests/test_layers.py, DEFERRABLE).
 
 __all__ = [
     "ConfigError",
@@ -417,7 +422,7 @@ def _load_run(path: Path) -> Run:
     if missing:
         raise FileNotFoundError(f"{path}: {', '.join(missing)} missing (a damaged run directory)")
     try:
-        cfg = yaml.safe_load((path / "config.yaml").read_text()) or {}
+        cfg = read_config_file(path / "config.yaml") or {}
     except yaml.YAMLError as exc:
         raise ValueError(f"{path / 'config.yaml'}: not YAML ({exc})") from None
     summary = _read_table(path / "summary.csv")
@@ -477,14 +482,18 @@ def schema(filter: str | None = None, json: bool = False) -> pd.DataFrame | dict
 def examples() -> pd.DataFrame:
     """The example configs shipped with rodsim (``rodsim init --list``): name, short name,
     description and text."""
-    return shipped.examples()
+    from rodsim import example_configs  # deferred: see the imports
+
+    return example_configs.examples()
 
 
 def init(name: str, output: str | Path | None = None) -> Path:
     """Write the example config ``name`` (``beam``, ``ring`` or a name of :func:`examples`) to
     ``output`` (default ``NAME.yaml`` here), never over an existing file (``FileExistsError``);
     ``ValueError`` with a suggestion for an unknown name."""
-    return shipped.write_example(name, output)
+    from rodsim import example_configs  # deferred: see the imports
+
+    return example_configs.write_example(name, output)
 
 
 # ----------------------------------------------------------------------------- sweeps
@@ -526,7 +535,9 @@ class Sweep:
     def __repr__(self) -> str:
         """``<rodsim.Sweep DIR: 8 runs: 6 ok, 1 inaccurate, 0 failed, 1 unstable; regimes:
         ...>`` (:func:`rodsim.campaign.tally_text`)."""
-        tally = campaign.tally_text(self.results).removeprefix("tally: ")
+        from rodsim.campaign import tally_text  # deferred: see the imports
+
+        tally = tally_text(self.results).removeprefix("tally: ")
         tally = tally if len(self.results) else "no runs"
         note = ", interrupted" if self.interrupted else ""
         return f"<rodsim.Sweep {self.path}: {tally}{note}>"
@@ -592,6 +603,9 @@ def sweep(
         raise SweepError(f"executor {executor!r}: expected local or dask")
     if scheduler and executor != "dask":
         raise SweepError("scheduler: only with executor dask")
+    from rodsim import campaign  # deferred: see the imports
+    from rodsim.executors import connect_dask  # deferred: see the imports
+
     tasks, keys, out = plan_sweep(config, grid, overrides, zip_keys, max_runs, output)
     nworkers = local_workers(workers)
     todo, status = campaign.split_cached(tasks, out, force, retry_failed, _warn)
@@ -607,6 +621,8 @@ def sweep(
 
 def plan_sweep(config, grid, overrides=None, zip_keys=(), max_runs=MAX_RUNS, output=None):
     """``(tasks, swept keys, checked sweep directory)`` of a sweep, before anything runs."""
+    from rodsim import campaign  # deferred: see the imports
+
     strings, values = _split_overrides(overrides)
     raw, source, base = _source(config)
     values = {**parse_overrides(strings), **values}
@@ -621,7 +637,7 @@ def _warn(text: str) -> None:
     print(text, file=sys.stderr)
 
 
-def _progress(progress: bool | Callable | campaign.Reporter, total: int):
+def _progress(progress: bool | Callable | Reporter, total: int):
     """``(bar, on_done)`` of a sweep's progress.
 
     ``progress`` is True (a tqdm bar, a notebook's or a terminal's, whose postfix is the line
@@ -631,7 +647,9 @@ def _progress(progress: bool | Callable | campaign.Reporter, total: int):
     :class:`~rodsim.campaign.Finished`, the cached runs' first) or a callable
     ``on_done(task, status, error)``.
     """
-    if isinstance(progress, campaign.Reporter) or callable(progress):
+    from rodsim.campaign import Finished, Reporter  # deferred: see the imports
+
+    if isinstance(progress, Reporter) or callable(progress):
         return None, progress
     if not progress or not total:
         return None, None
@@ -639,11 +657,11 @@ def _progress(progress: bool | Callable | campaign.Reporter, total: int):
 
     bar = tqdm(total=total, desc="runs")
 
-    def on_run(done: campaign.Finished) -> None:
+    def on_run(done: Finished) -> None:
         bar.set_postfix_str(done.text, refresh=False)
         bar.update(1)
 
-    return bar, campaign.Reporter(on_run, bar.set_postfix_str, show_cached=False)
+    return bar, Reporter(on_run, bar.set_postfix_str, show_cached=False)
 
 
 # ----------------------------------------------------------------------------- ring, beam
@@ -696,6 +714,8 @@ def steady(
         cfgs.append(configure(config, point))
     if any(c["scene"] != "ring" for c in cfgs):
         raise ConfigError(["scene: steady needs a ring (scene: ring)"])
+    from rodsim.steady_ring import solve_branch  # deferred: see the imports
+
     t0 = time.perf_counter()
     results = solve_branch(cfgs)
     wall = (time.perf_counter() - t0) / len(cfgs)
@@ -781,6 +801,8 @@ def onset(
     options = {"sign": "+" if sign > 0 else "-", "max": max_intensity, "tol": tol, "scan": scan}
     target = check_run_dir(Path(output), cfg, force, options) if output is not None else None
     t0 = time.perf_counter()
+    from rodsim.snap_onset import find_onset, onset_result  # deferred: see the imports
+
     found = find_onset(cfg, sign, max_intensity, tol, scan, progress=progress)
     result = onset_result(found, max_intensity, tol)
     return _finished(cfg, result, time.perf_counter() - t0, options, target)
@@ -800,8 +822,10 @@ def parse_along(along: Any) -> tuple[str, list[float]]:
         grid = {along[0]: along[1]}
     else:
         raise ConfigError([f"along {along!r}: give KEY=EXPR, {{key: values}} or (key, values)"])
+    from rodsim.campaign import axes_of_grid  # deferred: see the imports
+
     try:
-        key, values = campaign.axes_of_grid(grid)[0]
+        key, values = axes_of_grid(grid)[0]
     except SweepError as err:
         raise ConfigError([f"along: {err}"]) from None
     try:
@@ -822,7 +846,7 @@ def boundary(
     *,
     along: Any,
     sign: int = +1,
-    curves: Sequence[str] = CURVES,
+    curves: Sequence[str] = BEAM_CURVES,
     rtol: float = 1e-3,
     max_intensity: float = 100.0,
     output: str | Path | None = None,
@@ -859,13 +883,17 @@ def boundary(
         ``tables["boundary"]`` holds the points (:data:`rodsim.regime_boundary.BOUNDARY_COLUMNS`);
         ``summary`` how far each curve got and why it stopped.
     """
+    from rodsim import regime_boundary, ring_boundary  # deferred: see the imports
+
     cfg = configure(config, overrides)
     key, values = parse_along(along)
     ring = cfg["scene"] == "ring"
-    problems = check_ring(cfg, key, values) if ring else check_beam(cfg, key, values)
+    problems = (ring_boundary.check_ring if ring else regime_boundary.check_beam)(cfg, key, values)
     if not ring:
         problems += [
-            f"curves {c!r}: expected {' or '.join(CURVES)}" for c in curves if c not in CURVES
+            f"curves {c!r}: expected {' or '.join(BEAM_CURVES)}"
+            for c in curves
+            if c not in BEAM_CURVES
         ]
     if sign not in (1, -1):
         problems.append(f"sign {sign!r}: +1 or -1")
@@ -879,8 +907,8 @@ def boundary(
     target = check_run_dir(Path(output), cfg, force, options) if output is not None else None
     t0 = time.perf_counter()
     if ring:
-        result = ring_result(cfg, key, values, rtol)
+        result = ring_boundary.ring_result(cfg, key, values, rtol)
     else:
-        found = beam_boundary(cfg, key, values, sign, list(curves), max_intensity)
-        result = boundary_result(cfg, key, values, found, rtol)
+        found = regime_boundary.beam_boundary(cfg, key, values, sign, list(curves), max_intensity)
+        result = regime_boundary.boundary_result(cfg, key, values, found, rtol)
     return _finished(cfg, result, time.perf_counter() - t0, options, target)

@@ -27,17 +27,8 @@ import numpy as np
 
 from rodsim.accuracy import NO_HEADLINE_REGIMES, format_headline
 from rodsim.config import ConfigError, flatten, resolve
-from rodsim.executors import (
-    MAX_RUNS,
-    SweepError,
-    Task,
-    cached_status,
-    execute,
-    execute_dask,
-    expand_axes,
-    parse_axis,
-    run_key,
-)
+from rodsim.executors import Task, cached_status, execute, execute_dask, run_key
+from rodsim.grid import MAX_RUNS, SweepError, expand_axes, parse_axis
 from rodsim.outputs import open_sweep_dir, remove_stale_temporaries, write_file_atomically
 from rodsim.records import EVENT_COLUMNS
 from rodsim.status import RunStatus
@@ -68,7 +59,7 @@ MAX_PROBLEMS = 20
 
 def axes_of_grid(grid: Mapping[str, Any], max_runs: int = MAX_RUNS) -> list[tuple[str, list]]:
     """``[(key, values), ...]`` of a grid (see the module docstring); raises
-    :class:`~rodsim.executors.SweepError` on an expression that does not parse."""
+    :class:`~rodsim.grid.SweepError` on an expression that does not parse."""
     if not isinstance(grid, Mapping) or not grid:
         raise SweepError("a sweep needs a grid: a mapping of config keys to values")
     axes = []

@@ -14,7 +14,6 @@ from typing import Any
 
 from rodsim.outputs import run_files, write_atomically
 from rodsim.runner import run
-from rodsim.steady_ring import solve_branch
 
 __all__ = ["run_and_write", "steady_runs_and_write"]
 
@@ -37,6 +36,8 @@ def run_and_write(
 def steady_runs_and_write(outs: list[Path], cfgs: list[dict[str, Any]]) -> None:
     """Solve steady rings of one branch together (:func:`rodsim.steady.solve_branch`) and
     write each run atomically; a run's ``wall_time_s`` is its share of the branch's."""
+    from rodsim.steady_ring import solve_branch  # deferred: a sweep's steady rings only
+
     t0 = time.perf_counter()
     results = solve_branch(cfgs)
     wall = (time.perf_counter() - t0) / len(cfgs)

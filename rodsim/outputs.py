@@ -33,14 +33,12 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import errno
-import functools
 import glob
 import json
 import os
-import platform
 import re
 import shutil
-import subprocess
+import sys
 import tempfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -51,6 +49,7 @@ import numpy as np
 import yaml
 
 from rodsim.config import config_key, flatten
+from rodsim.provenance import git_commit, version_of
 from rodsim.table import Table
 from rodsim.version import __version__
 
@@ -66,6 +65,7 @@ __all__ = [
     "pid_alive",
     "read_json",
     "remove_stale_temporaries",
+    "read_config_file",
     "run_files",
     "write_atomically",
     "write_file_atomically",
@@ -74,6 +74,17 @@ __all__ = [
 SAFE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 """libyaml's safe dumper where PyYAML has it (the same text as ``yaml.safe_dump``, four times
 faster: a sweep writes one config per run), else PyYAML's own."""
+
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""libyaml's safe loader where PyYAML has it, else PyYAML's own: for the ``config.yaml`` rodsim
+wrote (eight times faster than ``yaml.safe_load``, and read twice before each run: is the
+directory a run of this config?).  A user's config goes through :mod:`rodsim.safeyaml`."""
+
+
+def read_config_file(path: Path) -> Any:
+    """The data of a ``config.yaml`` rodsim wrote (:data:`SAFE_LOADER`)."""
+    return yaml.load(path.read_text(), Loader=SAFE_LOADER)  # noqa: S506 - a safe loader
+
 
 RUN_FILES = (
     "summary.csv",
@@ -219,7 +230,7 @@ class RunTarget:
 
 def _config_of(path: Path) -> dict | None:
     try:
-        data = yaml.safe_load((path / "config.yaml").read_text())
+        data = read_config_file(path / "config.yaml")
     except (OSError, yaml.YAMLError, UnicodeDecodeError):
         return None
     return data if isinstance(data, dict) else None
@@ -621,36 +632,10 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
         fh.close()  # releases the lock
 
 
-@functools.cache
-def git_commit() -> str | None:
-    """The commit of the code this process loaded (asked once: a sweep's worker server asks it
-    before it forks the runs)."""
-    try:
-        res = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            cwd=Path(__file__).resolve().parent,
-            timeout=5,
-        )
-        return res.stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        return None
-
-
 EXTRA_TABLES = ("branch", "onset", "boundary")
 """Tables some results add to a run directory, as ``<name>.csv``: a steady ring's branch
 (:mod:`rodsim.steady_ring`), a flapping onset's probes (:mod:`rodsim.snap_onset`), a
 regime boundary's curve points (:mod:`rodsim.regime_boundary`)."""
-
-
-@functools.cache
-def version_of(package: str) -> str:
-    """An installed package's version, without importing it (pandas: 0.5 s, scipy: 10 to
-    20 ms, which a run on the compiled kernels does not otherwise import)."""
-    import importlib.metadata  # deferred: 30 to 60 ms, for meta.json only
-
-    return importlib.metadata.version(package)
 
 
 def run_files(
@@ -668,7 +653,7 @@ def run_files(
         "rodsim_run": FORMAT,
         "config_key": key,
         "rodsim_version": __version__,
-        "python": platform.python_version(),
+        "python": sys.version.split()[0],  # platform.python_version()
         "numpy": np.__version__,
         "scipy": version_of("scipy"),
         "pandas": version_of("pandas"),

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from rodsim.outputs import write_file_atomically
+from rodsim.outputs import read_config_file, write_file_atomically
 from rodsim.table import pd
 
 __all__ = [
@@ -311,7 +311,7 @@ def run_table(sweep: Any, key: str, name: str) -> pd.DataFrame:
 def run_config(run_dir: Path) -> dict:
     """The resolved config of a run directory (empty if it has none)."""
     try:
-        return yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
+        return read_config_file(run_dir / "config.yaml") or {}
     except (OSError, yaml.YAMLError):
         return {}
 

@@ -44,6 +44,7 @@ from rodsim import lit_state as ls
 from rodsim import rod as rodmod
 from rodsim.light import Light
 from rodsim.scenes.clamped import buckled_state, clamped_problem
+from rodsim.status import BEAM_CURVES
 from rodsim.table import pd
 
 __all__ = [
@@ -60,7 +61,7 @@ __all__ = [
 BEAM_KEYS = ("light.theta_I", "clamped.end_distance")
 """The keys a beam boundary can be traced along."""
 
-CURVES = ("onset", "return")
+CURVES = BEAM_CURVES
 
 BOUNDARY_COLUMNS = [
     "varied_key",

@@ -13,11 +13,12 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from rodsim import accuracy, scenes, steady_ring  # noqa: F401 - importing scenes registers them
+from rodsim import accuracy, scenes  # noqa: F401 - importing scenes registers them
 from rodsim.config import DEFAULTS, ConfigError
 from rodsim.records import EVENT_COLUMNS
 from rodsim.registry import SCENES
 from rodsim.scenes.base import TimeSettings, run_scene
+from rodsim.scenes.ring import is_steady
 from rodsim.table import Table, as_frame
 
 __all__ = ["EVENT_COLUMNS", "HEADLINES", "SCENES", "run", "simulate"]
@@ -58,8 +59,10 @@ def simulate(
         (:meth:`rodsim.scenes.base.Scene.headline_estimate`).
     """
     _check_resolved(cfg)
-    if steady_ring.is_steady(cfg):  # the steady rolling wave, solved directly
-        return steady_ring.solve_branch([cfg])[0]
+    if is_steady(cfg):  # the steady rolling wave, solved directly
+        from rodsim.steady_ring import solve_branch  # deferred: only for ring.method steady
+
+        return solve_branch([cfg])[0]
     cls = SCENES[cfg["scene"]]
     scene = cls.from_config(cfg)
     if cfg["time"]["t_end"] == 0 and hasattr(scene, "static"):
@@ -162,7 +165,7 @@ def run(
     t_end = float(cfg["time"]["t_end"])
     result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3), frames=frames)
     estimate = result.pop("estimate", None)  # the errors go into the summary
-    if t_end > 0 and not steady_ring.is_steady(cfg):  # a steady wave carries Newton's estimate
+    if t_end > 0 and not is_steady(cfg):  # a steady wave carries Newton's estimate
         _estimate_headline_errors(cfg, result, progress, estimate)
     if progress is not None:
         progress(1.0)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from enum import Enum, IntEnum
 
-__all__ = ["BeamRegime", "RingRegime", "RunStatus", "SolveStatus", "StepStatus"]
+__all__ = ["BEAM_CURVES", "BeamRegime", "RingRegime", "RunStatus", "SolveStatus", "StepStatus"]
 
 
 class SolveStatus(IntEnum):
@@ -82,6 +82,12 @@ class BeamRegime(str, Enum):
     SINGLE_SNAP = "single-snap"
     PERIODIC = "periodic"
     OTHER = "other"
+
+
+BEAM_CURVES = ("onset", "return")
+"""The curves a beam's regime boundary traces (:mod:`rodsim.regime_boundary`): where its arch
+must snap (``onset``), and where the arch it snaps into must snap back, so that it flaps
+(``return``)."""
 
 
 class RingRegime(str, Enum):

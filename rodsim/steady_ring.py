@@ -32,7 +32,7 @@ from rodsim.backend import choose
 from rodsim.continuation import Branch, BranchPoint, follow, start_wave
 from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_block, shape_log
 from rodsim.ring_geometry import ring_problem
-from rodsim.scenes.ring import RingScene
+from rodsim.scenes.ring import RingScene, is_steady
 from rodsim.status import RingRegime
 from rodsim.table import pd
 from rodsim.travelling import MESH_ORDER, Wave, WaveModel, mesh_error, probe_nodes
@@ -41,10 +41,6 @@ __all__ = ["BRANCH_COLUMNS", "branch_key", "branch_table", "is_steady", "solve_b
 
 RESTING_V = 1e-9
 """``|v|`` (L/tau) below which a stable wave is ``resting``."""
-
-
-def is_steady(cfg: dict[str, Any]) -> bool:
-    return cfg.get("scene") == "ring" and cfg["ring"]["method"] == "steady"
 
 
 def branch_key(cfg: dict[str, Any]) -> str | None:

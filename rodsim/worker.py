@@ -8,12 +8,12 @@ loading the kernels again.
 
 import os
 
-from rodsim import aot, backend, jobs, outputs, warmup  # noqa: F401 - imported for the workers
+from rodsim import aot, backend, jobs, outputs, provenance, warmup  # noqa: F401 - for the workers
 
 # numba's JIT kernels load (or compile) on their first call: call them all here, once; the
 # kernels built ahead of time (rodsim.aot) load in a millisecond and need no warming
 if os.environ.get(backend.ENV, "compiled") == "compiled" and aot.load() is None:
     warmup.warm()
-outputs.git_commit()  # once, for every run forked from here
-outputs.version_of("pandas")  # likewise, for meta.json
-outputs.version_of("scipy")
+provenance.git_commit()  # once, for every run forked from here
+provenance.version_of("pandas")  # likewise, for meta.json
+provenance.version_of("scipy")

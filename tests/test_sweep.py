@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from conftest import sweep_workers
 
 from rodsim.cli.main import main
-from rodsim.executors import SweepError, expand, parse_axis
+from rodsim.grid import SweepError, expand, parse_axis
 
 BASE = "configs/beam_static.yaml"
 FAST = ["rod.nodes=31", "time.t_end=0.2", "time.dt=0.05"]

@@ -39,7 +39,7 @@ from rodsim.scenes.base import Scene
 from rodsim.status import RingRegime, RunStatus
 from rodsim.timeloop import LoopResult
 
-__all__ = ["RING_METHODS", "SECTION", "RingScene"]
+__all__ = ["RING_METHODS", "SECTION", "RingScene", "is_steady"]
 
 
 RING_METHODS = registry.RING_METHODS
@@ -47,6 +47,13 @@ RING_METHODS = registry.RING_METHODS
 travelling wave directly (:mod:`rodsim.steady_ring`)."""
 RING_METHODS.register("time", doc="step the rolling in time")
 RING_METHODS.register("steady", doc="solve for the steady rolling wave directly")
+
+
+def is_steady(cfg: dict[str, Any]) -> bool:
+    """Whether ``cfg`` asks for the ring's steady rolling wave, solved directly
+    (``ring.method: steady``, :mod:`rodsim.steady_ring`), rather than stepped in time."""
+    return cfg.get("scene") == "ring" and cfg["ring"]["method"] == "steady"
+
 
 TUMBLE_JUMPS = 10
 """A ring whose contact jumped this often within one steady-state window is tumbling: the run
