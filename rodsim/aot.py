@@ -95,11 +95,18 @@ _SCALARS: dict[str, frozenset] = {
     "i8": frozenset({int, np.int64, np.int32}),
     "b1": frozenset({bool, np.bool_}),
 }
-_ARRAYS: dict[str, tuple[str, int]] = {"F1": ("_F8", 1), "F2": ("_F8", 2), "I1": ("_I8", 1)}
+_ARRAYS: dict[str, tuple[str, int]] = {
+    "F1": ("_F8", 1),
+    "F2": ("_F8", 2),
+    "I1": ("_I8", 1),
+    "I2": ("_I8", 2),
+    "U1": ("_U8", 1),
+}
 _NAMES = {
     "_nd": np.ndarray,
     "_F8": np.dtype(np.float64),
     "_I8": np.dtype(np.int64),
+    "_U8": np.dtype(np.uint8),
     **{f"_{k}": v for k, v in _SCALARS.items()},
 }
 

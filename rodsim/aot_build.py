@@ -37,7 +37,7 @@ def numba_type(spec: Spec):
         return types.Tuple(tuple(numba_type(s) for s in spec))
     if spec in _NAMES:
         return getattr(types, _NAMES[spec])
-    dtype = types.int64 if spec[0] == "I" else types.float64
+    dtype = {"I": types.int64, "U": types.uint8}.get(spec[0], types.float64)
     layout = "A" if spec.endswith("a") else "C"
     return types.Array(dtype, int(spec[1]), layout, readonly=spec.endswith("r"))
 
@@ -111,9 +111,14 @@ def _build(jobs: int, quiet: bool) -> list[Path]:
             group = todo.pop(0)
             cmd = [sys.executable, "-m", "rodsim.aot_build", "--group", group]
             running.append((group, subprocess.Popen(cmd)))
-        group, proc = running.pop(0)
-        if proc.wait() != 0:
-            failed.append(group)
+        finished = [(g, p) for g, p in running if p.poll() is not None]
+        if not finished:  # the next group starts when any one ends, not the first started
+            time.sleep(0.05)
+            continue
+        for group, proc in finished:
+            running.remove((group, proc))
+            if proc.returncode != 0:
+                failed.append(group)
     if failed:
         raise RuntimeError(f"building the kernels failed for: {', '.join(failed)}")
     _remove_stale(aot.build_dir())

@@ -7,9 +7,9 @@ types) and by the loader (into the checks that keep a call with other types off 
 ahead-of-time code):
 
 * ``f8``, ``i8``, ``b1`` -- a float64, an int64, a bool;
-* ``F1``, ``F2``, ``I1`` -- C-contiguous float64 arrays of one and two dimensions, an int64
-  vector (``r`` appended: read only, which the kernel must not write; ``a`` appended, in a
-  result only: of any layout);
+* ``F1``, ``F2``, ``I1``, ``I2``, ``U1`` -- C-contiguous float64 arrays of one and two
+  dimensions, int64 arrays of one and two, a uint8 vector (``r`` appended: read only, which
+  the kernel must not write; ``a`` appended, in a result only: of any layout);
 * a Python tuple of these -- a tuple argument (or result) of those types.
 
 No numba here: importing this module costs nothing.
@@ -72,6 +72,7 @@ ENTRIES: dict[str, tuple[tuple, Spec]] = {
         ),
     ),
     "periodic_spline": (("F2r", "f8"), "F2"),
+    "csv_rows": (("I2r", "I1r", "U1"), "i8"),
     "ring_frame": (
         ("F1r", "F1r", "I1r", "f8", "f8", "f8", "b1", "F2r", "F2r", "F1r", "f8", "i8"),
         ("F2", "F1", "f8", "b1", "b1", "f8"),
@@ -81,6 +82,7 @@ ENTRIES: dict[str, tuple[tuple, Spec]] = {
 
 GROUPS: dict[str, tuple[str, ...]] = {
     "beam": ("beam_block", "beam_observables"),
+    "text": ("csv_rows",),
     "rod": (
         "newton",
         "solve_from",
@@ -96,4 +98,5 @@ GROUPS: dict[str, tuple[str, ...]] = {
     ),
 }
 """The extension modules the entry points are built into, one process each: a two-core machine
-builds the two at once (the beam's block kernel alone takes as long as all the others)."""
+builds two at once (the beam's block kernel alone takes as long as all the others; a table's
+text, :mod:`rodsim.table_text`, is the smallest)."""

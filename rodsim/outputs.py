@@ -51,6 +51,7 @@ import yaml
 from rodsim.config import config_key, flatten
 from rodsim.provenance import git_commit, version_of
 from rodsim.table import Table
+from rodsim.table_text import to_csv
 from rodsim.version import __version__
 
 __all__ = [
@@ -667,13 +668,13 @@ def run_files(
         },
         "files": list(RUN_FILES) + [f"{k}.csv" for k in EXTRA_TABLES if k in result],
     }
-    extra = {f"{k}.csv": result[k].to_csv(index=False) for k in EXTRA_TABLES if k in result}
+    extra = {f"{k}.csv": to_csv(result[k]) for k in EXTRA_TABLES if k in result}
     return {
         **extra,
         "summary.csv": summary.to_csv(index=False),
-        "timeseries.csv": result["timeseries"].to_csv(index=False),
-        "events.csv": result["events"].to_csv(index=False),
-        "shapes.csv": result["shapes"].to_csv(index=False),
+        "timeseries.csv": to_csv(result["timeseries"]),
+        "events.csv": to_csv(result["events"]),
+        "shapes.csv": to_csv(result["shapes"]),
         "config.yaml": yaml.dump(cfg, Dumper=SAFE_DUMPER, sort_keys=True),
         RUN_MARKER: json.dumps(
             {"rodsim_run": FORMAT, "config_key": key, **({"options": options} if options else {})}

@@ -52,6 +52,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.aot",
         "rodsim.aot_build",
         "rodsim.backend",
+        "rodsim.table_text",
         "rodsim.elastica",
         "rodsim.theory",
     ),

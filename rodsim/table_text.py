@@ -1,0 +1,73 @@
+"""A table's CSV text, by the compiled kernel where it is built: byte for byte the text of
+:meth:`rodsim.table.Table.to_csv`, four to five times faster.
+
+A run's tables are numbers, and Python's ``repr`` of a double (the shortest decimal that
+reads back as the same double) costs about 0.6 us: the default run writes some 50,000 of
+them, a tenth of what the whole command costs.  :func:`rodsim.kernels.csv_rows` writes the
+same digits (Ryu: Adams, PLDI 2018) in repr's layout into one byte buffer.
+
+It takes a table whose columns are all numeric arrays (floats, integers; not bools); any other
+table, or a process without the kernels built ahead of time (:mod:`rodsim.aot`: a JIT-only
+or numpy-only install, which would not load numba to write a file), is written by
+:meth:`~rodsim.table.Table.to_csv`.  ``tests/test_table_text.py`` checks both give the same
+text, on every double class (subnormal, powers of ten and two, random bit patterns).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from rodsim import aot
+from rodsim.table import Table
+
+__all__ = ["CHUNK_ROWS", "FIELD_BYTES", "numeric_bits", "to_csv"]
+
+FIELD_BYTES = 26
+"""Bytes a field may take with its comma: repr of a double is at most 24 characters
+(``-2.2250738585072014e-308``), an int64 at most 20."""
+
+CHUNK_ROWS = 16_384
+"""Rows formatted per call of the kernel (a buffer of at most a few megabytes)."""
+
+
+def numeric_bits(table: Table) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(bits, integer)`` as :func:`rodsim.kernels.csv_rows` takes them: each float column
+    as its IEEE bits, each integer column as itself (int64), and which are integers; None for
+    a table with a column of another kind (strings, bools, objects, unsigned beyond int64)."""
+    cols = [table[c] for c in table.columns]
+    if not cols or not len(table):
+        return None
+    bits = np.empty((len(table), len(cols)), dtype=np.int64)
+    integer = np.zeros(len(cols), dtype=np.int64)
+    for j, v in enumerate(cols):
+        if v.ndim != 1:
+            return None
+        if v.dtype.kind == "f":
+            bits[:, j] = v.astype(np.float64, copy=False).view(np.int64)
+        elif v.dtype.kind == "i" or (v.dtype.kind == "u" and (v <= np.iinfo(np.int64).max).all()):
+            bits[:, j] = v
+            integer[j] = 1
+        else:
+            return None
+    return bits, integer
+
+
+def to_csv(table: Any) -> str:
+    """``table`` as CSV text (a :class:`~rodsim.table.Table`, or anything with pandas'
+    ``to_csv``): :meth:`Table.to_csv`'s text, written by the compiled kernel where it can."""
+    if not isinstance(table, Table):
+        return table.to_csv(index=False)
+    kernels = aot.load() if aot.choice() != "jit" else None
+    numbers = numeric_bits(table) if kernels is not None else None
+    if numbers is None:
+        return table.to_csv(index=False)
+    bits, integer = numbers
+    header = Table(table.columns).to_csv(index=False)
+    parts = [header]
+    buffer = np.empty(min(len(bits), CHUNK_ROWS) * (FIELD_BYTES * bits.shape[1] + 1), np.uint8)
+    for start in range(0, len(bits), CHUNK_ROWS):
+        n = kernels.csv_rows(bits[start : start + CHUNK_ROWS], integer, buffer)
+        parts.append(buffer[:n].tobytes().decode("ascii"))
+    return "".join(parts)
