@@ -14,8 +14,10 @@ repeats, interleaved:
   solve a step), what a run's kernel now computes; the ratios are to this step, and also
   given to the bare one;
 * before: a real run the way it was, its headline error from a companion run at twice the
-  step (``time.error_estimate: companion``), its files written (``Run.save``);
-* after: a real run with its embedded estimate, without, then with its files.
+  step (``time.error_estimate: companion``), its files written (``Run.save``) by Python's
+  ``repr``;
+* after: a real run with its embedded estimate, without, then with its files, these written
+  by Python's ``repr`` and by the CSV kernel (:mod:`rodsim.table_text`, the default).
 
 Writes ``docs/bench/marginal.csv``.  Usage: python benchmarks/bench_marginal.py [--quick]
 """
@@ -30,12 +32,25 @@ import time
 from common import write
 
 import rodsim
+import rodsim.table_text
 from rodsim.runner import simulate
 
 T0, T1, DT = 1.0, 6.0, 0.01
 BELOW_ONSET = 3.0  # 1/L: the default's onset is at 6.4
 BARE = "the bare step (runner.simulate: the loop, its records, no error carried)"
 KERNEL = "the step with its embedded error estimate (runner.simulate)"
+
+
+class _NoKernels:
+    """In place of :mod:`rodsim.aot` for :mod:`rodsim.table_text`: no kernels built."""
+
+    @staticmethod
+    def load():
+        return None
+
+    @staticmethod
+    def choice():
+        return "auto"
 
 
 def _timed(fn) -> float:
@@ -62,12 +77,23 @@ def main() -> None:
     def saved(c):
         rodsim.run(c).save(tempfile.mkdtemp(dir=tmp.name))
 
+    def saved_by_python(c):  # the tables' text by Python's repr, as before the CSV kernel
+        kernels, rodsim.table_text.aot = rodsim.table_text.aot, _NoKernels
+        try:
+            saved(c)
+        finally:
+            rodsim.table_text.aot = kernels
+
     ways = {
         BARE: ("companion", lambda c: simulate(c, frames=False)),
         KERNEL: ("auto", lambda c: simulate(c, frames=False)),
-        "before: a real run with a companion run, its files written": ("companion", saved),
+        "before: a real run with a companion run, its files written by Python's repr": (
+            "companion",
+            saved_by_python,
+        ),
         "after: a real run with its embedded estimate (rodsim.run)": ("auto", rodsim.run),
-        "after: the same, its files written (Run.save)": ("auto", saved),
+        "after: the same, its files written by Python's repr": ("auto", saved_by_python),
+        "after: the same, its files written (Run.save: the CSV kernel)": ("auto", saved),
     }
     for mode, fn in ways.values():  # the kernels loaded, the first calls paid
         fn(cfgs[T0, mode])

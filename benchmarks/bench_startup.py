@@ -9,6 +9,9 @@ Each row is the median of fresh processes (``python -c``), measured in one run:
 * the first ``rodsim.run`` of ``configs/default.yaml`` in a process (imports done: the kernels
   load, then the run), and a second one (the compute alone);
 * the whole command, ``rodsim run configs/default.yaml -o DIR --force``;
+* the whole command again through ``python -c`` (:func:`rodsim.cli.entry.main`), as it is
+  and with one saving switched off, in alternation: the quick exit
+  (:func:`rodsim.cli.entry.exit_now`) and the CSV kernel (:mod:`rodsim.table_text`);
 
 the last two for the kernels built ahead of time (:mod:`rodsim.aot`, the default) and for
 numba's JIT loading its cache (``RODSIM_KERNELS=jit``, how every run started before), in
@@ -50,6 +53,24 @@ t2 = time.perf_counter()
 print(t1 - t0, t2 - t1)
 """
 
+
+# the whole command with one of this stop's savings switched off, in the same process as the
+# command itself (rodsim.cli.entry.main), so that each saving is measured against the others
+VARIANTS = {
+    "the whole command": "",
+    "  with the interpreter's teardown (no quick exit)": "e.exit_now = lambda code: None",
+    "  with its tables written by Python's repr (no CSV kernel)": (
+        "import rodsim.table_text as tt; tt.aot = type('A', (), {'load': staticmethod("
+        "lambda: None), 'choice': staticmethod(lambda: 'auto')})"
+    ),
+}
+VARIANT = """
+import sys
+import rodsim.cli.entry as e
+{patch}
+sys.argv = ["rodsim", "run", "configs/default.yaml", "-o", {out!r}, "--force"]
+e.main()
+"""
 
 COMMANDS = {
     "rodsim --help": ["--help"],
@@ -112,6 +133,19 @@ def main() -> None:
                  "value": t_whole, "unit": "s", "repeats": reps},
                 {"figure": f"{label}: the whole command / the compute (target 2)",
                  "value": t_whole / second, "unit": "ratio", "repeats": reps},
+            ]  # fmt: skip
+        times = {k: [] for k in VARIANTS}
+        for _ in range(reps):
+            for label, patch in VARIANTS.items():
+                times[label].append(_python(VARIANT.format(patch=patch, out=tmp + "/v")))
+        second = statistics.median(p[1] for p in pairs["ahead-of-time kernels"])
+        for label in VARIANTS:
+            t = statistics.median(times[label])
+            rows += [
+                {"figure": f"ahead-of-time kernels, python -c: {label.strip()}", "value": t,
+                 "unit": "s", "repeats": reps},
+                {"figure": f"ahead-of-time kernels, python -c: {label.strip()} / the compute",
+                 "value": t / second, "unit": "ratio", "repeats": reps},
             ]  # fmt: skip
         for name, args in COMMANDS.items():
             t = statistics.median(_command(args, tmp) for _ in range(reps))
