@@ -66,6 +66,7 @@ bench: kernels
 	$(BIN)/python benchmarks/bench_steady.py
 	$(BIN)/python benchmarks/bench_boundary.py
 	$(BIN)/python benchmarks/bench_figures.py
+	$(BIN)/python benchmarks/targets.py
 	$(BIN)/python benchmarks/report.py
 
 lint: $(STAMP)

@@ -5,7 +5,7 @@ its set-up costs; measured in one run:
   wheels come from pip's cache or index, as on the machine that runs this), then the kernels
   built ahead of time in it (numba's first use in that environment);
 * the kernels built ahead of time into an empty directory (``python -m rodsim.aot_build``,
-  two modules in parallel: what ``make kernels`` does today);
+  three modules, two at a time: what ``make kernels`` does today);
 * numba's JIT compiling every kernel a run uses into an empty cache (the short runs of
   :func:`rodsim.warmup.warm`: what ``make install`` did before);
 * a new process running those short runs with the kernels built, and with numba's JIT
