@@ -17,7 +17,12 @@ repeats, interleaved:
   step (``time.error_estimate: companion``), its files written (``Run.save``) by Python's
   ``repr``;
 * after: a real run with its embedded estimate, without, then with its files, these written
-  by Python's ``repr`` and by the CSV kernel (:mod:`rodsim.table_text`, the default).
+  by Python's ``repr`` and by the CSV kernel (:mod:`rodsim.table_text`, the default);
+* the ring of ``configs/ring_rolling.yaml`` (N = 101, rk23 at rtol 1e-5), per tau (the
+  difference of runs to 10 and 30 tau): its bare run (:func:`rodsim.runner.simulate`: rk23
+  with its own local error control) and a real run with its files, whose headline error
+  still comes from a companion run at ten times the tolerance (no embedded global estimate
+  for the ring: not a target of the issue, measured so that it shows).
 
 Writes ``docs/bench/marginal.csv``.  Usage: python benchmarks/bench_marginal.py [--quick]
 """
@@ -57,6 +62,36 @@ def _timed(fn) -> float:
     t0 = time.perf_counter()
     fn()
     return time.perf_counter() - t0
+
+
+RING_T0, RING_T1 = 10.0, 30.0
+
+
+def _ring(reps: int, tmp: str) -> list[dict]:
+    """The ring's rows: us per tau of its bare run and of a real run with its files."""
+    cfgs = {
+        t: rodsim.configure("configs/ring_rolling.yaml", {"time": {"t_end": t}})
+        for t in (RING_T0, RING_T1)
+    }
+    ways = {
+        "ring, rk23: the bare run (runner.simulate), per tau": lambda c: simulate(c, frames=False),
+        "ring, rk23: a real run with a companion run, its files written, per tau": lambda c: (
+            rodsim.run(c).save(tempfile.mkdtemp(dir=tmp))
+        ),
+    }
+    for fn in ways.values():
+        fn(cfgs[RING_T0])
+    samples = {name: [] for name in ways}
+    for _ in range(max(3, reps // 2)):
+        for name, fn in ways.items():
+            dt = _timed(lambda fn=fn: fn(cfgs[RING_T1])) - _timed(lambda fn=fn: fn(cfgs[RING_T0]))
+            samples[name].append(dt / (RING_T1 - RING_T0) * 1e6)
+    med = [statistics.median(v) for v in samples.values()]
+    return [
+        {"figure": name, "us_per_step": us, "ratio_to_kernel": us / med[0],
+         "ratio_to_bare_step": us / med[0]}
+        for name, us in zip(ways, med, strict=True)
+    ]  # fmt: skip
 
 
 def main() -> None:
@@ -115,6 +150,7 @@ def main() -> None:
         for name, us in med.items()
     ]
     rows[-1]["target"] = 1.5  # a real run: its estimate, its tables and a CSV row per step
+    rows += _ring(reps, tmp.name)
     tmp.cleanup()
     for r in rows:
         print(

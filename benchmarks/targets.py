@@ -5,7 +5,7 @@ measurement here): ``docs/bench/targets.csv``, which the README shows.
 * a fresh clone's kernel build against its ``pip install`` (``compile.csv``, at most 1x);
 * ``make figures`` from scratch, wall time (``figures.csv``, 30 s);
 * a real run's marginal step against its kernel, the step with its embedded error estimate
-  (``marginal.csv``, 1.5x).
+  (``marginal.csv``, 1.5x); and the ring's, whose error still comes from a companion run.
 
 ``make bench`` runs it after those benchmarks.  Usage: python benchmarks/targets.py
 """
@@ -37,12 +37,14 @@ def main() -> None:
     bare, _ = _value(
         "marginal", "after: the same, its files written (Run.save", "ratio_to_bare_step"
     )
+    ring, _ = _value("marginal", "ring, rk23: a real run", "ratio_to_bare_step")
     rows = [
         ("rodsim run configs/default.yaml / its warm compute", ratio, "x", 2.0),
         ("a fresh clone's kernel build / its pip install", build / pip, "x", 1.0),
         ("make figures from scratch (wall)", figures, "s", 30.0),
         ("a real run's marginal step / the step with its estimate", step, "x", 1.5),
         ("the same / the bare step, no estimate", bare, "x", 1.5),
+        ("the ring's real run / its bare run (a companion run still)", ring, "x", 1.5),
     ]
     df = pd.DataFrame(
         [
