@@ -53,10 +53,6 @@ class _NoKernels:
     def load():
         return None
 
-    @staticmethod
-    def choice():
-        return "auto"
-
 
 def _timed(fn) -> float:
     t0 = time.perf_counter()

@@ -60,8 +60,7 @@ VARIANTS = {
     "the whole command": "",
     "  with the interpreter's teardown (no quick exit)": "e.exit_now = lambda code: None",
     "  with its tables written by Python's repr (no CSV kernel)": (
-        "import rodsim.table_text as tt; tt.aot = type('A', (), {'load': staticmethod("
-        "lambda: None), 'choice': staticmethod(lambda: 'auto')})"
+        "import types, rodsim.table_text as tt; tt.aot = types.SimpleNamespace(load=lambda: None)"
     ),
 }
 VARIANT = """

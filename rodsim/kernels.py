@@ -1217,13 +1217,19 @@ def _shortest(bits):
 
 
 @njit(cache=True)
+def _n_digits(v):
+    """How many decimal digits the uint64 ``v`` has (1 for 0)."""
+    n = 1
+    while v >= _U10:
+        v = v // _U10
+        n += 1
+    return n
+
+
+@njit(cache=True)
 def _put_digits(out, pos, v):
     """The decimal digits of the uint64 ``v`` at ``out[pos:]``; returns the end."""
-    n = 1
-    t = v
-    while t >= _U10:
-        t = t // _U10
-        n += 1
+    n = _n_digits(v)
     for k in range(n - 1, -1, -1):
         out[pos + k] = 48 + np.uint8(v % _U10)
         v = v // _U10
@@ -1296,11 +1302,7 @@ def put_repr(out, pos, bits):
         out[pos] = 48  # 0
         return _put_two(out, pos + 1, 46, 48)  # .0
     digits, e10 = _shortest(b)
-    n = 1
-    t = digits
-    while t >= _U10:
-        t = t // _U10
-        n += 1
+    n = _n_digits(digits)
     decpt = n + e10  # the value is 0.DIGITS 10^decpt
     if decpt <= -4 or decpt > 16:
         return _put_scientific(out, pos, digits, n, decpt)

@@ -59,7 +59,7 @@ def to_csv(table: Any) -> str:
     ``to_csv``): :meth:`Table.to_csv`'s text, written by the compiled kernel where it can."""
     if not isinstance(table, Table):
         return table.to_csv(index=False)
-    kernels = aot.load() if aot.choice() != "jit" else None
+    kernels = aot.load()  # None without the built modules, or with RODSIM_KERNELS=jit
     numbers = numeric_bits(table) if kernels is not None else None
     if numbers is None:
         return table.to_csv(index=False)

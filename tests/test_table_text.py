@@ -11,7 +11,7 @@ from rodsim import aot, table_text
 from rodsim.table import Table
 
 pytestmark = pytest.mark.skipif(
-    aot.choice() == "jit" or aot.load() is None, reason="the kernels are not built ahead of time"
+    aot.load() is None, reason="the kernels are not built ahead of time"
 )
 
 
