@@ -11,6 +11,7 @@ import click
 from rodsim.cli.common import (
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
+    accuracy_option,
     computing,
     fail,
     force_option,
@@ -18,6 +19,7 @@ from rodsim.cli.common import (
     note,
     output_option,
     run_target,
+    with_accuracy,
 )
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -63,7 +65,10 @@ CONTEXT = {"help_option_names": ["-h", "--help"]}
 )
 @output_option("Output directory (default: outputs/<config stem>-boundary), as for run.")
 @force_option()
-def boundary(config, overrides, along, sign, curves, rtol, max_intensity, outdir, force) -> None:
+@accuracy_option("points (replaces --rtol; the beam's points extrapolated in the mesh)")
+def boundary(
+    config, overrides, along, sign, curves, rtol, max_intensity, outdir, force, accuracy
+) -> None:
     """Trace where the behaviour of CONFIG changes, as curves over --along.
 
     For a clamped beam: at each value, the Lambda where the lit static state of the arch
@@ -77,7 +82,8 @@ def boundary(config, overrides, along, sign, curves, rtol, max_intensity, outdir
     from rodsim.api import boundary_options, parse_along
     from rodsim.config import ConfigError
 
-    cfg, stem = load(config, list(overrides))
+    cfg, stem = load(config, with_accuracy(list(overrides), accuracy))
+    rtol = float(cfg["time"]["accuracy"]) or rtol  # as rodsim.boundary takes it
     names = [c.strip() for c in curves.split(",") if c.strip()]
     options = dict(sign=1 if sign == "+" else -1, curves=names)
     out = outdir or Path("outputs") / f"{stem}-boundary"

@@ -194,6 +194,25 @@ def output_option(help_text: str):
     )
 
 
+def accuracy_option(what: str = "headline"):
+    """The ``--accuracy REL`` option: the config key ``time.accuracy``
+    (:mod:`rodsim.accuracy_plan`)."""
+    return click.option(
+        "--accuracy",
+        type=float,
+        default=None,
+        metavar="REL",
+        help=f"The relative error of the {what} asked for (time.accuracy): rodsim chooses "
+        "rod.nodes, the integrator and its step or tolerance to reach it, says what it chose, "
+        "and is ok only within it.",
+    )
+
+
+def with_accuracy(overrides: list[str], accuracy: float | None) -> list[str]:
+    """``overrides`` with ``time.accuracy`` set by ``--accuracy``, if given."""
+    return [*overrides, f"time.accuracy={accuracy!r}"] if accuracy is not None else overrides
+
+
 def force_option():
     """The ``--force`` option of the commands that write a run directory."""
     return click.option(

@@ -20,6 +20,7 @@ import rodsim  # noqa: E402
 from rodsim.cli.common import (  # noqa: E402
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
+    accuracy_option,
     check_interrupt,
     computing,
     exit_code_of,
@@ -30,6 +31,7 @@ from rodsim.cli.common import (  # noqa: E402
     output_option,
     progress_bar,
     run_target,
+    with_accuracy,
 )
 from rodsim.cli.signals import interrupted, interruption_in  # noqa: E402
 
@@ -114,7 +116,10 @@ def _progress_bar(cfg: dict):
     "replaced (atomically) only with --force."
 )
 @force_option()
-def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: bool) -> None:
+@accuracy_option()
+def run(
+    config: str, overrides: tuple[str, ...], outdir: Path | None, force: bool, accuracy
+) -> None:
     """Run one simulation from CONFIG (a YAML file, or - for stdin).
 
     Writes summary.csv, timeseries.csv, events.csv, shapes.csv, config.yaml and meta.json
@@ -122,7 +127,7 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     """
     from rodsim.api import run as api_run
 
-    cfg, stem = load(config, list(overrides))
+    cfg, stem = load(config, with_accuracy(list(overrides), accuracy))
     out = run_target(outdir or Path("outputs") / stem, cfg, force)
     bar, progress = _progress_bar(cfg)
     t0 = time.perf_counter()
@@ -134,6 +139,12 @@ def run(config: str, overrides: tuple[str, ...], outdir: Path | None, force: boo
     click.echo(str(out))
     summary = result.summary_dict()
     note(_describe(cfg, summary, time.perf_counter() - t0))
+    if summary.get("accuracy_plan"):
+        rounds = int(summary.get("accuracy_rounds", 1))
+        note(
+            f"time.accuracy {cfg['time']['accuracy']:g}: chose {summary['accuracy_plan']} "
+            f"({rounds} round{'' if rounds == 1 else 's'}; meta.json says more)"
+        )
     why = _why(summary, result.ok)
     if why:
         note(why)

@@ -12,6 +12,7 @@ import click
 from rodsim.cli.common import (
     EXIT_CODES_HELP,
     OVERRIDES_HELP,
+    accuracy_option,
     check_interrupt,
     computing,
     fail,
@@ -20,6 +21,7 @@ from rodsim.cli.common import (
     note,
     output_option,
     run_target,
+    with_accuracy,
 )
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
@@ -59,7 +61,8 @@ CONTEXT = {"help_option_names": ["-h", "--help"]}
 )
 @output_option("Output directory (default: outputs/<config stem>-onset), as for run.")
 @force_option()
-def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> None:
+@accuracy_option("onset")
+def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force, accuracy) -> None:
     """Find the |Lambda| at which the static beam of CONFIG starts to snap.
 
     Each probe is a run of CONFIG at one Lambda (stopped once converged). A scan up to --max
@@ -71,7 +74,7 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force) -> N
     from rodsim.api import onset as api_onset
     from rodsim.config import ConfigError
 
-    cfg, stem = load(config, list(overrides))
+    cfg, stem = load(config, with_accuracy(list(overrides), accuracy))
     try:
         check_onset(cfg, 1 if sign == "+" else -1, max_intensity, tol, scan)
     except ConfigError as err:

@@ -11,7 +11,8 @@ headline itself, and is ``ok`` only when the largest relative estimate is within
   resolution (:func:`companion`): twice the step for the fixed-step methods, whose error is
   ``C dt^p`` (``p`` their order), so that ``D = 2^p - 1`` (Richardson extrapolation; Hairer,
   Norsett & Wanner, *Solving ODEs I*, section II.4); ten times ``rtol`` and ``atol`` for the
-  adaptive ``rk23``, whose error is about proportional to the tolerance, so that ``D = 9``.
+  adaptive ``rk23``, whose error goes as ``rtol^0.7`` (:data:`ADAPTIVE_ORDER`), so that
+  ``D = 10^0.7 - 1 = 4.0``.
   The companion costs about half a run.  If it ends in another regime (static against
   periodic, rolling against tumbling) the run is ``inaccurate``: its outcome depends on the
   step.
@@ -23,9 +24,13 @@ headline itself, and is ``ok`` only when the largest relative estimate is within
   its last two windows; the bisection width and the cycle-to-cycle spread of the beam's snap
   times.
 
-Estimates of the time method cover the time step, not the mesh (``rod.nodes``); the steady
-method's cover its mesh (:mod:`rodsim.steady_ring`).  Prescribed ``kappa0`` programs have no
-time-step error.
+These are the *time-step* part of the error, ``<headline>_time_error``.  Every run adds its
+*mesh* part, ``<headline>_mesh_error``, from the same run on coarser meshes
+(:mod:`rodsim.mesh_error`, Richardson), and ``<headline>_error`` is their sum: a run is
+``ok`` only when the sum is within ``time.tolerance`` (:func:`error_verdict`), and when the
+coarser meshes and the companion end in the run's regime (:func:`mesh_verdict`,
+:func:`outcome_verdict`).  The steady method's errors cover Newton and its mesh
+(:mod:`rodsim.steady_ring`).  Prescribed ``kappa0`` programs have no time-step error.
 
 :func:`format_headline` and :func:`format_value` print a headline with its error, in its
 units; :func:`status_note` says why a run has no headline.
@@ -39,6 +44,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from rodsim.mesh_error import nodes_for
 from rodsim.status import BeamRegime, RingRegime
 from rodsim.steppers import STEPPERS as INTEGRATORS
 
@@ -51,14 +57,21 @@ __all__ = [
     "format_error",
     "format_headline",
     "format_value",
+    "error_verdict",
     "headline_errors",
-    "headline_verdict",
+    "mesh_verdict",
+    "outcome_verdict",
     "kappa_verdict",
     "status_note",
 ]
 
 ADAPTIVE_FACTOR = 10.0
 """The adaptive companion loosens ``rtol`` and ``atol`` by this factor."""
+
+ADAPTIVE_ORDER = 0.7
+"""The global error of rk23 goes as ``rtol^0.7`` on these problems, not as ``rtol``: the
+default beam's period falls 5.0 times from rtol 1e-6 to 1e-7 and 6.2 times from 1e-7 to 1e-8
+(N = 41, against rtol 1e-10), so that its companion's divisor is ``10^0.7 - 1 = 4.0``, not 9."""
 
 
 @dataclass(frozen=True)
@@ -86,7 +99,8 @@ def companion(time_cfg: dict[str, Any]) -> Companion:
     if method.adaptive:
         f = ADAPTIVE_FACTOR
         rtol, atol = time_cfg["rtol"] * f, time_cfg["atol"] * f
-        return Companion({"rtol": rtol, "atol": atol}, f - 1.0, f"rtol={rtol:g}, atol={atol:g}")
+        label = f"rtol={rtol:g}, atol={atol:g}"
+        return Companion({"rtol": rtol, "atol": atol}, f**ADAPTIVE_ORDER - 1.0, label)
     dt = 2.0 * time_cfg["dt"]
     return Companion({"dt": dt}, 2.0**method.order - 1.0, f"dt={dt:g}")
 
@@ -100,7 +114,10 @@ def headline_errors(
 ) -> dict[str, float]:
     """Absolute error estimate of each headline (see the module docstring).
 
-    A headline the companion lacks gets ``inf`` (no estimate: not accurate).
+    A headline the companion lacks gets ``inf`` (no estimate: not accurate).  A run that
+    asked for an accuracy (``time.accuracy``) passes ``kappa_rel_error = 0``: the estimate of
+    the natural curvature's field bounds its headlines from above (20 times the rk23 beam's
+    at rtol 3e-7), and the companion measures the headline itself.
     """
     out = {}
     for name, h in headlines.items():
@@ -130,39 +147,90 @@ def _hint(time_cfg: dict[str, Any], rel_error: float, tolerance: float) -> str:
     return f"reduce time.dt to about {time_cfg['dt'] * f:.2g} or use rk23"
 
 
-def headline_verdict(
-    rel_error: float,
-    tolerance: float,
+def outcome_verdict(
     time_cfg: dict[str, Any],
     comp: Companion,
     regimes: tuple[str, str],
     companion_status: str,
 ) -> tuple[str, str] | None:
-    """``("inaccurate", reason)`` when the headline estimate fails, else None.
+    """``("inaccurate", reason)`` when the time companion cannot vouch for the headline: it
+    failed, or it ended in another regime (the outcome depends on the step); else None.
 
     ``regimes`` is (run's, companion's); ``companion_status`` the companion's status.
     """
-    method = time_cfg["integrator"]
+    tol = time_cfg["tolerance"]
     if companion_status != "ok":
         return (
             "inaccurate",
             f"the companion run ({comp.label}) that estimates the time-step error ended with "
-            f"status {companion_status}: the error is unknown; "
-            + _hint(time_cfg, math.inf, tolerance),
+            f"status {companion_status}: the error is unknown; " + _hint(time_cfg, math.inf, tol),
         )
     if regimes[0] != regimes[1]:
         return (
             "inaccurate",
             f"the outcome depends on the time step: regime {regimes[0]} here, {regimes[1]} "
-            f"with {comp.label}; " + _hint(time_cfg, math.inf, tolerance),
+            f"with {comp.label}; " + _hint(time_cfg, math.inf, tol),
         )
-    if rel_error <= tolerance:
-        return None
+    return None
+
+
+def mesh_verdict(
+    summary: Mapping[str, Any], coarse: Mapping[int, Mapping[str, Any]], nodes: int
+) -> tuple[str, str] | None:
+    """``("inaccurate", reason)`` when a coarser mesh cannot vouch for the headline: its run
+    failed, or ended in another regime (the outcome depends on the mesh); else None."""
+    finer = f"raise rod.nodes (to about {2 * nodes - 1})"
+    for n, other in coarse.items():
+        # a coarser run that measured its headline, if not to its own criterion, still
+        # estimates the error (its measurement error is added to its difference)
+        if other.get("status") not in ("ok", "inaccurate", "incomplete"):
+            return (
+                "inaccurate",
+                f"the same run on the coarser mesh rod.nodes={n}, which estimates the mesh "
+                f"error, ended with status {other.get('status')}: the mesh error is unknown; "
+                + finer,
+            )
+        if str(other.get("regime")) != str(summary.get("regime")):
+            return (
+                "inaccurate",
+                f"the outcome depends on the mesh: regime {summary.get('regime')} at "
+                f"rod.nodes={nodes}, {other.get('regime')} at rod.nodes={n}; " + finer,
+            )
+    return None
+
+
+def error_verdict(
+    cfg: dict[str, Any],
+    headlines: dict[str, float],
+    time_errors: dict[str, float],
+    mesh_errors: dict[str, float],
+    tolerance: float,
+) -> tuple[str, str]:
+    """``("inaccurate", reason)`` for a headline whose total error exceeds ``tolerance``: the
+    estimate, its parts and what to change (the step, the mesh, or both)."""
+    rel_t, rel_m = relative(headlines, time_errors), relative(headlines, mesh_errors)
+    total = relative(headlines, {k: time_errors[k] + mesh_errors[k] for k in headlines})
+    what = []
+    if rel_t > 0.5 * tolerance or not math.isfinite(rel_t):
+        what.append(_hint(cfg["time"], rel_t, tolerance))
+    if rel_m > 0.5 * tolerance or not math.isfinite(rel_m):
+        n = int(cfg["rod"]["nodes"])
+        what.append(f"raise rod.nodes to about {nodes_for(n, rel_m, 0.5 * tolerance)}")
+    if not what:  # both halves within half the tolerance, the sum not: the larger one
+        what.append(
+            _hint(cfg["time"], rel_t, tolerance)
+            if rel_t >= rel_m
+            else f"raise rod.nodes to about "
+            f"{nodes_for(int(cfg['rod']['nodes']), rel_m, 0.5 * tolerance)}"
+        )
+    asked = cfg["time"]["accuracy"] > 0
+    key = "time.accuracy" if asked else "time.tolerance"
     return (
         "inaccurate",
-        f"estimated relative error of the headline {rel_error:.2g} exceeds time.tolerance "
-        f"{tolerance:g} ({method}, compared with {comp.label}): "
-        + _hint(time_cfg, rel_error, tolerance),
+        f"estimated relative error of the headline {total:.2g} (time step {rel_t:.2g}, mesh "
+        f"{rel_m:.2g}) exceeds {key} {tolerance:g}: "
+        + "; ".join(what)
+        + ("" if asked else " (or set time.accuracy, rodsim run --accuracy, which chooses them)"),
     )
 
 
@@ -201,6 +269,7 @@ HEADLINE_LABELS: dict[str, tuple[str, str, str]] = {
     "period": ("period", "tau", "period_error"),
     "steady_velocity": ("velocity", "L/tau", "steady_velocity_error"),
     "onset_intensity": ("onset Lambda", "1/L", "onset_error"),
+    "mid_height": ("mid-height", "L", "mid_height_error"),
 }
 """Each headline column: its label, its unit and the column of its absolute error."""
 
@@ -311,14 +380,16 @@ def format_headline(summary: Mapping[str, Any], scene: str | None = None) -> str
     mid = summary.get("mid_height")
     if _finite(mid) and not _finite(summary.get("n_snaps")):  # the static beam
         exact = summary.get("exact_mid_height")
-        text = f"mid-height {format_value(mid)} L"
+        text = _one_headline(summary, "mid_height") or f"mid-height {format_value(mid)} L"
         if _finite(exact):
             text += f" (continuum elastica {format_value(exact)} L)"
         return text
     if _finite(summary.get("n_snaps")) and scene != "ring":
         n = int(summary["n_snaps"])
         parts.append(f"{n} snap{'' if n == 1 else 's'}")
-    heads = [_one_headline(summary, k) for k in HEADLINE_LABELS if k in summary]
+    heads = [
+        _one_headline(summary, k) for k in HEADLINE_LABELS if k in summary and k != "mid_height"
+    ]
     parts += [h for h in heads if h is not None]
     errors = [summary.get(HEADLINE_LABELS[k][2]) for k in HEADLINE_LABELS if k in summary]
     if not any(_finite(e) for e in errors):

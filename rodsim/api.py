@@ -801,10 +801,25 @@ def onset(
     options = {"sign": "+" if sign > 0 else "-", "max": max_intensity, "tol": tol, "scan": scan}
     target = check_run_dir(Path(output), cfg, force, options) if output is not None else None
     t0 = time.perf_counter()
-    from rodsim.snap_onset import find_onset, onset_result  # deferred: see the imports
+    from rodsim.snap_onset import (
+        find_onset,
+        onset_errors,
+        onset_result,
+    )  # deferred: see the imports
 
+    acc = float(cfg["time"]["accuracy"])
     found = find_onset(cfg, sign, max_intensity, tol, scan, progress=progress)
-    result = onset_result(found, max_intensity, tol)
+    if acc > 0 and found.status == "ok" and found.error > acc * abs(found.intensity) / 3:
+        # the search to a third of the accuracy asked for, from its bracket
+        tol = acc * abs(found.intensity) / 3
+        near = (abs(found.intensity), found.error)
+        finer = find_onset(cfg, sign, max_intensity, tol, progress=progress, near=near)
+        finer.probes = found.probes + finer.probes
+        found = finer
+    errors = None
+    if found.status == "ok" and math.isfinite(found.intensity):
+        errors = onset_errors(cfg, found, sign, max_intensity, tol, progress)
+    result = onset_result(found, max_intensity, tol, errors, acc or cfg["time"]["tolerance"])
     return _finished(cfg, result, time.perf_counter() - t0, options, target)
 
 
@@ -873,7 +888,11 @@ def boundary(
         The sign of Lambda.
     curves : sequence of {"onset", "return"}
     rtol : float
-        A point is ``ok`` when its error is below ``rtol |Lambda|``.
+        A point is ``ok`` when its error is below ``rtol |Lambda|``.  A config with
+        ``time.accuracy`` (``rodsim boundary --accuracy``) replaces it by that accuracy, and
+        the beam's points are then Richardson's extrapolants from three meshes
+        (:func:`rodsim.mesh_error.extrapolate`, ``extrapolated`` in the table) where those
+        are in the asymptotic range.
     max_intensity : float
         The largest ``|Lambda|`` the one-parameter continuation goes to (1/L).
 
@@ -903,12 +922,16 @@ def boundary(
         problems.append(f"max {max_intensity!r}: the largest |Lambda| must be finite and > 0")
     if problems:
         raise ConfigError(problems)
+    extrapolate = cfg["time"]["accuracy"] > 0  # asked for: rtol is the accuracy, and the
+    if extrapolate:  # beam's points are extrapolated from three meshes (rodsim.mesh_error)
+        rtol = float(cfg["time"]["accuracy"])
     options = boundary_options(key, values, sign, ["end-of-rolling"] if ring else curves, rtol)
     target = check_run_dir(Path(output), cfg, force, options) if output is not None else None
     t0 = time.perf_counter()
     if ring:
         result = ring_boundary.ring_result(cfg, key, values, rtol)
     else:
-        found = regime_boundary.beam_boundary(cfg, key, values, sign, list(curves), max_intensity)
-        result = regime_boundary.boundary_result(cfg, key, values, found, rtol)
+        result = regime_boundary.beam_result(
+            cfg, key, values, sign, list(curves), max_intensity, rtol, extrapolate
+        )
     return _finished(cfg, result, time.perf_counter() - t0, options, target)

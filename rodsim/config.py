@@ -112,6 +112,7 @@ DEFAULTS: dict[str, Any] = {
         "rtol": 1e-5,
         "atol": 1e-7,
         "tolerance": 0.05,
+        "accuracy": 0.0,
         "error_estimate": "auto",
         "max_steps": 500_000,
     },
@@ -241,6 +242,15 @@ RULES: dict[str, Rule] = {
         "largest estimated relative error of the headline (period, "
         "snap time, velocity) for status ok",
         **POSITIVE,
+    ),
+    "time.accuracy": rule(
+        "float",
+        "the relative error of the headline asked for: rodsim chooses rod.nodes, the "
+        "integrator, time.dt or time.rtol to reach it at the least cost, extrapolating in "
+        "the mesh where that pays, and is ok only within it (0: run as configured, judged "
+        "by time.tolerance; rodsim run --accuracy)",
+        lo=0.0,
+        hi=0.5,
     ),
     "time.error_estimate": rule(
         "choice",

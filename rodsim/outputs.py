@@ -668,6 +668,8 @@ def run_files(
         },
         "files": list(RUN_FILES) + [f"{k}.csv" for k in EXTRA_TABLES if k in result],
     }
+    if "accuracy" in result:  # what time.accuracy chose (rodsim.accuracy_plan)
+        meta["accuracy"] = result["accuracy"]
     extra = {f"{k}.csv": to_csv(result[k]) for k in EXTRA_TABLES if k in result}
     return {
         **extra,

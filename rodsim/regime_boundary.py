@@ -43,6 +43,8 @@ from rodsim import lit_boundary as lb
 from rodsim import lit_state as ls
 from rodsim import rod as rodmod
 from rodsim.light import Light
+from rodsim.mesh_error import extrapolate as mesh_extrapolate
+from rodsim.mesh_error import nodes_for
 from rodsim.scenes.clamped import buckled_state, clamped_problem
 from rodsim.status import BEAM_CURVES
 from rodsim.table import pd
@@ -51,6 +53,7 @@ __all__ = [
     "BEAM_KEYS",
     "BOUNDARY_COLUMNS",
     "CURVES",
+    "beam_result",
     "Curve",
     "beam_boundary",
     "boundary_result",
@@ -77,6 +80,7 @@ BOUNDARY_COLUMNS = [
     "newton_iterations",
     "jacobians",
     "solves",
+    "extrapolated",
 ]
 
 SAFETY = 1.25
@@ -285,33 +289,60 @@ def beam_boundary(
     curves: Sequence[str] = CURVES,
     max_intensity: float = 100.0,
     mesh_error: bool = True,
-) -> list[tuple[Curve, Curve | None]]:
+    extrapolate: bool = False,
+) -> list[tuple[Curve, ...]]:
     """The beam's ``onset`` and ``return`` curves along ``along`` at ``values``, each on the
     config's mesh and on the mesh of half the nodes (``(fine, coarse)``; coarse None when
-    the mesh has too few nodes to halve, or without ``mesh_error``)."""
+    the mesh has too few nodes to halve, or without ``mesh_error``); with ``extrapolate``
+    (second-order clamps), also on the mesh of a quarter (``(fine, coarse, coarser)``), for
+    Richardson's extrapolant (:func:`rodsim.mesh_error.extrapolate`)."""
     nodes = int(cfg["rod"]["nodes"])
     coarse = (nodes + 1) // 2 if nodes >= 11 else None
+    coarser = (coarse + 1) // 2 if coarse is not None else None
+    extrapolate = extrapolate and ORDER.get(cfg["rod"]["clamp"], 1) == 2 and coarser >= 6
     up = 1 if cfg["clamped"]["direction"] == "up" else -1
-    out = []
+    out: list[tuple[Curve, ...]] = []
     for name in curves:
         arch = up if name == "onset" else -up
         fine = _curve(cfg, nodes, along, list(values), arch, sign, max_intensity, name)
         rough = None
         if mesh_error and coarse is not None and fine.points:
             rough = _coarse_curve(cfg, coarse, along, fine, nodes, arch, sign, max_intensity)
-        out.append((fine, rough))
+        if extrapolate and rough is not None and rough.points:
+            rougher = _coarse_curve(cfg, coarser, along, rough, coarse, arch, sign, max_intensity)
+            out.append((fine, rough, rougher))
+        else:
+            out.append((fine, rough))
     return out
 
 
-def _rows(cfg, along, fine: Curve, rough: Curve | None, rtol: float) -> list[dict]:
+def _point_errors(
+    nodes: int, order: int, q, rough: dict[float, float], rougher: dict[float, float] | None
+) -> tuple[float, float, bool]:
+    """``(threshold, mesh error, extrapolated)`` of a fine point ``q``: Richardson's
+    estimate against the coarse mesh, or the extrapolant from three meshes where it is
+    trusted and the more accurate."""
+    coarse = (nodes + 1) // 2
+    ratio = (nodes - 1) / (coarse - 1)  # h' / h: 2 for an odd N
+    diff = abs(q.intensity - rough.get(q.param, math.nan))
+    mesh = SAFETY * diff / (ratio**order - 1)
+    if rougher is None or q.param not in rougher or q.param not in rough:
+        return q.intensity, mesh, False
+    vals = [rougher[q.param], rough[q.param], q.intensity]
+    ex = mesh_extrapolate(vals, [(coarse + 1) // 2, coarse, nodes], order, SAFETY)
+    if math.isfinite(ex.error) and ex.error < mesh:
+        return ex.value, ex.error, True
+    return q.intensity, mesh, False
+
+
+def _rows(cfg, along, fine: Curve, rough: Curve | None, rougher=None, *, rtol: float) -> list[dict]:
     order = ORDER.get(cfg["rod"]["clamp"], 1)
     coarse = {p.param: p.intensity for p in (rough.points if rough else [])}
+    coarser = {p.param: p.intensity for p in rougher.points} if rougher else None
     rows = []
     nodes = int(cfg["rod"]["nodes"])
-    ratio = (nodes - 1) / ((nodes + 1) // 2 - 1)  # h' / h: 2 for an odd N
     for q in fine.points:
-        diff = abs(q.intensity - coarse.get(q.param, math.nan))
-        mesh = SAFETY * diff / (ratio**order - 1)
+        threshold, mesh, extrapolated = _point_errors(nodes, order, q, coarse, coarser)
         err = q.step + mesh
         first = _elastic_is_first(cfg, nodes, along, q)
         ok = first and math.isfinite(err) and err <= rtol * abs(q.intensity)
@@ -321,7 +352,7 @@ def _rows(cfg, along, fine: Curve, rough: Curve | None, rtol: float) -> list[dic
                 "varied_key": along,
                 "varied": q.param,
                 "threshold_key": "light.intensity",
-                "threshold": q.intensity,
+                "threshold": threshold,
                 "error": err,
                 "newton_error": q.step,
                 "mesh_error": mesh,
@@ -331,6 +362,7 @@ def _rows(cfg, along, fine: Curve, rough: Curve | None, rtol: float) -> list[dic
                 "newton_iterations": q.iterations,
                 "jacobians": q.work.jacobians,
                 "solves": q.work.solves,
+                "extrapolated": extrapolated,
             }
         )
     return rows
@@ -340,20 +372,59 @@ def boundary_result(
     cfg: dict[str, Any],
     along: str,
     values: Sequence[float],
-    curves: list[tuple[Curve, Curve | None]],
+    curves: list[tuple[Curve, ...]],
     rtol: float,
 ) -> dict[str, Any]:
     """The beam's curves in the form of :func:`rodsim.runner.run`'s result
     (:func:`curve_result`)."""
-    rows = [r for fine, rough in curves for r in _rows(cfg, along, fine, rough, rtol)]
+    rows = [r for fine, *rough in curves for r in _rows(cfg, along, fine, *rough, rtol=rtol)]
     work = lb.Work()
-    for f, r in curves:
+    for f, *rough in curves:
         work.add(f.work)
-        if r is not None:
-            work.add(r.work)
+        for r in rough:
+            if r is not None:
+                work.add(r.work)
     counts = {"jacobians": work.jacobians, "solves": work.solves, "continuation_steps": work.steps}
-    reached = {f.name: (len(f.points), f.reason) for f, _ in curves}
+    reached = {f.name: (len(f.points), f.reason) for f, *_ in curves}
     return curve_result(rows, along, len(values), reached, counts, rtol)
+
+
+def beam_result(
+    cfg: dict[str, Any],
+    along: str,
+    values: Sequence[float],
+    sign: int,
+    curves: Sequence[str],
+    max_intensity: float,
+    rtol: float,
+    extrapolate: bool = False,
+) -> dict[str, Any]:
+    """The beam's curves (:func:`beam_boundary`) as a result (:func:`boundary_result`).
+    With ``extrapolate`` (an accuracy asked for), a curve whose points' mesh errors exceed
+    ``rtol`` is traced again once, on the mesh their error asks for (``h`` scaled by the
+    square root of ``rtol / 2`` over the largest relative mesh error, at most
+    :data:`MAX_REFINED_NODES` nodes); ``refined_nodes`` in the summary says so."""
+    found = beam_boundary(cfg, along, values, sign, curves, max_intensity, extrapolate=extrapolate)
+    result = boundary_result(cfg, along, values, found, rtol)
+    table = result["boundary"]
+    bad = table[table["status"] == "inaccurate"]
+    if not (extrapolate and len(bad)):
+        return result
+    rel = float((bad["mesh_error"] / bad["threshold"].abs()).max())
+    nodes = int(cfg["rod"]["nodes"])
+    finer = min(nodes_for(nodes, rel, 0.5 * rtol), MAX_REFINED_NODES)
+    if finer <= nodes:
+        return result
+    c = {**cfg, "rod": {**cfg["rod"], "nodes": finer}}
+    found = beam_boundary(c, along, values, sign, curves, max_intensity, extrapolate=True)
+    refined = boundary_result(c, along, values, found, rtol)
+    refined["summary"]["refined_nodes"] = finer
+    return refined
+
+
+MAX_REFINED_NODES = 401
+"""The finest mesh an accuracy request refines a boundary to (its solves are dense below
+N = 401: memory O(N^2))."""
 
 
 def curve_result(

@@ -11,9 +11,10 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
-from rodsim import accuracy, scenes  # noqa: F401 - importing scenes registers them
+from rodsim import accuracy, accuracy_plan, mesh_error, scenes  # noqa: F401 - importing scenes registers them
 from rodsim.config import DEFAULTS, ConfigError
 from rodsim.records import EVENT_COLUMNS
 from rodsim.registry import SCENES
@@ -21,7 +22,18 @@ from rodsim.scenes.base import TimeSettings, run_scene
 from rodsim.scenes.ring import is_steady
 from rodsim.table import Table, as_frame
 
-__all__ = ["EVENT_COLUMNS", "HEADLINES", "SCENES", "run", "simulate"]
+__all__ = [
+    "EVENT_COLUMNS",
+    "HEADLINES",
+    "SCENES",
+    "MeshPart",
+    "coarse_config",
+    "coarse_runs",
+    "mesh_part",
+    "run",
+    "run_to_accuracy",
+    "simulate",
+]
 
 HEADLINES = {name: cls.HEADLINES for name, cls in SCENES.items()}
 """The headline quantities of each scene, whose errors each run estimates."""
@@ -99,24 +111,20 @@ def _scaled(progress: Callable | None, t_end: float, lo: float, hi: float) -> Ca
     return lambda t, _end: progress(lo + (hi - lo) * min(1.0, t / t_end))
 
 
-def _estimate_headline_errors(
+def _time_errors(
     cfg: dict[str, Any],
     result: dict[str, Any],
     progress: Callable | None,
     estimate: dict[str, float] | None,
-) -> None:
-    """Add each headline's error estimate to the summary; downgrade the status when it fails."""
+) -> tuple[dict[str, float], tuple[str, str] | None]:
+    """Each headline's time-step error (with its measurement error), by the run's embedded
+    estimate or a companion run at a coarser step (:mod:`rodsim.accuracy`), and a verdict
+    when the companion cannot vouch for it (another regime, or a failed companion)."""
     cls, s = SCENES[cfg["scene"]], result["summary"]
-    s.update({f"{k}_error": math.nan for k in cls.HEADLINES})
-    s.update(headline_rel_error=math.nan, error_companion="")
     heads, meas = cls.headlines(s), cls.measurement_errors(cfg, s)
-    if cfg["drive"] == "prescribed":  # kappa0 is given: no time-step error
-        errs = {k: meas.get(k, 0.0) for k in heads}
-        s.update({f"{k}_error": v for k, v in errs.items()})
-        s["headline_rel_error"] = accuracy.relative(heads, errs)
-        return
-    if s.get("status") not in ("ok", "inaccurate"):
-        return  # the run did not finish: there is no headline to vouch for
+    if cfg["drive"] == "prescribed" or cfg["time"]["t_end"] == 0:  # no time-step error
+        s["error_companion"] = ""
+        return {k: meas.get(k, 0.0) for k in heads}, None
     if estimate is not None:  # the run's own estimate (rodsim.global_error)
         comp = accuracy.EMBEDDED
         other = {**s, **estimate, "status": "ok"}
@@ -125,27 +133,208 @@ def _estimate_headline_errors(
         ccfg = copy.deepcopy(cfg)
         # the companion is judged by its headline, not by its own (coarser) kappa0 estimate
         ccfg["time"].update(comp.overrides, tolerance=math.inf)
-        other = simulate(ccfg, _scaled(progress, cfg["time"]["t_end"], 2 / 3, 1.0), frames=False)[
+        other = simulate(ccfg, _scaled(progress, cfg["time"]["t_end"], 0.4, 0.7), frames=False)[
             "summary"
         ]
-    errs = accuracy.headline_errors(
-        heads, cls.headlines(other), meas, comp.divisor, float(s.get("kappa_rel_error", 0.0))
-    )
-    rel = accuracy.relative(heads, errs)
-    s.update({f"{k}_error": v for k, v in errs.items()})
-    s.update(headline_rel_error=rel, error_companion=comp.label)
-    verdict = accuracy.headline_verdict(
-        rel,
-        cfg["time"]["tolerance"],
+    kappa = 0.0 if cfg["time"]["accuracy"] > 0 else float(s.get("kappa_rel_error", 0.0))
+    errs = accuracy.headline_errors(heads, cls.headlines(other), meas, comp.divisor, kappa)
+    s["error_companion"] = comp.label
+    verdict = accuracy.outcome_verdict(
         cfg["time"],
         comp,
         (str(s.get("regime")), str(other.get("regime"))),
         str(other.get("status")),
     )
+    return errs, verdict
+
+
+def coarse_config(cfg: dict[str, Any], nodes: int) -> dict[str, Any]:
+    """``cfg`` on a mesh of ``nodes``, as a mesh companion runs it: the same time settings,
+    no verdict of its own (``time.tolerance`` inf), no embedded estimate, no accuracy
+    request, and only the shapes it cannot help recording."""
+    c = copy.deepcopy(cfg)
+    c["rod"]["nodes"] = nodes
+    c["time"].update(tolerance=math.inf, error_estimate="companion", accuracy=0.0)
+    c["output"]["shape_every"] = 0.0
+    return c
+
+
+def coarse_runs(
+    cfg: dict[str, Any], nodes: list[int], progress: Callable | None = None
+) -> dict[int, dict[str, Any]]:
+    """The summaries of ``cfg`` on the meshes of ``nodes`` (:func:`coarse_config`)."""
+    out = {}
+    for i, n in enumerate(nodes):
+        lo = 0.7 + 0.3 * i / len(nodes)
+        hi = 0.7 + 0.3 * (i + 1) / len(nodes)
+        t_end = cfg["time"]["t_end"]
+        out[n] = simulate(coarse_config(cfg, n), _scaled(progress, t_end, lo, hi), frames=False)[
+            "summary"
+        ]
+    return out
+
+
+@dataclass
+class MeshPart:
+    """The mesh part of a run's headline errors (:func:`mesh_part`)."""
+
+    errors: dict[str, float]  # each headline's mesh error
+    verdict: tuple[str, str] | None  # when a coarser mesh cannot vouch for the headline
+    nodes: list[int]  # the coarser meshes
+    extrapolated: dict[str, float] = field(default_factory=dict)  # R(N', N) where trusted
+    note: str = ""  # why the extrapolation is not trusted, if it is not
+
+
+def mesh_part(
+    cfg: dict[str, Any],
+    summary: dict[str, Any],
+    progress: Callable | None = None,
+    extrapolate: bool = False,
+) -> MeshPart:
+    """Each headline's mesh error from the same run on coarser meshes
+    (:mod:`rodsim.mesh_error`); with ``extrapolate`` (a scene whose error is a clean power
+    series), also Richardson's extrapolant from a third, coarser mesh, and its error."""
+    cls, n = SCENES[cfg["scene"]], int(cfg["rod"]["nodes"])
+    heads = cls.headlines(summary)
+    nodes = mesh_error.coarse_nodes(n, cls.MESH_PROBES, cls.MESH_REFINEMENT)
+    if extrapolate and len(nodes) == 1:
+        nodes = mesh_error.coarse_nodes(nodes[0]) + nodes
+    if not heads:
+        return MeshPart({}, None, nodes)
+    coarse = coarse_runs(cfg, nodes, progress)
+    use = nodes if len(cls.MESH_PROBES) > 1 else nodes[-1:]  # the third mesh: extrapolation
+    half = {k: cls.headlines(coarse[k]) for k in use}
+    spread = {k: cls.measurement_errors(cfg, coarse[k]) for k in use}
+    out = MeshPart(
+        mesh_error.mesh_errors(heads, half, n, spread=spread),
+        accuracy.mesh_verdict(summary, {k: coarse[k] for k in use}, n),
+        nodes,
+    )
+    if not (extrapolate and len(nodes) == 2) or out.verdict is not None:
+        return out
+    for k, h in heads.items():
+        vals = [cls.headlines(coarse[m]).get(k, math.nan) for m in nodes] + [h]
+        ex = mesh_error.extrapolate(vals, [*nodes, n])
+        if math.isfinite(ex.error) and ex.error < out.errors[k]:
+            out.extrapolated[k], out.errors[k] = ex.value, ex.error
+        out.note = out.note or ex.note
+    return out
+
+
+def _estimate_headline_errors(
+    cfg: dict[str, Any],
+    result: dict[str, Any],
+    progress: Callable | None,
+    estimate: dict[str, float] | None,
+    extrapolate: bool = False,
+) -> None:
+    """Add each headline's error estimate, its time-step and its mesh parts, to the summary
+    (``<headline>_error``, ``_time_error``, ``_mesh_error``); downgrade the status when the
+    total exceeds ``time.tolerance``, or when the outcome depends on the step or the mesh.
+    With ``extrapolate``, a headline whose extrapolant in the mesh is the more accurate is
+    replaced by it (its value on the run's mesh is kept as ``<headline>_on_mesh``)."""
+    cls, s = SCENES[cfg["scene"]], result["summary"]
+    for k in cls.headline_names(s):
+        s.update({f"{k}_error": math.nan, f"{k}_time_error": math.nan, f"{k}_mesh_error": math.nan})
+    s.update(headline_rel_error=math.nan, error_companion="", mesh_companion="")
+    if s.get("status") not in ("ok", "inaccurate"):
+        return  # the run did not finish: there is no headline to vouch for
+    heads = cls.headlines(s)
+    terr, tverdict = _time_errors(cfg, result, progress, estimate)
+    mesh = mesh_part(cfg, s, progress, extrapolate)
+    merr = mesh.errors
+    for k, v in mesh.extrapolated.items():
+        s[f"{k}_on_mesh"], s[k], heads[k] = s[k], v, v
+    errs = {k: terr.get(k, math.nan) + merr.get(k, math.nan) for k in heads}
+    for k in heads:
+        s.update({f"{k}_error": errs[k], f"{k}_time_error": terr[k], f"{k}_mesh_error": merr[k]})
+    label = ", ".join(f"rod.nodes={n}" for n in mesh.nodes)
+    s["mesh_companion"] = f"extrapolated from {label}" if mesh.extrapolated else label
+    s["headline_rel_error"] = rel = accuracy.relative(heads, errs)
+    tol = cfg["time"]["accuracy"] or cfg["time"]["tolerance"]
+    verdict = tverdict or mesh.verdict
+    if verdict is None and not rel <= tol:
+        verdict = accuracy.error_verdict(cfg, heads, terr, merr, tol)
     if verdict is not None and s["status"] == "ok":
         s["status"], s["reason"] = verdict
         s["reason"] += cls.headline_note(s)
         result["ok"] = False
+
+
+def _run_once(
+    cfg: dict[str, Any], progress: Callable | None, frames: bool, extrapolate: bool = False
+) -> dict[str, Any]:
+    """One run of ``cfg`` and its headline errors (see :func:`run`)."""
+    t_end = float(cfg["time"]["t_end"])
+    result = simulate(cfg, _scaled(progress, t_end, 0.0, 0.4), frames=frames)
+    estimate = result.pop("estimate", None)  # the errors go into the summary
+    if not is_steady(cfg):  # a steady wave carries Newton's estimate and its mesh's
+        _estimate_headline_errors(cfg, result, progress, estimate, extrapolate)
+    return result
+
+
+def _parts(cfg: dict[str, Any], summary: dict[str, Any]) -> tuple[float, float]:
+    """The relative time-step and mesh parts of a summary's headline error."""
+    cls = SCENES[cfg["scene"]]
+    heads = cls.headlines(summary)
+    if is_steady(cfg):
+        mesh = {"steady_velocity": float(summary.get("steady_velocity_mesh_error", math.nan))}
+        total = {"steady_velocity": float(summary.get("steady_velocity_error", math.nan))}
+        return accuracy.relative(heads, total) - accuracy.relative(heads, mesh), (
+            accuracy.relative(heads, mesh)
+        )
+    parts = [
+        {k: float(summary.get(f"{k}_{p}_error", math.nan)) for k in heads} for p in ("time", "mesh")
+    ]
+    return accuracy.relative(heads, parts[0]), accuracy.relative(heads, parts[1])
+
+
+def run_to_accuracy(
+    cfg: dict[str, Any], progress: Callable | None = None, frames: bool = True
+) -> dict[str, Any]:
+    """Run ``cfg`` at the settings that reach ``time.accuracy``, the relative error asked of
+    its headline, at the least cost (:mod:`rodsim.accuracy_plan`): rounds of runs, each from
+    the last one's stated errors, until the stated error is within the request.
+
+    Returns
+    -------
+    dict
+        As :func:`run`, for the last round's settings; its summary says what was chosen
+        (``accuracy_plan``, ``accuracy_rounds``), and ``result["accuracy"]`` is the plan
+        for ``meta.json`` (:meth:`rodsim.accuracy_plan.Plan.as_dict`).
+    """
+    cls = SCENES[cfg["scene"]]
+    plan = accuracy_plan.first_plan(cfg, cls.MESH_EXTRAPOLATES)
+    while True:
+        lo, hi = (plan.round - 1) / accuracy_plan.MAX_ROUNDS, plan.round / accuracy_plan.MAX_ROUNDS
+        part = None if progress is None else (lambda f, lo=lo, hi=hi: progress(lo + (hi - lo) * f))
+        result = _run_once(plan.config(cfg), part, frames, plan.extrapolate)
+        s = result["summary"]
+        rel = float(s.get("headline_rel_error", math.nan))
+        if s.get("status") not in ("ok", "inaccurate") or rel <= plan.target:
+            break
+        heads = cls.headlines(s)
+        spread = cls.measurement_errors(plan.config(cfg), s) if not is_steady(cfg) else {}
+        meas = accuracy.relative(heads, {k: spread.get(k, 0.0) for k in heads})
+        if meas > accuracy_plan.SHARE * plan.target:
+            plan.note = (
+                f"the headline's own measurement error, {meas:.2g} relative (the spread of the "
+                "last cycles, the ring's windows), is no error of the mesh or the step: a "
+                "longer time.t_end"
+            )
+            break
+        if s.get("status") == "inaccurate" and "depends on" in str(s.get("reason")):
+            nxt = accuracy_plan.next_plan(cfg, plan, math.inf, math.inf)
+        else:
+            nxt = accuracy_plan.next_plan(cfg, plan, *_parts(cfg, s))
+        if nxt is None:
+            break
+        plan = nxt
+    s.update(accuracy_plan=plan.describe(cfg), accuracy_rounds=plan.round)
+    if plan.note and s.get("status") == "inaccurate":
+        s["reason"] += f"; time.accuracy {plan.target:g}: {plan.note}"
+    result["accuracy"] = plan.as_dict(cfg)
+    return result
 
 
 def run(
@@ -159,14 +348,16 @@ def run(
     -------
     dict
         As :func:`simulate` (``frames`` as there), the summary completed with
-        ``<headline>_error``, ``headline_rel_error`` and ``error_companion``.
+        ``<headline>_error`` (the total), ``<headline>_time_error`` and
+        ``<headline>_mesh_error`` (its parts), ``headline_rel_error``, ``error_companion``
+        (the time-step estimate: ``embedded`` or the companion's step) and ``mesh_companion``
+        (the coarser meshes of the mesh error).
     """
     _check_resolved(cfg)
-    t_end = float(cfg["time"]["t_end"])
-    result = simulate(cfg, _scaled(progress, t_end, 0.0, 2 / 3), frames=frames)
-    estimate = result.pop("estimate", None)  # the errors go into the summary
-    if t_end > 0 and not is_steady(cfg):  # a steady wave carries Newton's estimate
-        _estimate_headline_errors(cfg, result, progress, estimate)
+    if cfg["time"]["accuracy"] > 0:
+        result = run_to_accuracy(cfg, progress, frames)
+    else:
+        result = _run_once(cfg, progress, frames)
     if progress is not None:
         progress(1.0)
     return result

@@ -104,11 +104,18 @@ def test_regime_that_depends_on_the_step_is_not_ok():
     assert s["status"] == "inaccurate" and "companion" in s["reason"], s
 
 
-def test_prescribed_programs_state_only_their_bisection_error():
+def test_prescribed_programs_state_their_bisection_and_mesh_errors():
+    """A prescribed kappa0 has no time-step error: its snap time's time part is the
+    bisection's width, and its mesh part bounds the true mesh error (against N = 321)."""
     s = run(load_config("configs/arch_patch_snap.yaml", ["rod.nodes=41"]))["summary"]
     assert s["status"] == "ok" and s["n_snaps"] >= 1
-    assert s["first_snap_time_error"] == pytest.approx(1e-7)
-    assert s["error_companion"] == ""
+    assert s["first_snap_time_time_error"] == pytest.approx(1e-7)
+    assert s["error_companion"] == "" and s["mesh_companion"] == "rod.nodes=21"
+    fine = simulate(load_config("configs/arch_patch_snap.yaml", ["rod.nodes=321"]))["summary"]
+    true = abs(s["first_snap_time"] - fine["first_snap_time"])
+    stated = s["first_snap_time_mesh_error"]
+    assert true <= stated <= 10 * true, (true, stated)
+    assert s["first_snap_time_error"] == pytest.approx(stated + 1e-7)
 
 
 # -- the beam's embedded estimate (rodsim.global_error) -------------------------------------

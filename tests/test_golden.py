@@ -87,10 +87,26 @@ FINE = {  # the reference of each moved case
     "beam-euler": ["time.dt=0.001"],
     "beam-raycast-schedule": ["time.dt=0.001"],
 }
+_MESH = (
+    "the headline errors have their mesh part (rodsim.mesh_error: the same run on coarser "
+    "meshes, Richardson) added to their time-step part; tests/test_honesty.py shows the sums "
+    "honest over 30 configs against references finer in both N and time"
+)
+_HEADS = ("first_snap_time", "period", "steady_velocity")
+MOVED.update(
+    {
+        (case, col): _MESH
+        for case in cases()
+        for col in (*(f"{k}_error" for k in _HEADS), "headline_rel_error")
+    }
+)
 ADDED = {"t_final", "t_stop", "stop_reason", "window_scatter", "node_shift_error"}
+ADDED |= {f"{k}_{p}_error" for k in (*_HEADS, "mid_height") for p in ("time", "mesh")}
+ADDED |= {"mesh_companion", "mid_height_error", "headline_rel_error", "error_companion"}
 """Columns added since capture: t_final (the ring ends with it, as the beam); the beam's t_stop
 and stop_reason (clamped.stop_when_converged); the ring's window_scatter and node_shift_error
-(the measurement errors of its velocity)."""
+(the measurement errors of its velocity); each headline's time-step and mesh parts, the
+meshes they came from, and the static beam's mid-height error."""
 
 
 BACKENDS = ["numpy"] if os.environ.get("RODSIM_BACKEND") else ["numpy", "compiled"]

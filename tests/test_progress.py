@@ -137,9 +137,13 @@ def test_rodsim_run_states_its_headline_and_error(tmp_path):
     assert r.exit_code == 0, r.output
     s = pd.read_csv(out / "summary.csv").iloc[0]
     line = r.stderr.splitlines()[0]
-    m = re.search(r"first snap (\S+) tau \(error (\S+) tau, relative (\S+)%\)", line)
+    m = re.search(
+        r"first snap (\S+) tau \(error (\S+) tau, relative (\S+)%, of which mesh (\S+) tau\)",
+        line,
+    )
     assert m, line
-    value, error, rel = (float(g) for g in m.groups())
+    value, error, rel, mesh = (float(g) for g in m.groups())
+    assert mesh == pytest.approx(s["first_snap_time_mesh_error"], rel=0.05)
     assert error == pytest.approx(s["first_snap_time_error"], rel=0.05)
     assert abs(value - s["first_snap_time"]) <= 0.05 * s["first_snap_time_error"]
     assert rel == pytest.approx(100 * s["first_snap_time_error"] / s["first_snap_time"], rel=0.05)

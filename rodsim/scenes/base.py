@@ -162,6 +162,20 @@ class Scene(Hooks):
         """``max |kappa0|`` beyond which the run has diverged."""
         return 1e6
 
+    HEADLINES: tuple[str, ...] = ()
+    MESH_PROBES: tuple[int, ...] = (0,)
+    """The coarser meshes of the mesh error, ``(N + 1) // 2 + j`` (:mod:`rodsim.mesh_error`)."""
+    MESH_REFINEMENT = 2.0
+    """The ratio ``h' / h`` of the coarser meshes (about)."""
+    MESH_EXTRAPOLATES = False
+    """Whether the headlines' mesh error is a clean power series of ``h``, so that they may be
+    extrapolated in the mesh (:func:`rodsim.mesh_error.extrapolate`)."""
+
+    @classmethod
+    def headline_names(cls, summary: dict) -> tuple[str, ...]:
+        """The headlines a summary of this scene may have (:attr:`HEADLINES`)."""
+        return cls.HEADLINES
+
     @classmethod
     def headline_note(cls, summary: dict) -> str:
         """What to add to the reason of an inaccurate headline (what dominates its error)."""

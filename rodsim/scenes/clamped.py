@@ -220,6 +220,8 @@ class ClampedScene(Scene):
     ]
     EVENT_COLUMNS = EVENT_COLUMNS
     HEADLINES = ("first_snap_time", "period")
+    MESH_PROBES = (0,)  # the beam's headlines converge as a clean power series of h^2
+    MESH_EXTRAPOLATES = True
 
     def __init__(
         self,
@@ -270,9 +272,18 @@ class ClampedScene(Scene):
 
     @classmethod
     def headlines(cls, summary: dict) -> dict[str, float]:
-        """The headline values of a summary: the first snap time and the period, if any."""
-        out = {k: summary.get(k) for k in cls.HEADLINES}
+        """The headline values of a summary: the first snap time and the period, if any; the
+        static beam's (``time.t_end: 0``, no snap count) its mid-height."""
+        names = cls.headline_names(summary)
+        out = {k: summary.get(k) for k in names}
         return {k: float(v) for k, v in out.items() if _finite(v)}
+
+    @classmethod
+    def headline_names(cls, summary: dict) -> tuple[str, ...]:
+        """The headlines a summary may have: the static beam's mid-height, or
+        :attr:`HEADLINES`."""
+        static = "n_snaps" not in summary and "mid_height" in summary
+        return ("mid_height",) if static else cls.HEADLINES
 
     @classmethod
     def measurement_errors(cls, cfg: dict, summary: dict) -> dict[str, float]:

@@ -128,6 +128,8 @@ class RingScene(Scene):
     ]
     EVENT_COLUMNS = EVENT_COLUMNS
     HEADLINES = ("steady_velocity",)
+    MESH_PROBES = (-1, 0, 1)  # the lit edges fall at three places between the joints
+    MESH_REFINEMENT = math.sqrt(2.0)  # a ring of N / 2 facets may not roll steadily
 
     def __init__(
         self,
