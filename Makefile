@@ -62,6 +62,7 @@ bench: kernels
 	$(BIN)/python benchmarks/bench_compile.py
 	$(BIN)/python benchmarks/bench_step.py
 	$(BIN)/python benchmarks/bench_precision.py
+	$(BIN)/python benchmarks/bench_mesh.py
 	$(BIN)/python benchmarks/bench_hard.py
 	$(BIN)/python benchmarks/bench_steady.py
 	$(BIN)/python benchmarks/bench_boundary.py

@@ -20,7 +20,9 @@ Usage: python benchmarks/bench_precision.py [--quick]
 from __future__ import annotations
 
 import argparse
+import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -40,8 +42,15 @@ RING = {
 BEAM = {
     "light": {"theta_I": np.pi / 4, "intensity": 10.0},
     "clamped": {"end_distance": 0.95},
-    "time": {"t_end": 12.0},
+    "time": {"t_end": 20.0},
 }
+REFERENCES = Path(__file__).resolve().parent / "precision_references.csv"
+"""The references, computed once (``--references``) and kept with the benchmark: the beam
+extrapolated in N from three meshes with rk23 at a tight rtol (``time.accuracy`` 1e-8,
+rodsim.accuracy_plan), the ring stepped at N = 801 with rk23 at rtol 1e-9 (its swinging mesh
+error is about 1e-7 of v there: no ring row below that can be checked), the static elastica
+exact."""
+TARGETS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-8)
 
 
 def config(base: dict, n: int, integrator: str, dt: float, **extra) -> dict:
@@ -51,7 +60,7 @@ def config(base: dict, n: int, integrator: str, dt: float, **extra) -> dict:
 
 
 def row(scene, method, cfg, heads, ref, seed=False):
-    wall, res = timed(lambda: run(cfg), 1)
+    wall, res = timed(lambda: run(cfg), 1, time.process_time)
     s = res["summary"]
     errs = [abs(s[k] / ref[k] - 1) if np.isfinite(s.get(k, np.nan)) else np.inf for k in heads]
     return {
@@ -60,11 +69,12 @@ def row(scene, method, cfg, heads, ref, seed=False):
         "N": cfg["rod"]["nodes"],
         "dt": cfg["time"]["dt"],
         "rtol": cfg["time"]["rtol"],
-        "wall_s": wall,
+        "cpu_s": wall,
         "error": max(errs),
         "estimate": s.get("headline_rel_error", np.nan),
         "status": s["status"],
         "seed_scheme": seed,
+        "chosen": s.get("accuracy_plan", ""),
     }
 
 
@@ -74,7 +84,7 @@ def static_rows(quick):
     for scheme in ("second-order", "seed"):
         for n in (21, 41, 81, 161) if quick else (21, 41, 81, 161, 321):
             cfg = validate({"rod": {"nodes": n, "clamp": scheme}, "clamped": {"end_distance": 0.9}})
-            wall, res = timed(lambda cfg=cfg: simulate(cfg), 3)
+            wall, res = timed(lambda cfg=cfg: simulate(cfg), 3, time.process_time)
             rows.append(
                 {
                     "scene": "elastica",
@@ -82,19 +92,74 @@ def static_rows(quick):
                     "N": n,
                     "dt": 0,
                     "rtol": np.nan,
-                    "wall_s": wall,
+                    "cpu_s": wall,
                     "error": abs(res["summary"]["mid_height"] / ex - 1),
                     "estimate": np.nan,
                     "status": res["summary"]["status"],
                     "seed_scheme": scheme == "seed",
                 }
             )
+    for eps in (1e-6,) if quick else (1e-6, 1e-8):
+        cfg = validate({"clamped": {"end_distance": 0.9}, "time": {"accuracy": eps}})
+        wall, res = timed(lambda cfg=cfg: run(cfg), 3, time.process_time)
+        s = res["summary"]
+        rows.append(
+            {
+                "scene": "elastica",
+                "method": f"time.accuracy={eps:g}",
+                "N": cfg["rod"]["nodes"],
+                "dt": 0,
+                "rtol": np.nan,
+                "cpu_s": wall,
+                "error": abs(s["mid_height"] / ex - 1),
+                "estimate": s["headline_rel_error"],
+                "status": s["status"],
+                "seed_scheme": False,
+                "chosen": s["accuracy_plan"],
+            }
+        )
     return rows
 
 
+def compute_references() -> None:
+    """Compute the references (see :data:`REFERENCES`) and write them."""
+    beam = run(config(BEAM, 101, "rk23", 0.05, time={"accuracy": 1e-8}))["summary"]
+    ring = run(
+        config(RING, 801, "rk23", 0.05, time={"rtol": 1e-9, "atol": 1e-11, "tolerance": 1.0})
+    )["summary"]
+    rows = [
+        {"case": "beam", "key": k, "value": beam[k], "stated_error": beam[f"{k}_error"]}
+        for k in ("first_snap_time", "period")
+    ]
+    rows.append(
+        {
+            "case": "ring",
+            "key": "steady_velocity",
+            "value": ring["steady_velocity"],
+            "stated_error": ring["steady_velocity_error"],
+        }
+    )
+    pd.DataFrame(rows).to_csv(REFERENCES, index=False, float_format="%.17g")
+
+
+def reference(case: str) -> dict[str, float]:
+    """The kept reference headlines of ``case``."""
+    df = pd.read_csv(REFERENCES)
+    return {r.key: float(r.value) for r in df[df["case"] == case].itertuples()}
+
+
+def accuracy_rows(scene: str, base: dict, n: int, heads, ref, targets) -> list[dict]:
+    """Rows of ``time.accuracy`` requests: rodsim chooses the settings."""
+    integ, dt = ("exponential", 0.01) if scene == "beam" else ("rk23", 0.05)
+    return [
+        row(scene, f"time.accuracy={eps:g}", config(base, n, integ, dt, time={"accuracy": eps}),
+            heads, ref)
+        for eps in targets
+    ]  # fmt: skip
+
+
 def ring_rows(quick):
-    ref_cfg = config(RING, 201, "rk23", 0.05, time={"rtol": 1e-7, "atol": 1e-9})
-    ref = simulate(ref_cfg)["summary"]
+    ref = reference("ring")
     heads, rows = ["steady_velocity"], []
     grid = [(51, 0.05)] if quick else [(51, 0.1), (51, 0.05), (101, 0.05), (101, 0.025)]
     for contact, integ in [
@@ -126,6 +191,7 @@ def ring_rows(quick):
             RING, n, "rk23", 0.05, time={"rtol": rtol, "atol": rtol * 1e-2, "tolerance": 10.0}
         )
         rows.append(row("ring", f"continuous+rk23 rtol={rtol:g}", cfg, heads, ref))
+    rows += accuracy_rows("ring", RING, 51, heads, ref, [1e-3] if quick else [1e-3, 1e-4, 1e-5])
     for name in [] if quick else ("ring_rolling", "fig_ring", "ring_map"):
         shipped = load_config(f"configs/{name}.yaml")
         cfg = config(
@@ -140,7 +206,7 @@ def ring_rows(quick):
 
 
 def beam_rows(quick):
-    ref = simulate(config(BEAM, 161, "rk23", 0.05, time={"rtol": 1e-7, "atol": 1e-9}))["summary"]
+    ref = reference("beam")
     heads, rows = ["first_snap_time", "period"], []
     grid = [(41, 0.02)] if quick else [(41, 0.02), (41, 0.01), (81, 0.01), (81, 0.005)]
     for clamp, integ in [("second-order", "exponential"), ("seed", "euler")]:
@@ -154,6 +220,8 @@ def beam_rows(quick):
             BEAM, n, "rk23", 0.05, time={"rtol": rtol, "atol": rtol * 1e-2, "tolerance": 10.0}
         )
         rows.append(row("beam", f"clamps=second-order+rk23 rtol={rtol:g}", cfg, heads, ref))
+    targets = [1e-3] if quick else [1e-3, 1e-4, 1e-5, 1e-6]
+    rows += accuracy_rows("beam", BEAM, 101, heads, ref, targets)
     for name in [] if quick else ("default", "fig_beam", "beam_periodic"):
         shipped = load_config(f"configs/{name}.yaml")
         t = shipped["time"]
@@ -173,8 +241,8 @@ def cheapest(df: pd.DataFrame) -> list[dict]:
     out = []
     methods = df[~df["method"].str.startswith("config:")]
     for scene, g in methods.groupby("scene"):
-        for target in (1e-2, 1e-3, 1e-4):
-            ok = g[g["error"] <= target].sort_values("wall_s")
+        for target in TARGETS:
+            ok = g[g["error"] <= target].sort_values("cpu_s")
             seed = ok[ok["seed_scheme"]]
             best = ok.iloc[0] if len(ok) else None
             out.append(
@@ -187,8 +255,8 @@ def cheapest(df: pd.DataFrame) -> list[dict]:
                     )
                     if best is not None
                     else "not reached",
-                    "its time s": best["wall_s"] if best is not None else np.nan,
-                    "seed scheme s": seed.iloc[0]["wall_s"] if len(seed) else np.nan,
+                    "its cpu s": best["cpu_s"] if best is not None else np.nan,
+                    "seed scheme s": seed.iloc[0]["cpu_s"] if len(seed) else np.nan,
                 }
             )
     return out
@@ -199,14 +267,14 @@ def frontier(df: pd.DataFrame) -> list[dict]:
     out = []
     for _, r in df[df["method"].str.startswith("config:")].iterrows():
         g = df[(df["scene"] == r["scene"]) & ~df["method"].str.startswith("config:")]
-        dom = g[(g["wall_s"] < 0.8 * r["wall_s"]) & (g["error"] < r["error"])]
+        dom = g[(g["cpu_s"] < 0.8 * r["cpu_s"]) & (g["error"] < r["error"])]
         out.append(
             {
                 "config": r["method"][7:],
                 "N": r["N"],
                 "error": r["error"],
                 "estimate": r["estimate"],
-                "time s": r["wall_s"],
+                "cpu s": r["cpu_s"],
                 "verdict": "on the frontier"
                 if dom.empty
                 else "dominated by "
@@ -219,7 +287,11 @@ def frontier(df: pd.DataFrame) -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="a few points only (smoke test)")
-    quick = ap.parse_args().quick
+    ap.add_argument("--references", action="store_true", help="compute the references anew")
+    args = ap.parse_args()
+    quick = args.quick
+    if args.references or not REFERENCES.exists():
+        compute_references()
     df = pd.DataFrame(static_rows(quick) + ring_rows(quick) + beam_rows(quick))
     print(df.to_string(index=False))
     write("precision", df.to_dict("records"))

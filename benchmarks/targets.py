@@ -1,11 +1,15 @@
-"""The four targets of a run's cost, each read from the table its benchmark wrote (no
+"""The targets of a run's cost, each read from the table its benchmark wrote (no
 measurement here): ``docs/bench/targets.csv``, which the README shows.
 
 * ``rodsim run configs/default.yaml`` against its warm compute (``startup.csv``, target 2x);
 * a fresh clone's kernel build against its ``pip install`` (``compile.csv``, at most 1x);
 * ``make figures`` from scratch, wall time (``figures.csv``, 30 s);
 * a real run's marginal step against its kernel, the step with its embedded error estimate
-  (``marginal.csv``, 1.5x); and the ring's, whose error still comes from a companion run.
+  (``marginal.csv``, 1.5x); and the ring's, whose error still comes from a companion run;
+* the default run with its mesh error against the same run without it (``mesh-cost.csv``,
+  1.5x);
+* the default beam's period to a true 1e-6 and the ring's velocity to 1e-8, in CPU seconds
+  (``precision.csv``: the cheapest row that reaches it; 10 s and 5 s).
 
 ``make bench`` runs it after those benchmarks.  Usage: python benchmarks/targets.py
 """
@@ -26,6 +30,14 @@ def _value(name: str, figure: str, column: str) -> tuple[float, pd.Series]:
     return float(rows.iloc[0][column]), rows.iloc[0]
 
 
+def _reached(scene: str, target: float) -> float:
+    """The CPU seconds of the cheapest row of ``precision.csv`` whose true error is within
+    ``target``, for ``scene``; inf when none is."""
+    df = pd.read_csv(BENCH_DIR / "precision.csv")
+    ok = df[(df["scene"] == scene) & (df["error"] <= target)]
+    return float(ok["cpu_s"].min()) if len(ok) else float("inf")
+
+
 def main() -> None:
     ratio, meta = _value(
         "startup", "ahead-of-time kernels: the whole command / the compute", "value"
@@ -38,6 +50,7 @@ def main() -> None:
         "marginal", "after: the same, its files written (Run.save", "ratio_to_bare_step"
     )
     ring, _ = _value("marginal", "ring, rk23: a real run", "ratio_to_bare_step")
+    mesh, _ = _value("mesh-cost", "default: a run with its mesh error", "ratio")
     rows = [
         ("rodsim run configs/default.yaml / its warm compute", ratio, "x", 2.0),
         ("a fresh clone's kernel build / its pip install", build / pip, "x", 1.0),
@@ -45,6 +58,9 @@ def main() -> None:
         ("a real run's marginal step / the step with its estimate", step, "x", 1.5),
         ("the same / the bare step, no estimate", bare, "x", 1.5),
         ("the ring's real run / its bare run (a companion run still)", ring, "x", 1.5),
+        ("the default run with its mesh error / without it", mesh, "x", 1.5),
+        ("the default beam's period to 1e-6, true (CPU)", _reached("beam", 1e-6), "s", 10.0),
+        ("the ring's velocity to 1e-8, true (CPU)", _reached("ring", 1e-8), "s", 5.0),
     ]
     df = pd.DataFrame(
         [

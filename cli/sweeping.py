@@ -9,6 +9,7 @@ import click
 
 from rodsim.cli.common import (
     EXIT_CODES_HELP,
+    accuracy_option,
     exit_code_of,
     fail,
     note,
@@ -140,6 +141,7 @@ def _connect(executor: str, scheduler: str | None, nworkers: int, todo):
     "Sweep directory (default: outputs/<config stem>-sweep); new, empty or an earlier sweep, "
     "which is resumed."
 )
+@accuracy_option("each run's headline")
 def sweep(
     config,
     axes,
@@ -152,6 +154,7 @@ def sweep(
     retry_failed,
     max_runs,
     outdir,
+    accuracy,
 ):
     """Run CONFIG over the Cartesian product of axes.
 
@@ -172,7 +175,8 @@ def sweep(
     if scheduler and executor != "dask":
         fail("--scheduler: only with --executor dask")
     zipped = [k for k in zip_keys.split(",") if k]
-    tasks, keys, out = _plan(config, list(axes), zipped, max_runs or MAX_RUNS, outdir)
+    axes = [*axes, f"time.accuracy={accuracy!r}"] if accuracy is not None else list(axes)
+    tasks, keys, out = _plan(config, axes, zipped, max_runs or MAX_RUNS, outdir)
     nworkers = _workers(workers)
     todo, status = split_cached(tasks, out, force, retry_failed, note)
     if dry_run:

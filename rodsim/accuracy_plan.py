@@ -35,6 +35,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from rodsim.config import ACCURACY_FLOOR
 from rodsim.mesh_error import nodes_for
 from rodsim.steppers import STEPPERS
 
@@ -47,7 +48,7 @@ __all__ = [
     "next_plan",
 ]
 
-FLOOR = 1e-10
+FLOOR = ACCURACY_FLOOR
 """The smallest relative error a run may be asked for: the headlines' solves converge to
 ``1e-10`` to ``1e-12``, and nothing below this is a digit of the answer."""
 

@@ -113,6 +113,23 @@ def _split_overrides(overrides: Any) -> tuple[list[str], dict[str, Any]]:
     )
 
 
+def with_accuracy(overrides: Any, accuracy: Any) -> Any:
+    """``overrides`` with ``time.accuracy`` set to ``accuracy`` (the ``accuracy=`` of
+    :func:`run`, :func:`sweep`, :func:`onset` and :func:`boundary`), if it is given; the
+    config's rule checks the value as any other's."""
+    if accuracy is None:
+        return overrides
+    if overrides is None:
+        return {"time.accuracy": accuracy}
+    if isinstance(overrides, Mapping):
+        return {**overrides, "time.accuracy": accuracy}
+    if isinstance(overrides, str):
+        return [overrides, f"time.accuracy={accuracy!r}"]
+    if isinstance(overrides, Sequence):
+        return [*overrides, f"time.accuracy={accuracy!r}"]
+    return overrides  # refused by configure, with its type
+
+
 def _source(config: Any) -> tuple[dict, str, Path | None]:
     """``(raw mapping, source name, folder a table file is relative to)`` of a config."""
     if isinstance(config, Mapping):
@@ -360,6 +377,7 @@ def run(
     output: str | Path | None = None,
     force: bool = False,
     progress: Callable[[float], None] | None = None,
+    accuracy: float | None = None,
 ) -> Run:
     """Run one simulation, with the error estimate of its headline quantities.
 
@@ -374,12 +392,16 @@ def run(
         With ``output``: replace a run of another config.
     progress : callable, optional
         ``progress(fraction)`` as the run advances (0 to 1).
+    accuracy : float, optional
+        The relative error of the headline asked for (``time.accuracy``): rodsim chooses
+        the mesh, the scheme and its step (:mod:`rodsim.accuracy_plan`), and the run is
+        ``ok`` only within it; ``run.summary["accuracy_plan"]`` says what it chose.
 
     Returns
     -------
     Run
     """
-    cfg = configure(config, overrides)
+    cfg = configure(config, with_accuracy(overrides, accuracy))
     if output is not None:
         target = check_run_dir(Path(output), cfg, force)
         t0 = time.perf_counter()
@@ -567,6 +589,7 @@ def sweep(
     retry_failed: bool = False,
     max_runs: int = MAX_RUNS,
     progress: bool | Callable = True,
+    accuracy: float | None = None,
 ) -> Sweep:
     """Run ``config`` over a grid of parameters, each run in its own process.
 
@@ -593,6 +616,8 @@ def sweep(
         Refuse grids of more runs.
     progress : bool or callable
         A progress bar (a notebook's or a terminal's), or ``on_done(task, status, error)``.
+    accuracy : float, optional
+        ``time.accuracy`` for every run (see :func:`run`).
 
     Returns
     -------
@@ -606,6 +631,7 @@ def sweep(
     from rodsim import campaign  # deferred: see the imports
     from rodsim.executors import connect_dask  # deferred: see the imports
 
+    overrides = with_accuracy(overrides, accuracy)
     tasks, keys, out = plan_sweep(config, grid, overrides, zip_keys, max_runs, output)
     nworkers = local_workers(workers)
     todo, status = campaign.split_cached(tasks, out, force, retry_failed, _warn)
@@ -785,6 +811,7 @@ def onset(
     output: str | Path | None = None,
     force: bool = False,
     progress: Callable[[dict], None] | None = None,
+    accuracy: float | None = None,
 ) -> Run:
     """The ``|Lambda|`` at which the static beam of ``config`` starts to snap
     (:func:`rodsim.onset.find_onset`: a scan up to ``max_intensity``, then bisection to
@@ -794,9 +821,12 @@ def onset(
     -------
     Run
         Its ``headline`` is ``onset_intensity`` (1/L, signed), its error the bracket's
-        half-width; ``tables["onset"]`` lists the probes.
+        half-width plus the time step's and the mesh's parts
+        (:func:`rodsim.snap_onset.onset_errors`); ``tables["onset"]`` lists the probes.
+        With ``accuracy`` (``time.accuracy``), it is ``ok`` only within that relative error,
+        and the search narrows to a third of it.
     """
-    cfg = configure(config, overrides)
+    cfg = configure(config, with_accuracy(overrides, accuracy))
     check_onset(cfg, sign, max_intensity, tol, scan)
     options = {"sign": "+" if sign > 0 else "-", "max": max_intensity, "tol": tol, "scan": scan}
     target = check_run_dir(Path(output), cfg, force, options) if output is not None else None
@@ -866,6 +896,7 @@ def boundary(
     max_intensity: float = 100.0,
     output: str | Path | None = None,
     force: bool = False,
+    accuracy: float | None = None,
 ) -> Run:
     """Regime boundaries traced as curves (``rodsim boundary``; :mod:`rodsim.regime_boundary`).
 
@@ -904,7 +935,7 @@ def boundary(
     """
     from rodsim import regime_boundary, ring_boundary  # deferred: see the imports
 
-    cfg = configure(config, overrides)
+    cfg = configure(config, with_accuracy(overrides, accuracy))
     key, values = parse_along(along)
     ring = cfg["scene"] == "ring"
     problems = (ring_boundary.check_ring if ring else regime_boundary.check_beam)(cfg, key, values)

@@ -414,7 +414,17 @@ def _cross_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
     problems += _steady_problems(resolved, bad_keys)
     if not bad_keys & {"time.t_end", "time.dt", "time.max_steps", "output.shape_every"}:
         problems += _budget_problems(resolved)
+    acc = resolved["time"]["accuracy"]
+    if "time.accuracy" not in bad_keys and 0 < acc < ACCURACY_FLOOR:
+        problems.append(
+            f"time.accuracy: {acc!r} is below what a headline resolves, {ACCURACY_FLOOR:g} "
+            "(round-off: its solves converge to 1e-10 to 1e-12); ask for 1e-10 or more"
+        )
     return problems
+
+
+ACCURACY_FLOOR = 1e-10
+"""The smallest ``time.accuracy`` (:data:`rodsim.accuracy_plan.FLOOR`)."""
 
 
 def _unused_drive_problems(resolved: dict, bad_keys: set[str]) -> list[str]:

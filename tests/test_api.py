@@ -188,7 +188,10 @@ def test_the_onset_from_python():
     found = rodsim.onset(DEFAULT, {"rod.nodes": 31, "time.dt": 0.05}, tol=0.05, scan=4)
     assert found.ok
     lam, err = found.headline["onset_intensity"], found.errors["onset_intensity"]
-    assert 0 < err <= 0.05 and 4 < lam < 10
+    s = found.summary
+    assert 0 < s["onset_search_error"] <= 0.05 and 4 < lam < 10
+    parts = s["onset_search_error"] + s["onset_time_error"] + s["onset_mesh_error"]
+    assert err == pytest.approx(parts) and s["onset_mesh_error"] > 0 and s["onset_time_error"] > 0
     probes = found.tables["onset"]
     assert probes["snaps"].astype(str).isin(["True", "False"]).all()
     with pytest.raises(rodsim.ConfigError, match="--tol"):

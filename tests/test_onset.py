@@ -103,7 +103,8 @@ def test_cli(tmp_path):
     r = CliRunner().invoke(main, args)
     assert r.exit_code == 0, r.output
     s = pd.read_csv(out / "summary.csv").iloc[0]
-    assert s["status"] == "ok" and s["onset_error"] <= 0.05 and s["probes"] > 3
+    assert s["status"] == "ok" and s["onset_search_error"] <= 0.05 and s["probes"] > 3
+    assert s["mesh_companion"] == "rod.nodes=21" and s["onset_error"] > s["onset_search_error"]
     probes = pd.read_csv(out / "onset.csv")
     assert len(probes) == s["probes"] and "Lambda L = " in r.output
     other = ["onset", "configs/fig_beam.yaml", "-o", str(out)]

@@ -28,10 +28,7 @@ PHYSICS: dict[str, tuple[str, list[str]]] = {
     # the beam's headlines over 20 tau (its period converged): period and first snap time
     "beam-top-10": (BEAM, []),
     "beam-top-m10": (BEAM, ["light.intensity=-10"]),
-    "beam-bottom-20": (
-        BEAM,
-        ["light.faces=bottom", "light.intensity=-20", "light.theta_I=0.5"],
-    ),
+    "beam-both-20": (BEAM, ["light.faces=both", "light.intensity=20", "light.theta_I=0.5"]),
     "beam-top-15-1.0": (BEAM, ["light.intensity=15", "light.theta_I=1.0"]),
     # the ring's steady velocity (its outer face lit)
     "ring-0.2-1": (RING, ["time.t_end=30"]),
@@ -61,7 +58,7 @@ CASES: list[tuple[str, str, list[str]]] = [
         for n in (25, 81, 161)
     ],
     *[
-        (f"beam-bottom-20/N{n}/{s[0]}", "beam-bottom-20", [f"rod.nodes={n}", *s])
+        (f"beam-both-20/N{n}/{s[0]}", "beam-both-20", [f"rod.nodes={n}", *s])
         for n, s in ((21, EXP), (61, RK), (121, EXP), (301, RK))
     ],
     *[
@@ -108,7 +105,7 @@ def read() -> dict[str, dict[str, float]]:
     """The references as written by :func:`main`."""
     with TABLE.open() as f:
         return {
-            r["physics"]: {k: float(v) for k, v in r.items() if k not in ("physics", "status")}
+            r["physics"]: {k: float(v) for k, v in r.items() if k not in ("physics", "status") and v}
             for r in csv.DictReader(f)
         }
 
