@@ -101,11 +101,14 @@ def reference(physics: str) -> dict[str, float]:
     return out
 
 
+SKIP = ("physics", "status")
+
+
 def read() -> dict[str, dict[str, float]]:
     """The references as written by :func:`main`."""
     with TABLE.open() as f:
         return {
-            r["physics"]: {k: float(v) for k, v in r.items() if k not in ("physics", "status") and v}
+            r["physics"]: {k: float(v) for k, v in r.items() if v and k not in SKIP}
             for r in csv.DictReader(f)
         }
 
