@@ -12,9 +12,12 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
-from common import write
+from common import ROOT, write
 
 import rodsim
 from rodsim import runner
@@ -24,6 +27,47 @@ def _without_mesh(cfg, summary, progress=None, extrapolate=False):
     """No coarser mesh: the run's cost before its mesh error was estimated."""
     heads = runner.SCENES[cfg["scene"]].headlines(summary)
     return runner.MeshPart({k: 0.0 for k in heads}, None, [])
+
+
+COMMAND = """
+import sys
+from rodsim import runner
+if sys.argv[1] == "without":
+    def _without(cfg, summary, progress=None, extrapolate=False):
+        heads = runner.SCENES[cfg["scene"]].headlines(summary)
+        return runner.MeshPart({k: 0.0 for k in heads}, None, [])
+    runner.mesh_part = _without
+from rodsim.cli.main import main
+sys.argv = ["rodsim", "run", "configs/default.yaml", "-o", sys.argv[2], "--force"]
+main()
+"""
+"""``rodsim run configs/default.yaml`` as a whole process, with or without its mesh part."""
+
+
+def _whole(way: str, out: str) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-c", COMMAND, way, out], check=True, capture_output=True, cwd=ROOT
+    )
+    return time.perf_counter() - t0
+
+
+def whole_command(reps: int) -> dict:
+    """The whole command's wall time with its mesh part and without, alternating."""
+    with tempfile.TemporaryDirectory() as tmp:
+        _whole("with", f"{tmp}/a")
+        _whole("without", f"{tmp}/b")
+        a = [_whole("with", f"{tmp}/a") for _ in range(reps)]
+        b = [_whole("without", f"{tmp}/b") for _ in range(reps)]
+        pairs = [_whole("with", f"{tmp}/a") / _whole("without", f"{tmp}/b") for _ in range(reps)]
+    return {
+        "figure": "rodsim run configs/default.yaml, the whole command (wall): with its mesh "
+        "error / without",
+        "with_s": statistics.median(a),
+        "without_s": statistics.median(b),
+        "ratio": statistics.median(pairs),
+        "repeats": reps,
+    }
 
 
 def _cpu(fn) -> float:
@@ -37,28 +81,33 @@ ORDER_NODES = (21, 41, 81, 161, 321)
 
 def orders(quick: bool) -> list[dict]:
     """The default beam's headlines on meshes of halving h (rk23 at rtol 1e-8: the time step's
-    error 1e-8, well below the differences), the ratios of their successive differences
-    (4 for ``h^2``), and Richardson's extrapolants from each pair (how fast they converge
-    is the order of the next term)."""
-    nodes = ORDER_NODES[:3] if quick else ORDER_NODES
+    error 1e-8, well below the differences): each headline's change from the mesh before,
+    the ratio of successive changes (4 for ``h^2``), and the same for Richardson's
+    extrapolants from each pair (16 for a next term in ``h^4``)."""
+    nodes = ORDER_NODES[:4] if quick else ORDER_NODES
     tight = {"time.integrator": "rk23", "time.rtol": 1e-8, "time.atol": 1e-10}
     vals = {}
     for n in nodes:
         cfg = rodsim.configure("configs/default.yaml", {**tight, "rod.nodes": n})
         s = runner.simulate(cfg, frames=False)["summary"]
-        vals[n] = (s["first_snap_time"], s["period"])
+        vals[n] = {k: s[k] for k in ("first_snap_time", "period")}
     rows = []
-    for i, n in enumerate(nodes):
-        row = {"N": n}
-        for j, k in enumerate(("first_snap_time", "period")):
-            row[k] = vals[n][j]
-            if i >= 1:
-                d = vals[n][j] - vals[nodes[i - 1]][j]
-                row[f"{k} extrapolated"] = vals[n][j] + d / 3.0
-            if i >= 2:
-                prev = vals[nodes[i - 1]][j] - vals[nodes[i - 2]][j]
-                row[f"{k} ratio"] = prev / (vals[n][j] - vals[nodes[i - 1]][j])
-        rows.append(row)
+    for k in ("first_snap_time", "period"):
+        v = [vals[n][k] for n in nodes]
+        d = [b - a for a, b in zip(v, v[1:], strict=False)]  # changes from the mesh before
+        r = [b + (b - a) / 3.0 for a, b in zip(v, v[1:], strict=False)]  # extrapolants
+        dr = [b - a for a, b in zip(r, r[1:], strict=False)]
+        for i, n in enumerate(nodes[1:], start=1):
+            rows.append(
+                {
+                    "headline": k,
+                    "N": n,
+                    "change from N/2": d[i - 1],
+                    "ratio of changes": d[i - 2] / d[i - 1] if i >= 2 else float("nan"),
+                    "extrapolant's change": dr[i - 2] if i >= 2 else float("nan"),
+                    "ratio of its changes": dr[i - 3] / dr[i - 2] if i >= 3 else float("nan"),
+                }
+            )
     return rows
 
 
@@ -93,6 +142,8 @@ def main() -> None:
             }
         )
         print(rows[-1], flush=True)
+    rows.insert(0, whole_command(reps))
+    print(rows[0], flush=True)
     write("mesh-cost", rows)
     write("mesh-orders", orders(ap.parse_args().quick))
 

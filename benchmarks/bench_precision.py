@@ -50,7 +50,13 @@ extrapolated in N from three meshes with rk23 at a tight rtol (``time.accuracy``
 rodsim.accuracy_plan), the ring stepped at N = 801 with rk23 at rtol 1e-9 (its swinging mesh
 error is about 1e-7 of v there: no ring row below that can be checked), the static elastica
 exact."""
-TARGETS = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-8)
+TARGETS = {
+    "beam": (1e-2, 1e-3, 1e-4, 1e-5, 1e-6),
+    "elastica": (1e-2, 1e-3, 1e-4, 1e-6, 1e-8),
+    "onset": (1e-4, 1e-5, 1e-6, 1e-7),
+    "ring": (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-8),
+}
+"""The target errors of each scene's rows in ``precision-best.csv``."""
 
 
 def config(base: dict, n: int, integrator: str, dt: float, **extra) -> dict:
@@ -139,7 +145,55 @@ def compute_references() -> None:
             "stated_error": ring["steady_velocity_error"],
         }
     )
+    onset = _onset(401, 1e-8)
+    rows.append(
+        {
+            "case": "onset",
+            "key": "threshold",
+            "value": float(onset["threshold"]),
+            "stated_error": float(onset["error"]),
+        }
+    )
     pd.DataFrame(rows).to_csv(REFERENCES, index=False, float_format="%.17g")
+
+
+def _onset(nodes: int, accuracy: float):
+    """The static beam's onset at theta_I = pi/4 (rodsim.boundary, one point)."""
+    from rodsim import boundary
+
+    found = boundary(
+        validate({**BEAM, "rod": {"nodes": nodes}}),
+        along=f"light.theta_I={np.pi / 4!r}",
+        curves=["onset"],
+        accuracy=accuracy,
+    )
+    return found.tables["boundary"].iloc[0]
+
+
+def onset_rows(quick) -> list[dict]:
+    """The static onset (rodsim boundary --accuracy, Newton on the augmented system, no time
+    step) at each request, against the kept reference."""
+    ref = reference("onset")["threshold"]
+    rows = []
+    for eps in (1e-5,) if quick else (1e-4, 1e-5, 1e-6, 1e-7):
+        t0 = time.process_time()
+        pt = _onset(101, eps)
+        rows.append(
+            {
+                "scene": "onset",
+                "method": f"time.accuracy={eps:g}",
+                "N": 101,
+                "dt": 0,
+                "rtol": np.nan,
+                "cpu_s": time.process_time() - t0,
+                "error": abs(pt["threshold"] / ref - 1),
+                "estimate": pt["error"] / abs(pt["threshold"]),
+                "status": pt["status"],
+                "seed_scheme": False,
+                "chosen": "extrapolated" if pt["extrapolated"] else "",
+            }
+        )
+    return rows
 
 
 def reference(case: str) -> dict[str, float]:
@@ -241,7 +295,7 @@ def cheapest(df: pd.DataFrame) -> list[dict]:
     out = []
     methods = df[~df["method"].str.startswith("config:")]
     for scene, g in methods.groupby("scene"):
-        for target in TARGETS:
+        for target in TARGETS[scene]:
             ok = g[g["error"] <= target].sort_values("cpu_s")
             seed = ok[ok["seed_scheme"]]
             best = ok.iloc[0] if len(ok) else None
@@ -292,7 +346,8 @@ def main() -> None:
     quick = args.quick
     if args.references or not REFERENCES.exists():
         compute_references()
-    df = pd.DataFrame(static_rows(quick) + ring_rows(quick) + beam_rows(quick))
+    rows = static_rows(quick) + onset_rows(quick) + ring_rows(quick) + beam_rows(quick)
+    df = pd.DataFrame(rows)
     print(df.to_string(index=False))
     write("precision", df.to_dict("records"))
     write("precision-best", cheapest(df))

@@ -50,7 +50,7 @@ def main() -> None:
         "marginal", "after: the same, its files written (Run.save", "ratio_to_bare_step"
     )
     ring, _ = _value("marginal", "ring, rk23: a real run", "ratio_to_bare_step")
-    mesh, _ = _value("mesh-cost", "default: a run with its mesh error", "ratio")
+    mesh, _ = _value("mesh-cost", "rodsim run configs/default.yaml, the whole command", "ratio")
     rows = [
         ("rodsim run configs/default.yaml / its warm compute", ratio, "x", 2.0),
         ("a fresh clone's kernel build / its pip install", build / pip, "x", 1.0),
@@ -58,7 +58,7 @@ def main() -> None:
         ("a real run's marginal step / the step with its estimate", step, "x", 1.5),
         ("the same / the bare step, no estimate", bare, "x", 1.5),
         ("the ring's real run / its bare run (a companion run still)", ring, "x", 1.5),
-        ("the default run with its mesh error / without it", mesh, "x", 1.5),
+        ("rodsim run configs/default.yaml with its mesh error / without", mesh, "x", 1.5),
         ("the default beam's period to 1e-6, true (CPU)", _reached("beam", 1e-6), "s", 10.0),
         ("the ring's velocity to 1e-8, true (CPU)", _reached("ring", 1e-8), "s", 5.0),
     ]

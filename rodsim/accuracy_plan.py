@@ -17,8 +17,10 @@ is the margin of the estimates themselves.  A plan is a set of overrides of the 
 2. **From the estimates** (:func:`next_plan`).  When a round's stated error exceeds
    ``eps``, each part over its third is scaled by its order: ``dt`` by ``(eps_t /
    e_t)^(1/p)``, ``rtol`` in proportion, ``h`` by ``(eps_m / e_m)^(1/2)`` or, extrapolated,
-   ``(eps_m / e_m)^(1/4)`` (the extrapolant's order, :mod:`rodsim.mesh_error`).  At most
-   :data:`MAX_ROUNDS` rounds.
+   ``(eps_m / e_m)^(1/4)`` (the extrapolant's order, :mod:`rodsim.mesh_error`); a headline
+   whose own measurement (the spread of the beam's last cycles, the change of the ring's
+   velocity windows) exceeds its third runs twice as long.  At most :data:`MAX_ROUNDS`
+   rounds.
 3. **Refusals.**  A request below :data:`FLOOR` (round-off: the headlines come out of solves
    converged to 1e-10 or better) is refused by the config before any work; a plan that would
    need more than ``time.max_steps`` fixed steps or more than :data:`MAX_NODES` nodes stops
@@ -145,25 +147,43 @@ def first_plan(cfg: dict[str, Any], extrapolates: bool) -> Plan:
         plan.overrides["time.atol"] = min(t["atol"], rtol / 100.0)
     if extrapolates:  # a finer first mesh costs little (the step's cost is flat below a
         # few hundred nodes, bench_step) and saves a round
-        n0 = 1 + math.ceil(START_NODES * (START_ACCURACY / eps) ** 0.25)
-        n0 += n0 % 2 == 0
-        if n0 > cfg["rod"]["nodes"]:
-            plan.overrides["rod.nodes"] = min(n0, MAX_NODES)
+        n0 = _halvable(1 + math.ceil(START_NODES * (START_ACCURACY / eps) ** 0.25))
+        n = int(cfg["rod"]["nodes"])
+        if n0 > n or _halvable(n) != n:
+            plan.overrides["rod.nodes"] = min(max(n0, _halvable(n)), MAX_NODES)
     if cfg["scene"] == "clamped" and _timed(cfg):
         xtol = float(cfg["clamped"]["snap_xtol"])
         plan.overrides["clamped.snap_xtol"] = min(xtol, max(1e-12, eps / 100.0))
     return plan
 
 
-def next_plan(cfg: dict[str, Any], plan: Plan, rel_time: float, rel_mesh: float) -> Plan | None:
-    """The next round after ``plan`` stated relative errors ``rel_time`` and ``rel_mesh``,
-    or None when no further round can help (the note of ``plan`` then says why)."""
+def next_plan(
+    cfg: dict[str, Any],
+    plan: Plan,
+    rel_time: float,
+    rel_mesh: float,
+    rel_measured: float = 0.0,
+) -> Plan | None:
+    """The next round after ``plan`` stated relative errors ``rel_time`` and ``rel_mesh``
+    (``rel_measured`` of the time part is the headline's own measurement: the spread of the
+    beam's last cycles, the change of the ring's windows, which a longer run narrows), or
+    None when no further round can help (the note of ``plan`` then says why)."""
     if plan.round >= MAX_ROUNDS:
         plan.note = f"not reached in {MAX_ROUNDS} rounds"
         return None
     budget = SHARE * plan.target
     c = plan.config(cfg)
     nxt = Plan(plan.target, dict(plan.overrides), plan.extrapolate, plan.round + 1)
+    if _timed(cfg) and rel_measured > budget:  # the measurement: twice as long a run
+        t = c["time"]
+        if not STEPPERS[t["integrator"]].adaptive and 2 * t["t_end"] / t["dt"] > t["max_steps"]:
+            plan.note = (
+                f"the headline's own measurement error, {rel_measured:.2g} relative, needs a "
+                "longer time.t_end, beyond time.max_steps"
+            )
+            return None
+        nxt.overrides["time.t_end"] = 2 * t["t_end"]
+        rel_time = max(0.0, rel_time - rel_measured)
     if _timed(cfg) and not rel_time <= budget:
         why = _refine_time(c, nxt, rel_time, budget)
         if why:
@@ -175,11 +195,18 @@ def next_plan(cfg: dict[str, Any], plan: Plan, rel_time: float, rel_mesh: float)
         if n > MAX_NODES:
             plan.note = f"the mesh would need rod.nodes={n}, beyond {MAX_NODES}"
             return None
-        nxt.overrides["rod.nodes"] = max(n, c["rod"]["nodes"] + 2)
+        n = max(n, c["rod"]["nodes"] + 2)
+        nxt.overrides["rod.nodes"] = _halvable(n) if plan.extrapolate else n
     if nxt.overrides == plan.overrides:
         plan.note = "its errors are within their shares but not their sum"
         nxt.overrides["rod.nodes"] = 2 * c["rod"]["nodes"] - 1
     return nxt
+
+
+def _halvable(nodes: int) -> int:
+    """The least ``N >= nodes`` with ``N = 1 mod 4``: ``N``, ``(N + 1) / 2`` and ``(N + 3) /
+    4`` are then all odd, each mesh half the next (:func:`rodsim.mesh_error.coarse_nodes`)."""
+    return nodes + (1 - nodes) % 4
 
 
 def _refine_time(c: dict[str, Any], nxt: Plan, rel_time: float, budget: float) -> str:

@@ -15,10 +15,11 @@ clean power series (``h^2``, with ratios of successive differences 3.99 and 4.00
 to 321 on the default beam), so that one coarser mesh suffices, ``N' = (N + 1) // 2``.  The
 ring's do not: the edges of its lit face fall between the joints, and ``(v_N - v) N^2`` swings
 with ``N`` (docs/accuracy.md), so that one coarser mesh may agree with ``N`` by chance; the
-ring takes the largest estimate over three meshes ``N' - 1 = (N - 1) / sqrt 2 + (-1, 0,
-1)`` (the lit edges at three places between the joints, as its steady wave and its boundary
-do; a ratio of ``sqrt 2`` rather than 2, so that the coarser rings still roll steadily down to
-N = 21: at N = 16 a ring of 15 facets does not).  Each scene names its offsets and its ratio
+ring takes the largest estimate over three meshes ``N' + (-1, 0, 1)`` (the lit edges at three
+places between the joints, as its steady wave and its boundary do), ``N' = (N + 1) // 2``
+where that has at least :data:`MIN_COARSE` nodes and ``N' - 1 = (N - 1) / sqrt 2`` below
+(so that the coarser rings still roll steadily down to N = 21: a ring of 15 facets does
+not).  Each scene names its offsets and its ratio
 (``MESH_PROBES``, ``MESH_REFINEMENT``).
 
 The time-step error of ``H_N'`` and ``H_N`` is about the same (the coarser run takes the same
@@ -66,6 +67,10 @@ SAFETY = 1.25
 MIN_NODES = 6
 """The coarsest mesh a mesh error is estimated on (five segments)."""
 
+MIN_COARSE = 31
+"""A coarser mesh of a ratio below 2 (the ring's) is no finer than half the segments once that
+has this many nodes: a ring of 30 facets rolls steadily (one of 15 does not)."""
+
 ASYMPTOTIC = 0.25
 """Three meshes are in the asymptotic range when the ratio of their differences is within
 ``r^p (1 +- ASYMPTOTIC)``."""
@@ -73,12 +78,16 @@ ASYMPTOTIC = 0.25
 
 def coarse_nodes(nodes: int, offsets: Sequence[int] = (0,), refinement: float = 2.0) -> list[int]:
     """The coarser meshes of a mesh of ``nodes``: ``1 + round((nodes - 1) / refinement) + j``
-    for ``j`` in ``offsets``, at least :data:`MIN_NODES` and fewer than ``nodes``.  An odd
-    ``nodes``, ``refinement = 2`` and ``j = 0`` halve the segments exactly (``r = 2``)."""
-    if refinement == 2.0:
+    for ``j`` in ``offsets``, at least :data:`MIN_NODES` and fewer than ``nodes``.  With
+    ``refinement = 2`` the coarser mesh is odd, ``(nodes + 1) // 2`` or the next: an even
+    mesh has no node at the beam's middle, and its mid-height is not on the smooth series of
+    the odd meshes' (``r = 2`` exactly for ``nodes = 1 mod 4``)."""
+    if refinement == 2.0:  # an odd mesh: the beam's mid-height is a node's only then
         base = (nodes + 1) // 2
-    else:
+        base += base % 2 == 0 and base + 1 < nodes
+    else:  # about h' = refinement h, but no finer than half the segments and MIN_COARSE
         base = 1 + round((nodes - 1) / refinement)
+        base = min(base, max((nodes + 1) // 2, MIN_COARSE))
     return sorted({base + j for j in offsets if MIN_NODES <= base + j < nodes})
 
 

@@ -402,8 +402,9 @@ def beam_result(
     """The beam's curves (:func:`beam_boundary`) as a result (:func:`boundary_result`).
     With ``extrapolate`` (an accuracy asked for), a curve whose points' mesh errors exceed
     ``rtol`` is traced again once, on the mesh their error asks for (``h`` scaled by the
-    square root of ``rtol / 2`` over the largest relative mesh error, at most
-    :data:`MAX_REFINED_NODES` nodes); ``refined_nodes`` in the summary says so."""
+    square root of ``rtol / 2`` over the largest relative mesh error, the fourth root where
+    the points were extrapolated, at most :data:`MAX_REFINED_NODES` nodes);
+    ``refined_nodes`` in the summary says so."""
     found = beam_boundary(cfg, along, values, sign, curves, max_intensity, extrapolate=extrapolate)
     result = boundary_result(cfg, along, values, found, rtol)
     table = result["boundary"]
@@ -412,7 +413,8 @@ def beam_result(
         return result
     rel = float((bad["mesh_error"] / bad["threshold"].abs()).max())
     nodes = int(cfg["rod"]["nodes"])
-    finer = min(nodes_for(nodes, rel, 0.5 * rtol), MAX_REFINED_NODES)
+    order = 4 if bool(bad["extrapolated"].all()) else 2  # an extrapolant's error goes as h^4
+    finer = min(nodes_for(nodes, rel, 0.5 * rtol, order), MAX_REFINED_NODES)
     if finer <= nodes:
         return result
     c = {**cfg, "rod": {**cfg["rod"], "nodes": finer}}

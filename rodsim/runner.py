@@ -316,17 +316,10 @@ def run_to_accuracy(
         heads = cls.headlines(s)
         spread = cls.measurement_errors(plan.config(cfg), s) if not is_steady(cfg) else {}
         meas = accuracy.relative(heads, {k: spread.get(k, 0.0) for k in heads})
-        if meas > accuracy_plan.SHARE * plan.target:
-            plan.note = (
-                f"the headline's own measurement error, {meas:.2g} relative (the spread of the "
-                "last cycles, the ring's windows), is no error of the mesh or the step: a "
-                "longer time.t_end"
-            )
-            break
         if s.get("status") == "inaccurate" and "depends on" in str(s.get("reason")):
             nxt = accuracy_plan.next_plan(cfg, plan, math.inf, math.inf)
         else:
-            nxt = accuracy_plan.next_plan(cfg, plan, *_parts(cfg, s))
+            nxt = accuracy_plan.next_plan(cfg, plan, *_parts(cfg, s), meas)
         if nxt is None:
             break
         plan = nxt

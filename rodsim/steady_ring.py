@@ -78,9 +78,35 @@ def solve_branch(cfgs: list[dict[str, Any]]) -> list[dict[str, Any]]:
     table = branch_table(branch, lam)  # one table, shared by the runs of the branch
     probes = [_model(cfgs[0], n) for n in probe_nodes(model.rod.n_nodes)]
     out = []
+    end = end_errors(cfgs[0], branch)
     for c, th in zip(cfgs, thetas, strict=True):
         bp = branch.at.get(th) or branch.beyond.get(th)
         out.append(_result(c, model, branch, bp, branch.message, table, probes))
+        out[-1]["summary"].update(end)
+    return out
+
+
+def end_errors(cfg: dict[str, Any], branch: Branch) -> dict[str, float]:
+    """The error of where steady rolling ends, ``end_theta_I`` (rad): the end solved again
+    as the boundary solves it (:func:`rodsim.ring_boundary.end_of_rolling`: a secant on the
+    critical eigenvalue), its Newton and eigenvalue errors, its difference to the branch's
+    end, and its mesh error on three coarser meshes (:func:`rodsim.ring_boundary.mesh_errors`);
+    NaN where the branch has no end of these kinds."""
+    from rodsim import ring_boundary  # deferred: see tests/test_layers.py DEFERRABLE
+
+    out = {"end_theta_I_error": math.nan, "end_theta_I_mesh_error": math.nan}
+    end = branch.end
+    if end is None or end.kind not in ("hopf", "unstable", "tumbling"):
+        return out
+    nodes, lam = int(cfg["rod"]["nodes"]), float(cfg["light"]["intensity"])
+    fine = ring_boundary.end_of_rolling(cfg, "light.intensity", [lam], nodes)
+    if not fine.points:
+        return out
+    p = fine.points[0]
+    mesh = ring_boundary.mesh_errors(cfg, "light.intensity", fine, nodes) if nodes >= 21 else {}
+    m = mesh.get(lam, math.inf)
+    out["end_theta_I_mesh_error"] = m
+    out["end_theta_I_error"] = p.step + p.eig_error + abs(end.param - p.theta) + m
     return out
 
 
@@ -242,7 +268,8 @@ def _velocity_error(s: dict, cfg: dict, model: WaveModel, probes: list[WaveModel
     s.update(headline_rel_error=rel)
     if mesh.nodes:
         s["error_companion"] = f"newton, rod.nodes {mesh.nodes[0]}..{mesh.nodes[-1]}"
-    tol = cfg["time"]["tolerance"]
+    tol = cfg["time"]["accuracy"] or cfg["time"]["tolerance"]
+    key = "time.accuracy" if cfg["time"]["accuracy"] else "time.tolerance"
     if rel <= tol:
         return
     n = model.rod.n_nodes
@@ -258,7 +285,7 @@ def _velocity_error(s: dict, cfg: dict, model: WaveModel, probes: list[WaveModel
         return
     mesh_rel = mesh.error * rel / err  # its part of the relative error
     why = (
-        f"estimated relative error of v {rel:.2g} exceeds time.tolerance {tol:g} (mesh "
+        f"estimated relative error of v {rel:.2g} exceeds {key} {tol:g} (mesh "
         f"{mesh.error:.2g} L/tau, Newton {w.v_error:.2g} L/tau)"
     )
     if mesh_rel > 0.5 * tol:  # the error is C h^p: aim at half the tolerance

@@ -133,7 +133,7 @@ DEFERRABLE: dict[str, str] = {
     "rodsim.steady_ring": "ring.method steady only (the wave's continuation, 6 ms)",
     "rodsim.snap_onset": "rodsim onset only",
     "rodsim.regime_boundary": "rodsim boundary only",
-    "rodsim.ring_boundary": "rodsim boundary only",
+    "rodsim.ring_boundary": "rodsim boundary, and the end of a steady ring's branch, only",
     "rodsim.example_configs": "rodsim init only",
     "rodsim.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
 }
