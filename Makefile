@@ -35,7 +35,8 @@ test: kernels
 NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_outputs.py \
 	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py \
 	test_golden.py test_backends.py test_layers.py test_api.py test_tutorial.py test_drawing.py \
-	test_schema.py test_progress.py test_boundary.py test_aot.py test_honesty.py)
+	test_schema.py test_progress.py test_boundary.py test_aot.py test_honesty.py \
+	test_accuracy_request.py)
 test-numpy: kernels
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 

@@ -1,9 +1,12 @@
 """Run one resolved config: config -> scene -> the time loop -> records and tables.
 
 :data:`SCENES` is the registry of scenes (:mod:`rodsim.registry`); :func:`simulate` runs a
-config's scene once, and :func:`run` adds the error estimate of its headline quantities by a
-companion run (:mod:`rodsim.accuracy`).  No printing and no files here: :mod:`rodsim.outputs`
-writes them.
+config's scene once, and :func:`run` adds the error estimate of its headline quantities: the
+time step's part, from the run's embedded estimate or a companion run at a coarser step
+(:mod:`rodsim.accuracy`), and the mesh's, from the same run on coarser meshes
+(:func:`mesh_part`, :mod:`rodsim.mesh_error`).  With ``time.accuracy`` it runs to that
+accuracy instead (:func:`run_to_accuracy`, :mod:`rodsim.accuracy_plan`).  No printing and no
+files here: :mod:`rodsim.outputs` writes them.
 """
 
 from __future__ import annotations

@@ -12,8 +12,23 @@ import math
 import numpy as np
 import pytest
 
+from rodsim import runner
 from rodsim.config import load_config
 from rodsim.runner import HEADLINES, run, simulate
+
+
+@pytest.fixture(autouse=True)
+def _time_step_part_only(monkeypatch):
+    """These cases check the time step's part of the error against a tight run on the same
+    mesh, so the mesh's part is set aside here (tests/test_honesty.py checks the sum against
+    references finer in both; tests/test_accuracy_request.py the mesh part itself)."""
+
+    def no_mesh(cfg, summary, progress=None, extrapolate=False):
+        heads = runner.SCENES[cfg["scene"]].headlines(summary)
+        return runner.MeshPart({k: 0.0 for k in heads}, None, [])
+
+    monkeypatch.setattr(runner, "mesh_part", no_mesh)
+
 
 RING = ["configs/ring_map.yaml", "rod.nodes=41", "time.t_end=20", "ring.window=4"]
 BEAM = ["configs/fig_beam.yaml", "rod.nodes=31", "time.t_end=10", "light.theta_I=pi/4"]
@@ -102,20 +117,6 @@ def test_regime_that_depends_on_the_step_is_not_ok():
     base = BEAM + ["light.intensity=10", "time.integrator=euler", "time.dt=1.2"]
     s = run(load_config(base[0], base[1:] + ["time.tolerance=10"]))["summary"]
     assert s["status"] == "inaccurate" and "companion" in s["reason"], s
-
-
-def test_prescribed_programs_state_their_bisection_and_mesh_errors():
-    """A prescribed kappa0 has no time-step error: its snap time's time part is the
-    bisection's width, and its mesh part bounds the true mesh error (against N = 321)."""
-    s = run(load_config("configs/arch_patch_snap.yaml", ["rod.nodes=41"]))["summary"]
-    assert s["status"] == "ok" and s["n_snaps"] >= 1
-    assert s["first_snap_time_time_error"] == pytest.approx(1e-7)
-    assert s["error_companion"] == "" and s["mesh_companion"] == "rod.nodes=21"
-    fine = simulate(load_config("configs/arch_patch_snap.yaml", ["rod.nodes=321"]))["summary"]
-    true = abs(s["first_snap_time"] - fine["first_snap_time"])
-    stated = s["first_snap_time_mesh_error"]
-    assert true <= stated <= 10 * true, (true, stated)
-    assert s["first_snap_time_error"] == pytest.approx(stated + 1e-7)
 
 
 # -- the beam's embedded estimate (rodsim.global_error) -------------------------------------

@@ -16,8 +16,8 @@ from click.testing import CliRunner
 
 import rodsim
 from rodsim import mesh_error
-from rodsim.config import ConfigError
-from rodsim.runner import run
+from rodsim.config import ConfigError, load_config
+from rodsim.runner import run, simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "references"))
 import honesty  # noqa: E402
@@ -142,3 +142,17 @@ def test_a_boundary_asked_for_its_accuracy_extrapolates_and_meets_it():
     ).tables["boundary"]
     true = (table["threshold"] - fine["threshold"]).abs()
     assert (true <= 3 * table["error"]).all(), (true, table["error"])
+
+
+def test_prescribed_programs_state_their_bisection_and_mesh_errors():
+    """A prescribed kappa0 has no time-step error: its snap time's time part is the
+    bisection's width, and its mesh part bounds the true mesh error (against N = 321)."""
+    s = run(load_config("configs/arch_patch_snap.yaml", ["rod.nodes=41"]))["summary"]
+    assert s["status"] == "ok" and s["n_snaps"] >= 1
+    assert s["first_snap_time_time_error"] == pytest.approx(1e-7)
+    assert s["error_companion"] == "" and s["mesh_companion"] == "rod.nodes=21"
+    fine = simulate(load_config("configs/arch_patch_snap.yaml", ["rod.nodes=321"]))["summary"]
+    true = abs(s["first_snap_time"] - fine["first_snap_time"])
+    stated = s["first_snap_time_mesh_error"]
+    assert true <= stated <= 10 * true, (true, stated)
+    assert s["first_snap_time_error"] == pytest.approx(stated + 1e-7)
