@@ -386,7 +386,9 @@ def format_headline(summary: Mapping[str, Any], scene: str | None = None) -> str
         return text
     if _finite(summary.get("n_snaps")) and scene != "ring":
         n = int(summary["n_snaps"])
-        parts.append(f"{n} snap{'' if n == 1 else 's'}")
+        spread = summary.get("n_snaps_error")
+        sure = f" (+-{int(spread)})" if _finite(spread) and spread > 0 else ""
+        parts.append(f"{n} snap{'' if n == 1 else 's'}{sure}")
     heads = [
         _one_headline(summary, k) for k in HEADLINE_LABELS if k in summary and k != "mid_height"
     ]

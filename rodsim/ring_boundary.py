@@ -43,6 +43,7 @@ __all__ = [
     "check_ring",
     "end_of_rolling",
     "mesh_errors",
+    "point_from_branch",
     "ring_result",
     "ring_rows",
 ]
@@ -114,13 +115,21 @@ def _from_branch(model: WaveModel, cfg: dict, along: str, value: float) -> RingP
     if not start.success:
         return RingPoint(value, math.nan, "", None, False, math.inf, from_branch=True)
     branch = follow(model, "theta_I", start, [0.0, side * 0.01], to_end=True)
+    pt = point_from_branch(branch, value)
+    pt.products = model.jvps - j0
+    return pt
+
+
+def point_from_branch(branch, value: float) -> RingPoint:
+    """The end of rolling of a branch in ``theta_I`` followed to its end
+    (:func:`rodsim.continuation.follow`, ``to_end``), as the point at ``value`` of the varied
+    key; unconverged when the branch has no end."""
     end = branch.end
     if end is None:
         return RingPoint(value, math.nan, "", None, False, math.inf, from_branch=True)
     near = min(branch.path, key=lambda bp: abs(bp.param - end.param))
     pt = RingPoint(value, end.param, end.kind, near.wave, True, 0.0, from_branch=True)
     pt.eig_error = float(near.rightmost_error) if math.isfinite(near.rightmost_error) else 0.0
-    pt.products = model.jvps - j0
     return pt
 
 

@@ -142,6 +142,8 @@ def _time_errors(
     kappa = 0.0 if cfg["time"]["accuracy"] > 0 else float(s.get("kappa_rel_error", 0.0))
     errs = accuracy.headline_errors(heads, cls.headlines(other), meas, comp.divisor, kappa)
     s["error_companion"] = comp.label
+    if "n_snaps" in other and other is not s:
+        s["_companion_n_snaps"] = other["n_snaps"]
     verdict = accuracy.outcome_verdict(
         cfg["time"],
         comp,
@@ -186,6 +188,7 @@ class MeshPart:
     nodes: list[int]  # the coarser meshes
     extrapolated: dict[str, float] = field(default_factory=dict)  # R(N', N) where trusted
     note: str = ""  # why the extrapolation is not trusted, if it is not
+    counts: list[int] = field(default_factory=list)  # the coarser meshes' snap counts
 
 
 def mesh_part(
@@ -212,6 +215,7 @@ def mesh_part(
         mesh_error.mesh_errors(heads, half, n, spread=spread),
         accuracy.mesh_verdict(summary, {k: coarse[k] for k in use}, n),
         nodes,
+        counts=[int(coarse[k]["n_snaps"]) for k in use if "n_snaps" in coarse[k]],
     )
     if not (extrapolate and len(nodes) == 2) or out.verdict is not None:
         return out
@@ -254,6 +258,7 @@ def _estimate_headline_errors(
     label = ", ".join(f"rod.nodes={n}" for n in mesh.nodes)
     s["mesh_companion"] = f"extrapolated from {label}" if mesh.extrapolated else label
     s["headline_rel_error"] = rel = accuracy.relative(heads, errs)
+    _count_spread(s, mesh.counts)
     tol = cfg["time"]["accuracy"] or cfg["time"]["tolerance"]
     verdict = tverdict or mesh.verdict
     if verdict is None and not rel <= tol:
@@ -262,6 +267,18 @@ def _estimate_headline_errors(
         s["status"], s["reason"] = verdict
         s["reason"] += cls.headline_note(s)
         result["ok"] = False
+
+
+def _count_spread(summary: dict[str, Any], counts: list[int]) -> None:
+    """``n_snaps_error``: how far the beam's snap count is from the counts of its companion
+    and its coarser meshes (0: they agree; a snap near ``t_end`` may fall either side of it
+    within the errors)."""
+    other = summary.pop("_companion_n_snaps", None)
+    if "n_snaps" not in summary or not isinstance(summary["n_snaps"], (int, float)):
+        return
+    n = int(summary["n_snaps"])
+    counts = [*counts, *([int(other)] if other is not None else [])]
+    summary["n_snaps_error"] = max((abs(n - c) for c in counts), default=0)
 
 
 def _run_once(

@@ -87,11 +87,11 @@ def solve_branch(cfgs: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def end_errors(cfg: dict[str, Any], branch: Branch) -> dict[str, float]:
-    """The error of where steady rolling ends, ``end_theta_I`` (rad): the end solved again
-    as the boundary solves it (:func:`rodsim.ring_boundary.end_of_rolling`: a secant on the
-    critical eigenvalue), its Newton and eigenvalue errors, its difference to the branch's
-    end, and its mesh error on three coarser meshes (:func:`rodsim.ring_boundary.mesh_errors`);
-    NaN where the branch has no end of these kinds."""
+    """The error of where steady rolling ends, ``end_theta_I`` (rad): the branch's end as
+    the boundary takes it (:func:`rodsim.ring_boundary.point_from_branch`), its eigenvalue's
+    error, and its mesh error on three coarser meshes
+    (:func:`rodsim.ring_boundary.mesh_errors`); NaN where the branch has no end of these
+    kinds."""
     from rodsim import ring_boundary  # deferred: see tests/test_layers.py DEFERRABLE
 
     out = {"end_theta_I_error": math.nan, "end_theta_I_mesh_error": math.nan}
@@ -99,14 +99,12 @@ def end_errors(cfg: dict[str, Any], branch: Branch) -> dict[str, float]:
     if end is None or end.kind not in ("hopf", "unstable", "tumbling"):
         return out
     nodes, lam = int(cfg["rod"]["nodes"]), float(cfg["light"]["intensity"])
-    fine = ring_boundary.end_of_rolling(cfg, "light.intensity", [lam], nodes)
-    if not fine.points:
-        return out
-    p = fine.points[0]
+    p = ring_boundary.point_from_branch(branch, lam)
+    fine = ring_boundary.RingCurve(points=[p])
     mesh = ring_boundary.mesh_errors(cfg, "light.intensity", fine, nodes) if nodes >= 21 else {}
     m = mesh.get(lam, math.inf)
     out["end_theta_I_mesh_error"] = m
-    out["end_theta_I_error"] = p.step + p.eig_error + abs(end.param - p.theta) + m
+    out["end_theta_I_error"] = p.step + p.eig_error + m
     return out
 
 

@@ -103,6 +103,7 @@ MOVED.update(
 ADDED = {"t_final", "t_stop", "stop_reason", "window_scatter", "node_shift_error"}
 ADDED |= {f"{k}_{p}_error" for k in (*_HEADS, "mid_height") for p in ("time", "mesh")}
 ADDED |= {"mesh_companion", "mid_height_error", "headline_rel_error", "error_companion"}
+ADDED |= {"n_snaps_error", "end_theta_I_error", "end_theta_I_mesh_error"}
 """Columns added since capture: t_final (the ring ends with it, as the beam); the beam's t_stop
 and stop_reason (clamped.stop_when_converged); the ring's window_scatter and node_shift_error
 (the measurement errors of its velocity); each headline's time-step and mesh parts, the
