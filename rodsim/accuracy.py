@@ -59,6 +59,7 @@ __all__ = [
     "format_value",
     "error_verdict",
     "headline_errors",
+    "judged_by",
     "mesh_verdict",
     "outcome_verdict",
     "kappa_verdict",
@@ -210,21 +211,17 @@ def error_verdict(
     estimate, its parts and what to change (the step, the mesh, or both)."""
     rel_t, rel_m = relative(headlines, time_errors), relative(headlines, mesh_errors)
     total = relative(headlines, {k: time_errors[k] + mesh_errors[k] for k in headlines})
-    what = []
-    if rel_t > 0.5 * tolerance or not math.isfinite(rel_t):
-        what.append(_hint(cfg["time"], rel_t, tolerance))
-    if rel_m > 0.5 * tolerance or not math.isfinite(rel_m):
-        n = int(cfg["rod"]["nodes"])
-        what.append(f"raise rod.nodes to about {nodes_for(n, rel_m, 0.5 * tolerance)}")
-    if not what:  # both halves within half the tolerance, the sum not: the larger one
-        what.append(
-            _hint(cfg["time"], rel_t, tolerance)
-            if rel_t >= rel_m
-            else f"raise rod.nodes to about "
-            f"{nodes_for(int(cfg['rod']['nodes']), rel_m, 0.5 * tolerance)}"
-        )
-    asked = cfg["time"]["accuracy"] > 0
-    key = "time.accuracy" if asked else "time.tolerance"
+    hints = {
+        _hint(cfg["time"], rel_t, tolerance): rel_t,
+        f"raise rod.nodes to about {nodes_for(int(cfg['rod']['nodes']), rel_m, 0.5 * tolerance)}": (
+            rel_m
+        ),
+    }
+    what = [h for h, rel in hints.items() if not rel <= 0.5 * tolerance]
+    # both parts within half the tolerance, the sum not: the larger one
+    what = what or [max(hints, key=hints.get)]
+    key, _ = judged_by(cfg["time"])
+    asked = key == "time.accuracy"
     return (
         "inaccurate",
         f"estimated relative error of the headline {total:.2g} (time step {rel_t:.2g}, mesh "
@@ -232,6 +229,14 @@ def error_verdict(
         + "; ".join(what)
         + ("" if asked else " (or set time.accuracy, rodsim run --accuracy, which chooses them)"),
     )
+
+
+def judged_by(time_cfg: dict[str, Any]) -> tuple[str, float]:
+    """``(key, value)`` a run's headline error is judged by: ``time.accuracy`` when it asked
+    for one, else ``time.tolerance``."""
+    if time_cfg["accuracy"] > 0:
+        return "time.accuracy", float(time_cfg["accuracy"])
+    return "time.tolerance", float(time_cfg["tolerance"])
 
 
 def kappa_verdict(

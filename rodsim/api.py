@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from rodsim import schema_table
+from rodsim.accuracy import judged_by
 from rodsim.config import (
     ConfigError,
     config_yaml,
@@ -849,7 +850,7 @@ def onset(
     errors = None
     if found.status == "ok" and math.isfinite(found.intensity):
         errors = onset_errors(cfg, found, sign, max_intensity, tol, progress)
-    result = onset_result(found, max_intensity, tol, errors, acc or cfg["time"]["tolerance"])
+    result = onset_result(found, max_intensity, tol, errors, judged_by(cfg["time"])[1])
     return _finished(cfg, result, time.perf_counter() - t0, options, target)
 
 

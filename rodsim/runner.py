@@ -119,15 +119,16 @@ def _time_errors(
     result: dict[str, Any],
     progress: Callable | None,
     estimate: dict[str, float] | None,
-) -> tuple[dict[str, float], tuple[str, str] | None]:
+) -> tuple[dict[str, float], tuple[str, str] | None, list[int]]:
     """Each headline's time-step error (with its measurement error), by the run's embedded
-    estimate or a companion run at a coarser step (:mod:`rodsim.accuracy`), and a verdict
-    when the companion cannot vouch for it (another regime, or a failed companion)."""
+    estimate or a companion run at a coarser step (:mod:`rodsim.accuracy`), a verdict when
+    the companion cannot vouch for it (another regime, or a failed companion), and the
+    companion's snap count (none without a companion)."""
     cls, s = SCENES[cfg["scene"]], result["summary"]
     heads, meas = cls.headlines(s), cls.measurement_errors(cfg, s)
     if cfg["drive"] == "prescribed" or cfg["time"]["t_end"] == 0:  # no time-step error
         s["error_companion"] = ""
-        return {k: meas.get(k, 0.0) for k in heads}, None
+        return {k: meas.get(k, 0.0) for k in heads}, None, []
     if estimate is not None:  # the run's own estimate (rodsim.global_error)
         comp = accuracy.EMBEDDED
         other = {**s, **estimate, "status": "ok"}
@@ -142,15 +143,14 @@ def _time_errors(
     kappa = 0.0 if cfg["time"]["accuracy"] > 0 else float(s.get("kappa_rel_error", 0.0))
     errs = accuracy.headline_errors(heads, cls.headlines(other), meas, comp.divisor, kappa)
     s["error_companion"] = comp.label
-    if "n_snaps" in other and other is not s:
-        s["_companion_n_snaps"] = other["n_snaps"]
+    count = [int(other["n_snaps"])] if estimate is None and "n_snaps" in other else []
     verdict = accuracy.outcome_verdict(
         cfg["time"],
         comp,
         (str(s.get("regime")), str(other.get("regime"))),
         str(other.get("status")),
     )
-    return errs, verdict
+    return errs, verdict, count
 
 
 def coarse_config(cfg: dict[str, Any], nodes: int) -> dict[str, Any]:
@@ -247,7 +247,7 @@ def _estimate_headline_errors(
     if s.get("status") not in ("ok", "inaccurate"):
         return  # the run did not finish: there is no headline to vouch for
     heads = cls.headlines(s)
-    terr, tverdict = _time_errors(cfg, result, progress, estimate)
+    terr, tverdict, count = _time_errors(cfg, result, progress, estimate)
     mesh = mesh_part(cfg, s, progress, extrapolate)
     merr = mesh.errors
     for k, v in mesh.extrapolated.items():
@@ -258,8 +258,8 @@ def _estimate_headline_errors(
     label = ", ".join(f"rod.nodes={n}" for n in mesh.nodes)
     s["mesh_companion"] = f"extrapolated from {label}" if mesh.extrapolated else label
     s["headline_rel_error"] = rel = accuracy.relative(heads, errs)
-    _count_spread(s, mesh.counts)
-    tol = cfg["time"]["accuracy"] or cfg["time"]["tolerance"]
+    _count_spread(s, [*count, *mesh.counts])
+    _, tol = accuracy.judged_by(cfg["time"])
     verdict = tverdict or mesh.verdict
     if verdict is None and not rel <= tol:
         verdict = accuracy.error_verdict(cfg, heads, terr, merr, tol)
@@ -271,13 +271,11 @@ def _estimate_headline_errors(
 
 def _count_spread(summary: dict[str, Any], counts: list[int]) -> None:
     """``n_snaps_error``: how far the beam's snap count is from the counts of its companion
-    and its coarser meshes (0: they agree; a snap near ``t_end`` may fall either side of it
-    within the errors)."""
-    other = summary.pop("_companion_n_snaps", None)
+    and its coarser meshes, ``counts`` (0: they agree; a snap near ``t_end`` may fall either
+    side of it within the errors)."""
     if "n_snaps" not in summary or not isinstance(summary["n_snaps"], (int, float)):
         return
     n = int(summary["n_snaps"])
-    counts = [*counts, *([int(other)] if other is not None else [])]
     summary["n_snaps_error"] = max((abs(n - c) for c in counts), default=0)
 
 

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from rodsim.accuracy import judged_by
 from rodsim.backend import choose
 from rodsim.continuation import Branch, BranchPoint, follow, start_wave
 from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_block, shape_log
@@ -266,8 +267,7 @@ def _velocity_error(s: dict, cfg: dict, model: WaveModel, probes: list[WaveModel
     s.update(headline_rel_error=rel)
     if mesh.nodes:
         s["error_companion"] = f"newton, rod.nodes {mesh.nodes[0]}..{mesh.nodes[-1]}"
-    tol = cfg["time"]["accuracy"] or cfg["time"]["tolerance"]
-    key = "time.accuracy" if cfg["time"]["accuracy"] else "time.tolerance"
+    key, tol = judged_by(cfg["time"])
     if rel <= tol:
         return
     n = model.rod.n_nodes
