@@ -75,16 +75,24 @@ def main() -> None:
 def _describe(cfg: dict, summary: dict, wall: float) -> str:
     """A one-line human summary of a run (stderr): status, regime, and each headline with
     its error in its units (:func:`rodsim.accuracy.format_headline`)."""
-    from rodsim.accuracy import format_headline
+    from rodsim.accuracy import format_headline, length_unit
+    from rodsim.conventions import dimensionless
 
     scene = "ring" if cfg["scene"] == "ring" else "clamped beam"
     parts = [f"{scene}: status {summary.get('status')}"]
     regime = summary.get("regime")
     if regime not in (None, "-"):
         parts.append(f"regime {regime}")
-    headline = format_headline(summary, cfg["scene"])
+    unit = length_unit(cfg["rod"]["length"])
+    headline = format_headline(summary, cfg["scene"], unit)
     if headline:
         parts.append(headline)
+    if unit != "L":  # lengths in rod.length's unit: the numbers the physics depends on
+        parts.append(
+            f"rod.length = {cfg['rod']['length']:g} len ("
+            + ", ".join(f"{k} = {v:.6g}" for k, v in dimensionless(cfg).items())
+            + ")"
+        )
     parts.append(f"{wall:.2f} s")
     return ", ".join(parts)
 

@@ -331,10 +331,26 @@ def format_error(error: float, value: float = math.nan) -> str:
     return "0" if error < ROUND_OFF * scale else f"{error:.2g}"
 
 
-def _one_headline(summary: Mapping[str, Any], name: str) -> str | None:
+def unit_text(unit: str, length_unit: str = "L") -> str:
+    """A unit written with the config's unit of length: ``L/tau`` as ``len/tau`` when
+    ``rod.length`` is not 1 (:mod:`rodsim.conventions`: lengths are in the unit
+    ``rod.length`` is given in, which is ``L`` itself only when it is 1)."""
+    return unit.replace("L", length_unit)
+
+
+def length_unit(length: float) -> str:
+    """``L`` when the strip's length is the unit of length (``rod.length`` 1), else ``len``."""
+    return "L" if float(length) == 1.0 else "len"
+
+
+def _one_headline(
+    summary: Mapping[str, Any], name: str, length: str = "L"
+) -> str | None:
     """``first snap 1.0214 tau (error 0.0026 tau, relative 0.26%)``, or None if there is no
-    value; the steady wave's mesh part is named (``steady_velocity_mesh_error``)."""
+    value; the steady wave's mesh part is named (``steady_velocity_mesh_error``).  A value
+    within its error of zero (a resting ring's velocity) says so, not its relative error."""
     label, unit, err_col = HEADLINE_LABELS[name]
+    unit = unit_text(unit, length)
     x, err = summary.get(name), summary.get(err_col, math.nan)
     if not _finite(x):
         return None
@@ -343,13 +359,28 @@ def _one_headline(summary: Mapping[str, Any], name: str) -> str | None:
         return text
     shown = format_error(err, x)
     detail = [f"error {shown} {unit}"]
-    if format_value(x, err) != "0":
+    if format_value(x, err) != "0" and err < abs(x):
         rel = 0.0 if shown == "0" else err / abs(x)
         detail.append(f"relative {100 * rel:.2g}%")
+    elif shown != "0":
+        detail.append("zero within its error")
     mesh = summary.get(f"{name}_mesh_error")
     if _finite(mesh):
         detail.append(f"of which mesh {format_error(mesh, x)} {unit}")
     return f"{text} ({', '.join(detail)})"
+
+
+def _end_of_rolling(summary: Mapping[str, Any]) -> str | None:
+    """``rolling ends at theta_I = 0.9312 (error 2.1e-04)``: the steady ring's end of
+    rolling along theta_I, where its branch found it."""
+    end = summary.get("end_theta_I")
+    if not _finite(end):
+        return None
+    err = summary.get("end_theta_I_error", math.nan)
+    text = f"rolling ends at theta_I = {format_value(end, err)}"
+    if _finite(err) and err >= 0:
+        text += f" (error {format_error(err, end)})"
+    return text
 
 
 def _kappa_text(summary: Mapping[str, Any]) -> str | None:
@@ -361,7 +392,9 @@ def _kappa_text(summary: Mapping[str, Any]) -> str | None:
     return f"kappa0 time-step error {pct}% of max |kappa0|"
 
 
-def format_headline(summary: Mapping[str, Any], scene: str | None = None) -> str:
+def format_headline(
+    summary: Mapping[str, Any], scene: str | None = None, length: str = "L"
+) -> str:
     """What a run found and how well, in its units: one phrase per headline with its error.
 
     ``first snap 1.0214 tau (error 0.0026 tau, relative 0.26%)``, ``velocity 0.0329140 L/tau
@@ -379,15 +412,18 @@ def format_headline(summary: Mapping[str, Any], scene: str | None = None) -> str
         A ``summary.csv`` or ``results.csv`` row.
     scene : {"clamped", "ring"}, optional
         Inferred from the columns when omitted.
+    length : str
+        The unit of length the units are written in (:func:`length_unit`).
     """
     scene = scene or str(summary.get("scene", ""))
     parts = []
     mid = summary.get("mid_height")
     if _finite(mid) and not _finite(summary.get("n_snaps")):  # the static beam
         exact = summary.get("exact_mid_height")
-        text = _one_headline(summary, "mid_height") or f"mid-height {format_value(mid)} L"
+        text = _one_headline(summary, "mid_height", length)
+        text = text or f"mid-height {format_value(mid)} {length}"
         if _finite(exact):
-            text += f" (continuum elastica {format_value(exact)} L)"
+            text += f" (continuum elastica {format_value(exact)} {length})"
         return text
     if _finite(summary.get("n_snaps")) and scene != "ring":
         n = int(summary["n_snaps"])
@@ -395,9 +431,13 @@ def format_headline(summary: Mapping[str, Any], scene: str | None = None) -> str
         sure = f" (+-{int(spread)})" if _finite(spread) and spread > 0 else ""
         parts.append(f"{n} snap{'' if n == 1 else 's'}{sure}")
     heads = [
-        _one_headline(summary, k) for k in HEADLINE_LABELS if k in summary and k != "mid_height"
+        _one_headline(summary, k, length)
+        for k in HEADLINE_LABELS
+        if k in summary and k != "mid_height"
     ]
     parts += [h for h in heads if h is not None]
+    end = _end_of_rolling(summary)
+    parts += [end] if end else []
     errors = [summary.get(HEADLINE_LABELS[k][2]) for k in HEADLINE_LABELS if k in summary]
     if not any(_finite(e) for e in errors):
         kappa = _kappa_text(summary)

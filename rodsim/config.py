@@ -19,7 +19,9 @@ import difflib
 import hashlib
 import json
 import math
+import numbers
 import re
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -166,7 +168,13 @@ RULES: dict[str, Rule] = {
         choices=DRIVES,
     ),
     "rod.nodes": rule("int", "number of nodes N (N - 1 segments)", lo=11, hi=100001),
-    "rod.length": rule("float", "strip length (the unit of length)", "L", lo=1e-6, hi=1e6),
+    "rod.length": rule(
+        "float",
+        "strip length L, in the unit every length is given in (len; 1: lengths in units of L)",
+        "len",
+        lo=1e-6,
+        hi=1e6,
+    ),
     "rod.stiffness": rule("float", "bending stiffness (the unit of B)", "B", lo=1e-6, hi=1e6),
     "rod.clamp": rule(
         "choice",
@@ -184,7 +192,7 @@ RULES: dict[str, Rule] = {
     "light.intensity": rule(
         "float",
         "Lambda: > 0 a lit face contracts (bends toward the light), < 0 it expands",
-        "1/L",
+        "1/len",
         lo=-1000.0,
         hi=1000.0,
     ),
@@ -200,8 +208,8 @@ RULES: dict[str, Rule] = {
         choices=SHADOWING,
     ),
     "light.profile": rule("choice", "intensity profile along x", choices=PROFILES),
-    "light.center": rule("float", "gaussian profile: centre on the ground", "L"),
-    "light.width": rule("float", "gaussian profile: standard deviation", "L", **POSITIVE),
+    "light.center": rule("float", "gaussian profile: centre on the ground", "len"),
+    "light.width": rule("float", "gaussian profile: standard deviation", "len", **POSITIVE),
     "light.t_on": rule("float", "the light switches on", "tau", lo=0.0),
     "light.t_off": rule(
         "float", "the light switches off (inf: never)", "tau", lo=0.0, lo_open=True, allow_inf=True
@@ -211,19 +219,19 @@ RULES: dict[str, Rule] = {
         "kappa0(s, t): a patch, a table (CSV) or a travelling wave",
         choices=PROGRAMS,
     ),
-    "prescribed.center": rule("float", "patch centre (arc length)", "L"),
-    "prescribed.width": rule("float", "patch width", "L", **POSITIVE),
-    "prescribed.amplitude": rule("float", "patch or wave amplitude", "1/L"),
+    "prescribed.center": rule("float", "patch centre (arc length)", "len"),
+    "prescribed.width": rule("float", "patch width", "len", **POSITIVE),
+    "prescribed.amplitude": rule("float", "patch or wave amplitude", "1/len"),
     "prescribed.rate": rule(
-        "float", "patch ramp rate (0: constant amplitude)", "1/(L tau)", lo=0.0
+        "float", "patch ramp rate (0: constant amplitude)", "1/(len tau)", lo=0.0
     ),
     "prescribed.shape": rule("choice", "patch shape", choices=PATCH_SHAPES),
     "prescribed.file": rule(
         "str", "table program: CSV with columns t, s, kappa0 (relative to the config file)"
     ),
-    "prescribed.speed": rule("float", "travelling wave speed through the material", "L/tau"),
+    "prescribed.speed": rule("float", "travelling wave speed through the material", "len/tau"),
     "prescribed.mode": rule("int", "travelling wave mode number", lo=0, hi=1000),
-    "prescribed.base": rule("float", "travelling wave mean", "1/L"),
+    "prescribed.base": rule("float", "travelling wave mean", "1/len"),
     "time.t_end": rule(
         "float", "end time (0 with the beam: the static buckled state)", "tau", lo=0.0
     ),
@@ -236,7 +244,7 @@ RULES: dict[str, Rule] = {
         choices=tuple(k for k, v in STEPPERS.items() if v.order),  # program: by the drive
     ),
     "time.rtol": rule("float", "rk23 relative tolerance", **POSITIVE),
-    "time.atol": rule("float", "rk23 absolute tolerance", "1/L", **POSITIVE),
+    "time.atol": rule("float", "rk23 absolute tolerance", "1/len", **POSITIVE),
     "time.tolerance": rule(
         "float",
         "largest estimated relative error of the headline (period, "
@@ -325,12 +333,26 @@ def _set(d: dict, dotted: str, value: Any) -> str | None:
     return None
 
 
+def _degrees_hint(value: float, rule: Rule) -> str:
+    """`` (radians: 45 degrees is pi/4 = 0.785398)`` for an angle out of range that reads as
+    degrees; ``""`` otherwise."""
+    if rule.unit != "rad" or not math.pi < abs(value) <= 360.0:
+        return ""
+    rad = math.radians(value)
+    frac = Fraction(value / 180.0).limit_denominator(36)
+    text = f"{rad:.6g}"
+    if float(frac) * 180.0 == value and frac != 0:
+        num = "" if frac.numerator == 1 else "-" if frac.numerator == -1 else f"{frac.numerator}*"
+        text = f"{num}pi" + (f"/{frac.denominator}" if frac.denominator != 1 else "") + f" = {text}"
+    return f" (the unit is radians: {value:g} degrees is {text})"
+
+
 def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
     def bad(msg: str) -> None:
         problems.append(f"{key}: {value!r} {msg}")
 
     if rule.kind in ("int", "float"):
-        if isinstance(value, bool):
+        if isinstance(value, (bool, np.bool_)):
             bad("is a boolean, expected a number")
             return None
         if isinstance(value, str):
@@ -338,8 +360,12 @@ def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
             if value_num is None:
                 bad("is not a number")
                 return None
-        elif isinstance(value, (int, float)):
-            value_num = float(value)
+        elif isinstance(value, numbers.Real):  # int, float and numpy's scalars
+            try:
+                value_num = float(value)
+            except OverflowError:
+                bad(f"is too large (limit {rule.hi:g})" if rule.hi is not None else "is too large")
+                return None
         else:
             bad("is not a number")
             return None
@@ -352,10 +378,12 @@ def _coerce(key: str, value: Any, rule: Rule, problems: list[str]) -> Any:
                 return None
             value_num = int(value_num)
         if rule.lo is not None and (value_num < rule.lo or (rule.lo_open and value_num == rule.lo)):
-            bad(f"must be {'>' if rule.lo_open else '>='} {rule.lo:g}")
+            hint = _degrees_hint(value_num, rule)
+            bad(f"must be {'>' if rule.lo_open else '>='} {rule.lo:g}{hint}")
             return None
         if rule.hi is not None and (value_num > rule.hi or (rule.hi_open and value_num == rule.hi)):
-            bad(f"must be {'<' if rule.hi_open else '<='} {rule.hi:g}")
+            hint = _degrees_hint(value_num, rule)
+            bad(f"must be {'<' if rule.hi_open else '<='} {rule.hi:g}{hint}")
             return None
         return value_num
     if rule.kind == "choice":
@@ -560,9 +588,17 @@ def _unknown(key: str, raw: dict) -> str:
 
 
 def _parse_value(text: str) -> Any:
-    """An override's value: a YAML scalar or flow mapping, or the text itself."""
+    """An override's value: a YAML scalar or flow mapping, or the text itself.
+
+    Raises
+    ------
+    safeyaml.SexagesimalError
+        ``8:20:2`` (a base-60 number in YAML 1.1, where a range was meant).
+    """
     try:
         return safeyaml.load(text)
+    except safeyaml.SexagesimalError:
+        raise
     except (yaml.YAMLError, safeyaml.YamlInputError):
         return text
 
@@ -600,7 +636,10 @@ def parse_overrides(overrides: list[str]) -> dict[str, Any]:
         if not key or any(not part for part in key.split(".")):
             problems.append(f"{item}: override key {key!r} is malformed (use a.b=VALUE)")
             continue
-        values[key] = _parse_value(text)
+        try:
+            values[key] = _parse_value(text)
+        except safeyaml.SexagesimalError as exc:
+            problems.append(f"{key}: {exc}")
     if problems:
         raise ConfigError(problems)
     return values
@@ -624,7 +663,7 @@ def parse_config_bytes(data: bytes, source: str) -> dict:
     except safeyaml.YamlInputError as exc:
         raise ConfigError([f"{source}: {exc}"]) from None
     except yaml.YAMLError as exc:
-        raise ConfigError([f"{source}: not valid YAML ({str(exc).splitlines()[0]})"]) from None
+        raise ConfigError([f"{source}: not valid YAML: {safeyaml.syntax_message(exc)}"]) from None
     if raw is None or raw == {}:
         raise ConfigError([f"{source}: config is empty (start from `rodsim init`)"])
     if not isinstance(raw, dict):

@@ -24,6 +24,8 @@ from typing import Any
 
 import yaml
 
+from rodsim import safeyaml
+
 __all__ = ["MAX_RUNS", "SweepError", "expand", "expand_axes", "parse_axis"]
 
 MAX_RUNS = 10_000
@@ -115,8 +117,10 @@ def parse_axis(item: str, limit: int = MAX_RUNS) -> tuple[str, list[Any]]:
     vals = []
     for p in parts:
         try:
-            vals.append(yaml.safe_load(p))
-        except yaml.YAMLError:
+            vals.append(safeyaml.load(p))
+        except safeyaml.SexagesimalError as exc:
+            raise SweepError(f"{key}: {exc}") from None
+        except (yaml.YAMLError, safeyaml.YamlInputError):
             vals.append(p)
     return key, vals
 

@@ -107,8 +107,13 @@ def check_beam(cfg: dict[str, Any], along: str, values: Sequence[float]) -> list
         out.append(f"--along {along}: a beam boundary is traced along {' or '.join(BEAM_KEYS)}")
     if not len(values):
         out.append(f"--along {along}: no values")
-    if along == "clamped.end_distance" and any(not 0 < v < 1 for v in values):
-        out.append("--along clamped.end_distance: values must lie in (0, 1) (units of L)")
+    length = float(cfg.get("rod", {}).get("length", 1.0))
+    if along == "clamped.end_distance" and any(not 0 < v < length for v in values):
+        out.append(
+            f"--along clamped.end_distance: values must lie in (0, rod.length = {length:g})"
+        )
+    if along == "light.theta_I" and any(not abs(v) <= np.pi / 2 for v in values):
+        out.append("--along light.theta_I: values must lie in [-pi/2, pi/2] (radians)")
     return out
 
 

@@ -74,7 +74,7 @@ class Rule:
 
 
 def rule(kind: str, doc: str, unit: str = "", **kw: Any) -> Rule:
-    """A :class:`Rule` written as ``rule("float", "what it is", "L", lo=0.0)``."""
+    """A :class:`Rule` written as ``rule("float", "what it is", "len", lo=0.0)``."""
     return Rule(kind, doc=doc, unit=unit, **kw)
 
 

@@ -11,7 +11,13 @@ must not contain:
   linear in the document) and refused beyond :data:`MAX_NODES` nodes or :data:`MAX_DEPTH`
   levels, before anything is constructed; a recursive alias is refused too;
 * **non-text input** -- bytes that are not UTF-8, or contain NUL, are refused instead of
-  raising ``UnicodeDecodeError``.
+  raising ``UnicodeDecodeError``;
+* **base-60 numbers** -- YAML 1.1 reads ``8:20:2`` as ``8 * 3600 + 20 * 60 + 2 = 30002``
+  (a sexagesimal integer); no config value is written so, and the habit it comes from
+  (MATLAB's ``start:step:stop``) meant a range: refused as :class:`SexagesimalError`, which
+  suggests the range.
+
+A malformed document's error names its line and column (:func:`syntax_message`).
 
 The document itself is bounded by :data:`MAX_BYTES`.
 """
@@ -22,7 +28,16 @@ from typing import Any
 
 import yaml
 
-__all__ = ["MAX_BYTES", "MAX_DEPTH", "MAX_NODES", "YamlInputError", "decode", "load"]
+__all__ = [
+    "MAX_BYTES",
+    "MAX_DEPTH",
+    "MAX_NODES",
+    "SexagesimalError",
+    "YamlInputError",
+    "decode",
+    "load",
+    "syntax_message",
+]
 
 MAX_BYTES = 1_000_000
 """Largest config document accepted (bytes)."""
@@ -36,6 +51,39 @@ MAX_DEPTH = 32
 
 class YamlInputError(ValueError):
     """A document that cannot be a config: the message says why (no location prefix)."""
+
+
+class SexagesimalError(YamlInputError):
+    """A plain scalar that YAML 1.1 reads as a base-60 number (``8:20:2``)."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+        super().__init__(sexagesimal_hint(text))
+
+
+def sexagesimal_hint(text: str) -> str:
+    """What ``8:20:2`` is read as, and the range it was likely meant to be."""
+    parts = text.strip().split(":")
+    value = yaml.safe_load(text)
+    hint = ""
+    try:
+        nums = [float(p) for p in parts]
+    except ValueError:
+        nums = []
+    if len(nums) == 3:
+        a, b, c = nums
+        if all(float(x).is_integer() for x in nums) and c != 0:
+            hint = (
+                f"; for the values {a:g} to {b:g} in steps of {c:g} write "
+                f"range({a:g},{b + (1 if c > 0 else -1):g},{c:g}) in a sweep"
+            )
+    elif len(nums) == 2:
+        a, b = nums
+        hint = f"; for values from {a:g} to {b:g} write linspace({a:g},{b:g},5) in a sweep"
+    return (
+        f"{text!r} is a base-60 number in YAML 1.1 ({value!r}), not a range{hint} "
+        "(or quote it if it is text)"
+    )
 
 
 class _StrictLoader(yaml.SafeLoader):
@@ -58,6 +106,38 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool
 
 
 _StrictLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _no_base60(kind: str):
+    plain = getattr(yaml.SafeLoader, f"construct_yaml_{kind}")
+
+    def construct(loader: _StrictLoader, node: yaml.ScalarNode):
+        if ":" in str(node.value) and node.style is None:
+            raise SexagesimalError(str(node.value))
+        return plain(loader, node)
+
+    return construct
+
+
+for _kind in ("int", "float"):
+    _StrictLoader.add_constructor(f"tag:yaml.org,2002:{_kind}", _no_base60(_kind))
+
+
+def syntax_message(exc: yaml.YAMLError) -> str:
+    """``expected ',' or ']', but got '<stream end>' at line 4, column 1 (while parsing a
+    flow sequence that starts at line 2, column 8)``: the parser's problem, where it is, and
+    what it was parsing, for a malformed document."""
+    mark = getattr(exc, "problem_mark", None)
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    text = str(problem) + (f" at {_where(mark)}" if mark is not None else "")
+    context, cmark = getattr(exc, "context", None), getattr(exc, "context_mark", None)
+    if context:
+        text += f" ({context}" + (f" that starts at {_where(cmark)}" if cmark else "") + ")"
+    return text
+
+
+def _where(mark) -> str:
+    return f"line {mark.line + 1}, column {mark.column + 1}"
 
 
 def _measure(node: yaml.Node) -> None:

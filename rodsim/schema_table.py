@@ -294,8 +294,11 @@ code: do not edit it by hand (`tests/test_schema.py` fails when it is not curren
 Every key a config may set, by section, with its type, default, unit, the values it accepts
 and what it means. `rodsim schema` prints the same table in a terminal (`rodsim schema light`
 only the keys of `light`, `rodsim schema --json` the JSON Schema), and `KEY=VALUE` overrides
-set any of them ([cli.md](cli.md)). Lengths are in units of `L`, times in units of `tau`
-([model.md](model.md)). A section read only by one scene or one drive is ignored by the
+set any of them ([cli.md](cli.md)). Lengths are in `len`, the unit `rod.length` is given
+in: with the default `rod.length: 1` that is the strip's length `L`, so that `Lambda` is in
+`1/L`; a config with `rod.length: 20` (a 20 mm strip) gives every length in mm and `Lambda`
+in 1/mm, and its physics depends only on `Lambda L` and `l_f / L`. Times are in units of
+`tau` ([model.md](model.md)). A section read only by one scene or one drive is ignored by the
 others, and `rodsim show` leaves it out.
 """
 """The text of ``docs/config.md`` above the tables."""

@@ -50,8 +50,13 @@ class Onset:
 
 
 def _verdict(summary: dict[str, Any]) -> bool | None:
-    """True if the probe snapped, False if it is static, None if undecided or failed."""
-    if summary.get("status") != "ok":
+    """True if the probe snapped, False if it is static, None if undecided or failed.  A
+    probe that snapped and then ran out of time (``incomplete``: not yet periodic) has
+    answered its question: it snaps."""
+    status = summary.get("status")
+    if status == "incomplete" and summary.get("n_snaps", 0) > 0:
+        return True
+    if status != "ok":
         return None
     if summary.get("n_snaps", 0) > 0:
         return True
@@ -113,8 +118,8 @@ def find_onset(
             progress(out.probes[-1])
         if verdict is None:
             why = s.get("reason") or s.get("regime")
-            if s.get("status") == "ok":  # no snap, still changing: undecided
-                why += " (undecided: raise time.t_end)"
+            if s.get("status") in ("ok", "incomplete"):  # no snap, still changing
+                why += " (undecided)"
             out.status, out.reason = "failed", f"the probe at Lambda = {sign * lam:.6g}: {why}"
         return verdict
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from rodsim.plots import (
     REGIME_COLOURS,
+    colormap,
     colours,
     is_sweep,
     label,
@@ -43,22 +44,80 @@ __all__ = [
 ]
 
 
+def _numeric(values: pd.Series) -> bool:
+    return bool(pd.api.types.is_numeric_dtype(values)) and not pd.api.types.is_bool_dtype(values)
+
+
+class _Axis:
+    """One axis of a map: the sampled values of a key, drawn where they are when they are
+    numbers, or one cell per value, in order, when they are not (an integrator's name).
+
+    On a numeric axis every cell is centred on its value and as wide as the finest spacing
+    of the samples, so that no cell claims ground far from a sample (``Lambda L = -10, -6,
+    6, 10`` leaves the unsampled ``|Lambda L| < 4`` blank); values spaced by a constant
+    ratio over more than a decade (``geomspace``) go on a logarithmic axis, their cells as
+    wide in the logarithm."""
+
+    def __init__(self, values: pd.Series) -> None:
+        self.numeric = _numeric(values)
+        self.log = False
+        if self.numeric:
+            self.values = v = np.unique(values.to_numpy(float))
+            if v.size >= 3 and v[0] > 0 and v[-1] / v[0] > 10:
+                steps = np.diff(np.log(v))
+                self.log = bool(np.ptp(steps) <= 1e-6 * steps.mean())
+            u = np.log(v) if self.log else v
+            half = 0.5 * (np.diff(u).min() if u.size > 1 else max(abs(u[0]), 1.0))
+            lo, hi = u - half, u + half
+            self.lo, self.hi = (np.exp(lo), np.exp(hi)) if self.log else (lo, hi)
+        else:
+            self.values = np.array(sorted(values.astype(str).unique()), dtype=object)
+            self.lo = np.arange(self.values.size) - 0.5
+            self.hi = self.lo + 1.0
+
+    def cell(self, value: Any) -> tuple[float, float]:
+        """The extent ``(lo, hi)`` of the cell of ``value``."""
+        if self.numeric:
+            i = int(np.searchsorted(self.values, float(value)))
+        else:
+            i = int(np.flatnonzero(self.values == str(value))[0])
+        return float(self.lo[i]), float(self.hi[i])
+
+    def limits(self) -> tuple[float, float]:
+        return float(self.lo.min()), float(self.hi.max())
+
+    def dress(self, ax, key: str, which: str) -> None:
+        """Limits, label and ticks: round numbers on a numeric axis (the sampled values as
+        minor ticks), the values themselves on the other."""
+        setlim, setticks, setlabel = (
+            (ax.set_xlim, ax.set_xticks, ax.set_xlabel)
+            if which == "x"
+            else (ax.set_ylim, ax.set_yticks, ax.set_ylabel)
+        )
+        if self.log:
+            (ax.set_xscale if which == "x" else ax.set_yscale)("log")
+        setlim(*self.limits())
+        if self.numeric:
+            setticks(self.values, minor=True)
+            setlabel(label(key) + "  (minor ticks: the sampled values)")
+        else:
+            setticks(range(self.values.size), list(self.values))
+            setlabel(label(key))
+
+
 def _cells(res: pd.DataFrame, x: str, y: str):
-    """Index positions of each row on the sampled values of ``x`` and ``y``."""
-    xs, ys = np.unique(res[x].to_numpy(float)), np.unique(res[y].to_numpy(float))
-    ix = np.searchsorted(xs, res[x].to_numpy(float))
-    iy = np.searchsorted(ys, res[y].to_numpy(float))
-    return xs, ys, ix, iy
+    """The map's two axes, and each row's cell ``(x0, y0, width, height)``."""
+    ax_x, ax_y = _Axis(res[x]), _Axis(res[y])
+    cells = []
+    for vx, vy in zip(res[x], res[y], strict=True):
+        (x0, x1), (y0, y1) = ax_x.cell(vx), ax_y.cell(vy)
+        cells.append((x0, y0, x1 - x0, y1 - y0))
+    return ax_x, ax_y, cells
 
 
-def _index_axes(ax, xs, ys, x: str, y: str) -> None:
-    """Label index axes with the sampled values (the grid may be non-uniform)."""
-    ax.set_xticks(range(xs.size), [tidy(v) for v in xs], rotation=45 if xs.size > 8 else 0)
-    ax.set_yticks(range(ys.size), [tidy(v) for v in ys])
-    ax.set_xlim(-0.5, xs.size - 0.5)
-    ax.set_ylim(-0.5, ys.size - 0.5)
-    ax.set_xlabel(label(x) + "  (sampled values)")
-    ax.set_ylabel(label(y) + "  (sampled values)")
+def _centre(cell) -> tuple[float, float]:
+    x0, y0, w, h = cell
+    return x0 + 0.5 * w, y0 + 0.5 * h
 
 
 def _regime_of(row: pd.Series) -> str:
@@ -67,22 +126,26 @@ def _regime_of(row: pd.Series) -> str:
     return row["regime"]
 
 
+LABEL_Z = 5
+"""Cells' labels are drawn above the boundary curves (``zorder`` 3), so no curve hides one."""
+
+
 def _regime_map(ax, res: pd.DataFrame, x: str, y: str) -> None:
     from matplotlib.patches import Patch, Rectangle
 
-    xs, ys, ix, iy = _cells(res, x, y)
+    ax_x, ax_y, cells = _cells(res, x, y)
     present = []
-    for (_, r), i, j in zip(res.iterrows(), ix, iy, strict=True):
+    for (_, r), cell in zip(res.iterrows(), cells, strict=True):
         reg = _regime_of(r)
         colour = REGIME_COLOURS.get(reg, REGIME_COLOURS["other"])
         hatch = "//" if reg == "not ok" else None
+        x0, y0, w, h = cell
         ax.add_patch(
-            Rectangle(
-                (i - 0.5, j - 0.5), 1, 1, facecolor=colour, hatch=hatch, edgecolor="white", lw=1
-            )
+            Rectangle((x0, y0), w, h, facecolor=colour, hatch=hatch, edgecolor="white", lw=1)
         )
         if reg == "periodic" and np.isfinite(r.get("period", np.nan)):
-            ax.text(i, j, f"{r['period']:.2f}", ha="center", va="center", fontsize=7, color="w")
+            ax.text(*_centre(cell), f"{r['period']:.2f}", ha="center", va="center", fontsize=7,
+                    color="w", zorder=LABEL_Z)  # fmt: skip
         present.append(reg)
     order = [k for k in REGIME_COLOURS if k in present]
     handles = [
@@ -98,35 +161,37 @@ def _regime_map(ax, res: pd.DataFrame, x: str, y: str) -> None:
         title_fontsize=8,
         frameon=False,
     )
-    _index_axes(ax, xs, ys, x, y)
+    ax_x.dress(ax, x, "x")
+    ax_y.dress(ax, y, "y")
 
 
 def _velocity_map(fig, ax, res: pd.DataFrame, x: str, y: str) -> None:
+    from matplotlib.cm import ScalarMappable
     from matplotlib.colors import TwoSlopeNorm
+    from matplotlib.patches import Rectangle
 
-    xs, ys, ix, iy = _cells(res, x, y)
-    grid = np.full((ys.size, xs.size), np.nan)
-    for (_, r), i, j in zip(res.iterrows(), ix, iy, strict=True):
+    ax_x, ax_y, cells = _cells(res, x, y)
+    shown = []
+    for (_, r), cell in zip(res.iterrows(), cells, strict=True):
         if r.get("status") == "ok" and r.get("regime") in ("rolling", "resting"):
             v, err = r["steady_velocity"], r.get("steady_velocity_error", math.nan)
-            grid[j, i] = 0.0 if tidy(v, err) == "0" else v
-            digits, size = (2, 6) if xs.size > 12 else (3, 7)
-            ax.text(i, j, tidy(v, err, digits), ha="center", va="center", fontsize=size)
+            shown.append((cell, 0.0 if tidy(v, err) == "0" else float(v)))
+            digits, size = (2, 6) if ax_x.values.size > 12 else (3, 7)
+            ax.text(*_centre(cell), tidy(v, err, digits), ha="center", va="center",
+                    fontsize=size, zorder=LABEL_Z)  # fmt: skip
         else:
             text = "not ok" if r.get("status") != "ok" else str(r.get("regime"))
-            ax.text(i, j, text, ha="center", va="center", fontsize=6, color="0.3", rotation=30)
-    vmax = float(np.nanmax(np.abs(grid))) if np.isfinite(grid).any() else 1.0
+            ax.text(*_centre(cell), text, ha="center", va="center", fontsize=6, color="0.3",
+                    rotation=30, zorder=LABEL_Z)  # fmt: skip
+    vmax = max((abs(v) for _, v in shown), default=0.0)
     norm = TwoSlopeNorm(vcenter=0.0, vmin=-vmax or -1.0, vmax=vmax or 1.0)
-    im = ax.imshow(
-        grid,
-        origin="lower",
-        cmap="RdBu_r",
-        norm=norm,
-        aspect="auto",
-        extent=(-0.5, xs.size - 0.5, -0.5, ys.size - 0.5),
-    )
-    fig.colorbar(im, ax=ax, label=r"steady velocity $v\,\tau / L$ (> 0: toward +x)")
-    _index_axes(ax, xs, ys, x, y)
+    cmap = colormap("RdBu_r")
+    for (x0, y0, w, h), v in shown:
+        ax.add_patch(Rectangle((x0, y0), w, h, facecolor=cmap(norm(v)), edgecolor="white", lw=1))
+    fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), ax=ax,
+                 label=r"steady velocity $v\,\tau / L$ (> 0: toward +x)")  # fmt: skip
+    ax_x.dress(ax, x, "x")
+    ax_y.dress(ax, y, "y")
 
 
 def _check_map_keys(sweep: Any, x: str, y: str) -> pd.DataFrame:
@@ -134,10 +199,17 @@ def _check_map_keys(sweep: Any, x: str, y: str) -> pd.DataFrame:
     where = Path(sweep.path) / "results.csv"
     if x == y:
         raise ValueError(f"--map {x} {y}: a map needs two different keys")
+    swept = swept_keys(res)
     for k in (x, y):
         if k not in res:
             raise ValueError(f"{k}: not a column of {where}")
-    other = [k for k in swept_keys(res) if k not in (x, y)]
+        if "." not in k:  # a result column, not a config key of the grid
+            raise ValueError(
+                f"--map {x} {y}: {k} is a result, not a swept key of {where} (swept: "
+                f"{', '.join(swept) or 'none'}); a result against one swept key is "
+                "rodsim plot DIR --vs KEY --y COLUMN"
+            )
+    other = [k for k in swept if k not in (x, y)]
     if other:
         raise ValueError(
             f"--map {x} {y}: the sweep also varies {', '.join(other)}; one map cannot show it "
@@ -149,8 +221,10 @@ def _check_map_keys(sweep: Any, x: str, y: str) -> pd.DataFrame:
 def plot_map(sweep: Any, x: str, y: str, ax=None, boundaries: Sequence[Any] = ()):
     """A sweep over the keys ``x`` and ``y``: the regime of each beam run (categories with a
     legend, the period in each periodic cell), or the steady velocity of each ring run.
-    Each sampled point gets one cell on axes labelled by the sampled values, so no cell claims
-    ground that was not sampled.  A sweep that varies a third key is refused.
+    The axes are numeric where the keys are (each cell centred on its sampled value and
+    half as wide as the gap to its nearer neighbour, so no cell claims ground far from a
+    sample, and the sampled values as minor ticks); a key that is not a number gets one cell
+    per value.  A key that is not swept, or a sweep that varies a third key, is refused.
 
     ``boundaries``: boundary results (:func:`rodsim.boundary`, or their ``boundary`` tables)
     drawn over the cells (:func:`draw_boundary`)."""
@@ -166,8 +240,10 @@ def plot_map(sweep: Any, x: str, y: str, ax=None, boundaries: Sequence[Any] = ()
     else:
         raise ValueError(f"{sweep.path}: its results.csv has neither regimes nor velocities")
     if boundaries:
-        xs, ys, _, _ = _cells(res, x, y)
-        draw_boundary(ax, [boundary_table(b) for b in boundaries], x, y, xs, ys)
+        ax_x, ax_y, _ = _cells(res, x, y)
+        if not (ax_x.numeric and ax_y.numeric):
+            raise ValueError(f"--map {x} {y}: boundaries are drawn over numeric keys only")
+        draw_boundary(ax, [boundary_table(b) for b in boundaries], x, y, ax_x, ax_y)
     return fig
 
 
@@ -181,25 +257,19 @@ def boundary_table(result: Any) -> pd.DataFrame:
     return tables["boundary"]
 
 
-def _index(values: np.ndarray, sampled: np.ndarray) -> np.ndarray:
-    """Positions of ``values`` on an index axis of ``sampled`` values (piecewise linear, as
-    the axis is between its ticks); NaN outside the sampled range."""
-    pos = np.interp(values, sampled, np.arange(sampled.size))
-    outside = (values < sampled.min() - 1e-12) | (values > sampled.max() + 1e-12)
-    return np.where(outside, np.nan, pos)
-
-
 CURVE_STYLES = {"onset": "-", "return": "--", "end-of-rolling": "-"}
 
 
-def draw_boundary(ax, tables: Sequence[pd.DataFrame], x: str, y: str, xs, ys) -> None:
-    """Boundary curves over a map's index axes: each curve (onset solid, return dashed) in
-    black over a white halo, its points marked by kind (``o`` elastic, ``^`` hopf, ``s``
-    fold); a part beyond the sampled range is left out, and the legend says so."""
+def draw_boundary(ax, tables: Sequence[pd.DataFrame], x: str, y: str, ax_x, ax_y) -> None:
+    """Boundary curves over a map, where their values are: each curve (onset solid, return
+    dashed) in black over a white halo, its points marked by kind (``o`` elastic, ``^``
+    hopf, ``s`` fold); a part beyond the map's extent is cut at its edge, and the legend
+    says so."""
     from matplotlib import patheffects
 
     halo = [patheffects.withStroke(linewidth=3.5, foreground="white")]
     marks = {"elastic": "o", "hopf": "^", "fold": "s", "unstable": "v", "tumbling": "D"}
+    (x0, x1), (y0, y1) = ax_x.limits(), ax_y.limits()
     drawn, clipped = set(), False
     for tb in tables:
         for (curve, _), g in tb.groupby(["curve", "threshold_key"], sort=False):
@@ -209,19 +279,19 @@ def draw_boundary(ax, tables: Sequence[pd.DataFrame], x: str, y: str, xs, ys) ->
                     f"a boundary along {set(cols)} cannot be drawn on a map of {x}, {y}"
                 )
             g = g.sort_values("varied")
-            ix = _index(g[cols[x]].to_numpy(float), xs)
-            iy = _index(g[cols[y]].to_numpy(float), ys)
-            clipped |= bool(np.isnan(ix).any() or np.isnan(iy).any())
+            px, py = g[cols[x]].to_numpy(float), g[cols[y]].to_numpy(float)
+            inside = (px >= x0) & (px <= x1) & (py >= y0) & (py <= y1)
+            clipped |= bool((~inside).any())
             label = curve if curve not in drawn else None
-            ax.plot(ix, iy, CURVE_STYLES.get(curve, "-"), color="k", lw=1.4, label=label,
-                    path_effects=halo)  # fmt: skip
+            ax.plot(px, py, CURVE_STYLES.get(curve, "-"), color="k", lw=1.4, label=label,
+                    path_effects=halo, zorder=3)  # fmt: skip
             drawn.add(curve)
             for kind, k in g.groupby("kind"):
-                kx, ky = (
-                    _index(k[cols[x]].to_numpy(float), xs),
-                    _index(k[cols[y]].to_numpy(float), ys),
-                )
-                ax.plot(kx, ky, marks.get(kind, "."), color="k", ms=3, mfc="white", ls="none")
+                ax.plot(k[cols[x]].to_numpy(float), k[cols[y]].to_numpy(float),
+                        marks.get(kind, "."), color="k", ms=3, mfc="white", ls="none",
+                        zorder=3)  # fmt: skip
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
     _boundary_legend(ax, drawn, {k: m for k, m in marks.items() if _has_kind(tables, k)}, clipped)
 
 
@@ -243,7 +313,7 @@ def _boundary_legend(ax, curves: set[str], marks: dict[str, str], clipped: bool)
     ]
     title = "regime; boundaries"
     if clipped:
-        title += "\n(parts beyond the\nsampled range left out)"
+        title += "\n(parts beyond the\nmap's extent cut)"
     if old is None:  # a velocity map: its colour bar holds the right side
         title = title.replace("regime; ", "").replace("\n", " ")
         ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=7,

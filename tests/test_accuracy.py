@@ -177,7 +177,9 @@ def test_a_run_that_grazes_a_fold_gets_its_companion(intensity, label):
     """Lambda = 6.3 / L is 1.5% below the default beam's onset: its lowest eigenvalue falls
     to a tenth of its initial value and rises again, and whether the exact solution snaps
     there is what a run at another step tells; far below (3 / L) the estimate is the run's."""
-    cfg = load_config("configs/default.yaml", [f"light.intensity={intensity}", "time.t_end=6"])
+    cfg = load_config(
+        "configs/default.yaml", [f"light.intensity={intensity}", "time.t_end=8"]
+    )  # relaxed to 0.1% by 6.9 tau: static, not incomplete
     s = run(cfg)["summary"]
     assert s["n_snaps"] == 0 and s["status"] == "ok"
     assert s["error_companion"] == label

@@ -181,7 +181,8 @@ def test_a_run_loads_no_numba():
     never imported, so no call fell back to the JIT."""
     got = probe("aot")
     assert got["ahead_of_time"] and not got["numba"]
-    assert got["beam"]["status"] == got["gaussian"]["status"] == "ok"
+    # too short to settle or to flap: the honest status of a 1-2 tau beam
+    assert got["beam"]["status"] == got["gaussian"]["status"] == "incomplete"
     assert got["ring"]["status"] == "incomplete"  # too short to measure a steady velocity
 
 

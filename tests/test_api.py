@@ -14,7 +14,7 @@ import rodsim
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "configs" / "default.yaml"
-SMALL = {"rod.nodes": 31, "time.t_end": 4.0, "time.dt": 0.05, "output.shape_every": 0.0}
+SMALL = {"rod.nodes": 31, "time.t_end": 12.0, "time.dt": 0.05, "output.shape_every": 0.0}
 """A short flapping beam: it snaps within 4 tau at N = 31."""
 
 

@@ -177,7 +177,7 @@ def test_sweeps_stop_beams_when_converged_unless_told_otherwise(tmp_path):
 
     for extra, expected in (([], True), (["clamped.stop_when_converged=false"], False)):
         out = tmp_path / f"sw{expected}"
-        args = ["sweep", "configs/beam_static.yaml", "rod.nodes=31", "time.t_end=0.2", *extra]
+        args = ["sweep", "configs/beam_static.yaml", "rod.nodes=31", "time.t_end=10", *extra]
         r = CliRunner().invoke(main, [*args, "light.intensity=1", "-o", str(out)])
         assert r.exit_code == 0, r.output
         (cfg,) = [yaml.safe_load(p.read_text()) for p in out.glob("runs/*/config.yaml")]

@@ -43,7 +43,7 @@ def wave(tmp_path_factory):
 def beam_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep") / "sw"
     grid = {"light.theta_I": [0.3, 1.0], "light.intensity": [-10, 10]}
-    over = {"rod.nodes": 21, "time.t_end": 3}
+    over = {"rod.nodes": 21, "time.t_end": 12}
     return rodsim.sweep(BEAM, grid, overrides=over, output=out, progress=False)
 
 

@@ -90,7 +90,7 @@ def test_an_ok_run_of_regime_other_says_why(tmp_path):
         ROOT / "configs/default.yaml",
         "rod.nodes=31",
         "light.t_off=4",
-        "time.t_end=7",
+        "time.t_end=15",
         "-o",
         tmp_path / "r",
     )

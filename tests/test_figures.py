@@ -73,7 +73,7 @@ def _sweep_dir(tmp_path, config, *axes):
     return out
 
 
-def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_path):
+def test_regime_map_is_on_numeric_axes_and_claims_only_sampled_cells(tmp_path):
     pytest.importorskip("matplotlib")
     import rodsim
 
@@ -83,7 +83,7 @@ def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_pa
         "light.theta_I=0.2,1.0",
         "light.intensity=-10,6,10",
         "rod.nodes=31",
-        "time.t_end=8",
+        "time.t_end=12",
     )
     fig = rodsim.plot(out, map=("light.theta_I", "light.intensity"))
     fig.canvas.draw()
@@ -93,9 +93,14 @@ def test_regime_map_is_categorical_labelled_and_claims_only_sampled_cells(tmp_pa
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     res = pd.read_csv(out / "results.csv")
     assert sorted(legend) == sorted(set(res["regime"]))  # only the regimes present
-    # six sampled points, six equal cells on index axes labelled by the sampled values
+    # six sampled points, six equal cells on numeric axes, each centred on its sample and
+    # as wide as the finest spacing (Lambda L: 4), the samples as minor ticks
     assert len(ax.patches) == 6
-    assert [t.get_text() for t in ax.get_yticklabels()] == ["-10", "6", "10"]
+    heights = sorted({round(p.get_height(), 9) for p in ax.patches})
+    assert heights == [4.0]
+    lows = sorted({round(p.get_y(), 9) for p in ax.patches})
+    assert lows == [-12.0, 4.0, 8.0]  # nothing drawn between -8 and 4: not sampled
+    assert ax.get_ylim() == (-12.0, 12.0)
     assert "N = 31" in ax.get_title() and "l_f/L" in ax.get_title()
     assert not fig.axes[1:]  # a legend, not a continuous colour bar
     with pytest.raises(ValueError, match="two different keys"):
@@ -116,10 +121,13 @@ def test_ring_map_shows_velocities_not_a_blank_regime_map(tmp_path):
         "ring.window=3",
     )
     fig = rodsim.plot(rodsim.load(out), map=("light.theta_I", "light.intensity"))
-    img = fig.axes[0].images[0].get_array()
-    assert img.count() == 4
-    assert (img[:, 1] > 0).all()  # theta_I = 0.3: positive velocities
-    assert (img[:, 0] == 0).all()  # theta_I = 0: no rolling, drawn and printed as 0
+    ax = fig.axes[0]
+    assert len(ax.patches) == 4
+    by_x = {}
+    for t in ax.texts:
+        by_x.setdefault(round(t.get_position()[0], 9), []).append(t.get_text())
+    assert all(float(v) > 0 for v in by_x[0.3])  # theta_I = 0.3: positive velocities
+    assert by_x[0.0] == ["0", "0"]  # theta_I = 0: no rolling, printed as 0
     cells = {t.get_text() for t in fig.axes[0].texts}
     assert "0" in cells and not any("e-" in c for c in cells)  # not 1e-16
     assert "velocity" in fig.axes[1].get_ylabel()  # the colour bar says what it shows
@@ -130,7 +138,7 @@ def test_static_run_says_so_and_gif_has_axes_and_light(tmp_path):
     import rodsim
 
     run_dir = tmp_path / "run"
-    args = ["configs/beam_static.yaml", "rod.nodes=31", "time.t_end=2", "output.shape_every=0.5"]
+    args = ["configs/beam_static.yaml", "rod.nodes=31", "time.t_end=8", "output.shape_every=2"]
     r = CliRunner().invoke(main, ["run", *args, "-o", str(run_dir)])
     assert r.exit_code == 0, r.output
     fig = rodsim.plot(run_dir)

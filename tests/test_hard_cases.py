@@ -137,7 +137,7 @@ def test_fine_mesh_needs_the_same_newton_iterations_per_step():
     for n in (101, 1601):
         light = Light(theta_I=np.pi / 4, intensity=10.0, faces="top")
         run = beam(clamped_problem(n, 0.95), light=light, t_end=0.2, dt=0.01)
-        assert run.summary["status"] == "ok" and run.events == []
+        assert run.summary["status"] == "incomplete" and run.events == []  # 0.2 tau: no verdict
         per_step[n] = run.summary["newton_iterations"] / (len(run.timeseries) - 1)
     assert per_step[1601] <= per_step[101] + 0.1, per_step
 

@@ -100,7 +100,7 @@ def test_two_sweeps_cannot_share_a_directory(tmp_path):
 
 def test_a_truncated_state_file_means_not_run(tmp_path):
     out = tmp_path / "sw"
-    args = ["sweep", BASE, "light.intensity=1,2", "rod.nodes=31", "time.t_end=0.2"]
+    args = ["sweep", BASE, "light.intensity=1,2", "rod.nodes=31", "time.t_end=10"]
     args += ["time.dt=0.05", "-o", str(out)]
     assert CliRunner().invoke(main, args).exit_code == 0
     runs = sorted((out / "runs").iterdir())
@@ -115,7 +115,7 @@ def test_a_truncated_state_file_means_not_run(tmp_path):
 
 
 def test_worker_counts(tmp_path):
-    args = ["sweep", BASE, "light.intensity=1", "rod.nodes=31", "time.t_end=0.1"]
+    args = ["sweep", BASE, "light.intensity=1", "rod.nodes=31", "time.t_end=10"]
     for n in ("0", "-3"):
         r = CliRunner().invoke(main, [*args, "--workers", n, "-o", str(tmp_path / n)])
         assert r.exit_code == 2 and "at least 1" in r.output
@@ -169,7 +169,7 @@ def test_a_figure_of_the_wrong_scene(tmp_path):
     pytest.importorskip("matplotlib")
     out = tmp_path / "beam"
     args = ["sweep", BASE, "light.intensity=1", "light.theta_I=0.3", "rod.nodes=31"]
-    assert CliRunner().invoke(main, [*args, "time.t_end=0.2", "-o", str(out)]).exit_code == 0
+    assert CliRunner().invoke(main, [*args, "time.t_end=10", "-o", str(out)]).exit_code == 0
     r = CliRunner().invoke(
         main, ["figure", "ring-velocity", str(out), "-o", str(tmp_path / "f.png")]
     )

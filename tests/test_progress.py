@@ -22,7 +22,7 @@ from rodsim.cli import main as cli_main
 from rodsim.cli.main import main
 
 BEAM = "configs/beam_static.yaml"
-FAST = ["rod.nodes=31", "time.t_end=3", "time.dt=0.05"]
+FAST = ["rod.nodes=31", "time.t_end=12", "time.dt=0.05"]
 
 
 # ----------------------------------------------------------------------------- numbers
@@ -132,7 +132,7 @@ def _numbers(text: str) -> list[float]:
 def test_rodsim_run_states_its_headline_and_error(tmp_path):
     out = tmp_path / "r"
     r = CliRunner().invoke(
-        main, ["run", "configs/default.yaml", "rod.nodes=41", "time.t_end=5"] + ["-o", str(out)]
+        main, ["run", "configs/default.yaml", "rod.nodes=41", "time.t_end=12"] + ["-o", str(out)]
     )
     assert r.exit_code == 0, r.output
     s = pd.read_csv(out / "summary.csv").iloc[0]
@@ -218,23 +218,23 @@ def test_a_sweep_prints_a_line_per_run_and_a_tally_on_stderr(tmp_path):
     res = pd.read_csv(out / "results.csv")
     assert (
         len(lines) == 3
-        and lines[-1] == "tally: 2 runs: 2 ok, 0 inaccurate, 0 failed; regimes: 2 other"
+        and lines[-1] == "tally: 2 runs: 2 ok, 0 inaccurate, 0 failed; regimes: 1 static, 1 periodic"
     )
     snapped = next(line for line in lines if line.startswith("run 1 "))
     row = res[res["run_id"] == 1].iloc[0]
     # only the swept key that varies names the run; the headline and its error in tau
-    assert snapped.startswith("run 1 light.intensity=10: ok, regime other, 2 snaps, first snap ")
+    assert snapped.startswith("run 1 light.intensity=10: ok, regime periodic, 6 snaps, first snap ")
     value, error = _numbers(snapped.split("first snap ")[1])[:2]
     assert abs(value - row["first_snap_time"]) <= 0.05 * row["first_snap_time_error"]
     assert error == pytest.approx(row["first_snap_time_error"], rel=0.05)
-    assert snapped.endswith(f": {row['reason']} [runs/{row['key']}]")  # regime other: why
+    assert snapped.endswith(f" tau) [runs/{row['key']}]")  # an ok periodic run needs no why
     more = CliRunner().invoke(
         main, ["sweep", BEAM, "light.intensity=2,10,-10", *FAST, "-o", str(out)]
     )
     assert more.exit_code == 0, more.output
     said = more.stderr.splitlines()
     assert sum("[cached, runs/" in line for line in said) == 2
-    assert said[-1].endswith("regimes: 3 other; 2 cached") and said[-1].startswith(
+    assert said[-1].endswith("regimes: 2 periodic, 1 static; 2 cached") and said[-1].startswith(
         "tally: 3 runs: 3 ok"
     )
 
@@ -253,13 +253,17 @@ def test_a_steady_sweep_says_why_a_wave_has_no_velocity(tmp_path):
     assert err == pytest.approx(res.loc[0, "steady_velocity_error"], rel=0.05)
     assert mesh == pytest.approx(res.loc[0, "steady_velocity_mesh_error"], rel=0.05)
     nowave = lines["run 1 light.theta_I=0.9"]
-    assert "ok, regime no-wave: no steady wave at theta_I = 0.9" in nowave
+    assert "ok, regime no-wave, rolling ends at theta_I = " in nowave  # where, with its error
+    assert ": no steady wave at theta_I = 0.9" in nowave
+    end, end_err = _numbers(nowave.split("rolling ends at theta_I = ")[1])[:2]
+    assert end == pytest.approx(res.loc[1, "end_theta_I"], abs=2 * end_err)
+    assert end_err == pytest.approx(res.loc[1, "end_theta_I_error"], rel=0.05)
     assert r.stderr.splitlines()[-1].endswith("regimes: 1 rolling, 1 no-wave")
 
 
 def test_python_sweeps_report_the_same_lines(tmp_path, monkeypatch):
     grid = {"light.intensity": [2, 10]}
-    over = {"rod.nodes": 31, "time.t_end": 3, "time.dt": 0.05}
+    over = {"rod.nodes": 31, "time.t_end": 12, "time.dt": 0.05}
     heard: list[Finished] = []
     tallies: list[str] = []
     sw = rodsim.sweep(
@@ -276,7 +280,9 @@ def test_python_sweeps_report_the_same_lines(tmp_path, monkeypatch):
             math.isnan(f.row["first_snap_time"])
         )
     assert tallies == [tally_text(sw.results)]
-    assert repr(sw).endswith(": 2 runs: 2 ok, 0 inaccurate, 0 failed; regimes: 2 other>")
+    assert repr(sw).endswith(
+        ": 2 runs: 2 ok, 0 inaccurate, 0 failed; regimes: 1 static, 1 periodic>"
+    )
 
     postfix: list[str] = []
 
@@ -297,5 +303,7 @@ def test_python_sweeps_report_the_same_lines(tmp_path, monkeypatch):
     grid3 = {"light.intensity": [2, 10, -10]}
     rodsim.sweep(BEAM, grid3, overrides=over, output=tmp_path / "sw", progress=True)
     assert len(postfix) == 2  # the run that ran, then the tally (the cached ones are not run)
-    assert postfix[0].startswith("run 2 light.intensity=-10: ok, regime other, 2 snaps, first snap")
-    assert postfix[1] == "tally: 3 runs: 3 ok, 0 inaccurate, 0 failed; regimes: 3 other; 2 cached"
+    assert postfix[0].startswith("run 2 light.intensity=-10: ok, regime periodic, 7 snaps, first")
+    assert postfix[1] == (
+        "tally: 3 runs: 3 ok, 0 inaccurate, 0 failed; regimes: 2 periodic, 1 static; 2 cached"
+    )

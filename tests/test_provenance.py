@@ -83,9 +83,15 @@ def command(*args: str, **kw) -> subprocess.CompletedProcess:
 
 
 def test_a_command_exits_with_its_own_status_and_all_its_output(tmp_path):
-    ok = command("run", "configs/default.yaml", "time.t_end=0.2", "-o", str(tmp_path / "a"))
+    ok = command(
+        "run", "configs/default.yaml", "light.intensity=3", "time.t_end=8", "-o", str(tmp_path / "a")
+    )
     assert ok.returncode == 0 and ok.stdout.strip() == str(tmp_path / "a"), ok.stderr
-    assert "clamped beam: status" in ok.stderr
+    assert "clamped beam: status ok, regime static" in ok.stderr
+    short = command("run", "configs/default.yaml", "time.t_end=0.2", "-o", str(tmp_path / "c"))
+    assert short.returncode == 1 and short.stdout.strip() == str(tmp_path / "c"), short.stderr
+    assert "status incomplete: no snap and no steady state by t_end = 0.2 tau" in short.stderr
+    assert (tmp_path / "c" / "summary.csv").is_file()
     bad = command("run", "configs/default.yaml", "time.dt=-1", "-o", str(tmp_path / "b"))
     assert bad.returncode == 2 and "time.dt" in bad.stderr and "Traceback" not in bad.stderr
     assert not (tmp_path / "b").exists()

@@ -16,7 +16,7 @@ from rodsim.cli.main import main
 from rodsim.grid import SweepError, expand, parse_axis
 
 BASE = "configs/beam_static.yaml"
-FAST = ["rod.nodes=31", "time.t_end=0.2", "time.dt=0.05"]
+FAST = ["rod.nodes=31", "time.t_end=10", "time.dt=0.05"]
 
 
 def test_parse_axis_forms():
@@ -134,7 +134,7 @@ def test_sigkill_costs_only_that_run(tmp_path):
         BASE,
         "--zip",
         "time.t_end,light.intensity",
-        f"time.t_end={LONG},0.2,0.2,0.2",
+        f"time.t_end={LONG},10,10,10",
         "light.intensity=5,1,2,3",
         "rod.nodes=31",
         "time.dt=0.05",
@@ -191,7 +191,7 @@ def test_ctrl_c_leaves_a_consistent_resumable_state(tmp_path):
         BASE,
         "--zip",
         "time.t_end,light.intensity",
-        "time.t_end=0.2,20000",
+        "time.t_end=10,20000",
         "light.intensity=1,10",
         "rod.nodes=31",
         "time.dt=0.05",
@@ -225,7 +225,7 @@ def test_plots(tmp_path):
             "light.intensity=8,10",
             "light.theta_I=0.5,0.8",
             "rod.nodes=31",
-            "time.t_end=3",
+            "time.t_end=12",
             "time.dt=0.05",
             "output.shape_every=1",
             "-o",

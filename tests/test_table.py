@@ -85,7 +85,8 @@ def test_a_command_line_run_never_imports_pandas(tmp_path):
     code = (
         "import sys\n"
         "from rodsim.cli.main import main\n"
-        f"sys.argv = ['rodsim', 'run', 'configs/default.yaml', 'time.t_end=0.3', "
+        f"sys.argv = ['rodsim', 'run', 'configs/default.yaml', 'time.t_end=8', "
+        "'light.intensity=3', "
         f"'-o', {str(tmp_path / 'o')!r}]\n"
         "try:\n    main()\nexcept SystemExit as e:\n    code = e.code\n"
         "print('pandas' in sys.modules, code)\n"

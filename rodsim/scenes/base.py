@@ -329,17 +329,24 @@ def run_scene(scene: Scene, settings: TimeSettings, progress: Callable | None = 
     return SceneRun(summary, ts, ev, scene.records.shapes.table(), estimate)
 
 
+_JUDGED = (RunStatus.OK.value, RunStatus.INCOMPLETE.value)
+"""The statuses whose natural curvature's error is judged: an incomplete run's too, since
+its step may be what is wrong with it."""
+
+
 def _summary(scene: Scene, settings: TimeSettings, loop: LoopResult, model, stepper) -> dict:
     """The scene's summary, the error estimate of ``kappa0`` and its verdict, the counters."""
     summary = scene.summarise(loop)
     err, rel = loop.log.relative(scene.headline_from(loop.state.t))
     if stepper.name == "program":
         err = rel = 0.0
-    elif summary["status"] == RunStatus.OK.value and scene.verdict_applies(summary):
+    elif summary["status"] in _JUDGED and scene.verdict_applies(summary):
         verdict = kappa_verdict(rel, settings.tolerance, settings.as_dict())
-        if verdict is not None:
+        if verdict is not None:  # inaccurate before incomplete: a longer run would not help
+            before = summary.get("reason") if summary["status"] != RunStatus.OK.value else ""
             summary["status"], summary["reason"] = verdict
             summary["reason"] += scene.inaccuracy_note(summary)
+            summary["reason"] += f"; and {before}" if before else ""
     summary.update({"kappa_error": err, "kappa_rel_error": rel})
     summary.update(scene.summary_extras())
     summary.update(

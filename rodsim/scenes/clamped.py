@@ -69,7 +69,7 @@ SECTION = Section(
     },
     rules={
         "clamped.end_distance": rule(
-            "float", "end-to-end distance l_f (< rod.length)", "L", **POSITIVE
+            "float", "end-to-end distance l_f (< rod.length)", "len", **POSITIVE
         ),
         "clamped.continuation_steps": rule(
             "int", "steps of the continuation from the straight beam", lo=1, hi=10000

@@ -197,7 +197,9 @@ def classify(
 
     ``periodic`` needs at least four snaps, alternating in direction after the first, with
     same-direction intervals (the first snap dropped) that vary by at most 5% and a last snap
-    within two periods of the end.
+    within two periods of the end.  A run that ends before any conclusion (no snap and
+    ``kappa0`` still changing, or snaps that are not yet periodic) is ``incomplete``: it has
+    no headline to trust, whatever it measured on the way.
     """
     n = len(events)
     base = {
@@ -217,19 +219,31 @@ def classify(
     if n == 0:
         if steady:
             return {**base, "regime": BeamRegime.STATIC.value}
-        return {
-            **base,
-            "regime": BeamRegime.OTHER.value,
-            "reason": "no snap and no steady state by t_end",
-        }
+        return _incomplete(base, "no snap and no steady state by t_end", t_end)
     if steady and n == 1:
         return {**base, "regime": BeamRegime.SINGLE_SNAP.value}
     found = periodic(events, t)
     if found is not None:
         return {**base, **found, "regime": BeamRegime.PERIODIC.value}
     if steady:
-        return {**base, "regime": BeamRegime.OTHER.value, "reason": f"{n} snaps, then steady"}
-    return {**base, "regime": BeamRegime.OTHER.value, "reason": f"{n} snaps, not periodic by t_end"}
+        return {**base, "regime": BeamRegime.OTHER.value, "reason": f"{_snaps(n)}, then steady"}
+    return _incomplete(base, f"{_snaps(n)}, not periodic by t_end", t_end)
+
+
+def _snaps(n: int) -> str:
+    return f"{n} snap" if n == 1 else f"{n} snaps"
+
+
+def _incomplete(base: dict, why: str, t_end: float) -> dict:
+    """A run that ended before it reached a conclusion (neither static, nor one snap and
+    steady, nor periodic): it has no headline to trust, so it is ``incomplete``, not ``ok``
+    (as a ring that is still accelerating), and it says what to change."""
+    return {
+        **base,
+        "regime": BeamRegime.OTHER.value,
+        "status": RunStatus.INCOMPLETE.value,
+        "reason": f"{why} = {t_end:g} tau: a longer time.t_end",
+    }
 
 
 NEAR_MISS = 0.25
