@@ -84,11 +84,20 @@ def _result(path: Path, run_id: int | None):
     help="A sweep's map over two swept keys (regime or steady velocity).",
 )
 @click.option(
+    "--vs",
+    "vs_key",
+    default=None,
+    metavar="KEY",
+    help="A sweep's result (--y, default its headline: period, velocity) against one swept "
+    "KEY, with the runs' error bars.",
+)
+@click.option(
     "--y",
     "column",
     default=None,
     metavar="COLUMN",
-    help="The timeseries.csv column to draw against t (default: mid_height or distance).",
+    help="The timeseries.csv column to draw against t (default: mid_height or distance); "
+    "with --vs, the results.csv column.",
 )
 @click.option("--gif", is_flag=True, help="Animated GIF of a run's shapes.")
 @click.option(
@@ -114,29 +123,45 @@ def _result(path: Path, run_id: int | None):
     help="Output file (default: inside PATH): .png, .pdf or .svg, or .gif with --gif. An "
     "existing file is replaced only if rodsim wrote it.",
 )
-def plot(path: Path, map_keys, column, gif, branches, run_id, dpi, boundaries, out) -> None:
+def plot(path: Path, map_keys, vs_key, column, gif, branches, run_id, dpi, boundaries, out) -> None:
     """Figures of a run or a sweep directory.
 
     A run: its time series (--y COLUMN), the wave of a steady ring, the shape of a static
-    state, or --gif its shapes.  A sweep: every run's time series, --map X Y, or one run
-    with --run.  A steady ring, run or sweep: --branches.
+    state, or --gif its shapes.  A sweep: every run's time series, --map X Y, --vs KEY (a
+    result against one key, with error bars), or one run with --run.  A steady ring, run or
+    sweep: --branches.  Each figure has a name of its own in PATH (map.png,
+    map-boundary.png, period-vs-light.intensity.png, timeseries-energy.png, ...).
     """
     import rodsim
+    from rodsim.drawing import default_name
 
-    chosen = [n for n, on in (("--map", map_keys), ("--gif", gif), ("--branches", branches)) if on]
-    if len(chosen) > 1 or (column and chosen):
+    chosen = [
+        n
+        for n, on in (
+            ("--map", map_keys),
+            ("--vs", vs_key),
+            ("--gif", gif),
+            ("--branches", branches),
+        )
+        if on
+    ]
+    if len(chosen) > 1 or (column and chosen and chosen != ["--vs"]):
         fail(f"{', '.join(chosen + (['--y'] if column else []))}: choose one")
     if boundaries and not map_keys:
         fail("--boundary: draws a boundary over a map: add --map X Y")
     result = _result(path, run_id)
     where = result.path
-    if branches:
-        kind, name, options = "branches", "branches.png", {}
+    if vs_key:
+        if not isinstance(result, rodsim.Sweep):
+            fail(f"{path}: --vs needs a sweep directory (with results.csv)")
+        kind, options = "vs", {"vs": vs_key, "y": column}
+    elif branches:
+        kind, options = "branches", {}
     elif map_keys:
         if not isinstance(result, rodsim.Sweep):
             fail(f"{path}: --map needs a sweep directory (with results.csv)")
         bounds = [_result(b, None) for b in boundaries]
-        kind, name, options = "map", "map.png", {"map": tuple(map_keys), "boundary": bounds}
+        kind, options = "map", {"map": tuple(map_keys), "boundary": bounds}
     elif gif:
         if isinstance(result, rodsim.Sweep):
             fail(f"{path}: --gif animates one run: add --run RUN_ID")
@@ -145,7 +170,18 @@ def plot(path: Path, map_keys, column, gif, branches, run_id, dpi, boundaries, o
         click.echo(str(target))
         return
     else:
-        kind, name, options = None, "timeseries.png", {"y": column}
+        kind, options = None, {"y": column}
+    try:
+        name = default_name(
+            result,
+            None if kind == "vs" else kind,
+            options.get("y"),
+            options.get("map"),
+            options.get("vs"),
+            bool(options.get("boundary")),
+        )
+    except ValueError as err:
+        fail(str(err))
     target = _target(out, where / name)
     _draw(rodsim.plot, result, kind=kind, output=target, dpi=dpi, **options)
     click.echo(str(target))

@@ -343,9 +343,7 @@ def length_unit(length: float) -> str:
     return "L" if float(length) == 1.0 else "len"
 
 
-def _one_headline(
-    summary: Mapping[str, Any], name: str, length: str = "L"
-) -> str | None:
+def _one_headline(summary: Mapping[str, Any], name: str, length: str = "L") -> str | None:
     """``first snap 1.0214 tau (error 0.0026 tau, relative 0.26%)``, or None if there is no
     value; the steady wave's mesh part is named (``steady_velocity_mesh_error``).  A value
     within its error of zero (a resting ring's velocity) says so, not its relative error."""
@@ -392,9 +390,7 @@ def _kappa_text(summary: Mapping[str, Any]) -> str | None:
     return f"kappa0 time-step error {pct}% of max |kappa0|"
 
 
-def format_headline(
-    summary: Mapping[str, Any], scene: str | None = None, length: str = "L"
-) -> str:
+def format_headline(summary: Mapping[str, Any], scene: str | None = None, length: str = "L") -> str:
     """What a run found and how well, in its units: one phrase per headline with its error.
 
     ``first snap 1.0214 tau (error 0.0026 tau, relative 0.26%)``, ``velocity 0.0329140 L/tau

@@ -39,6 +39,7 @@ from rodsim.config import (
 )
 from rodsim.grid import MAX_RUNS, SweepError
 from rodsim.jobs import run_and_write
+from rodsim.notebook import branch_html, run_html, sweep_html
 from rodsim.outputs import (
     EXTRA_TABLES,
     OutputError,
@@ -56,7 +57,7 @@ from rodsim.registry import SCENES
 from rodsim.runner import TABLES
 from rodsim.runner import run as run_config
 from rodsim.status import BEAM_CURVES
-from rodsim.table import as_frame, pd
+from rodsim.table import as_frame, pd, swept_keys
 
 if TYPE_CHECKING:
     from rodsim.campaign import Reporter
@@ -351,6 +352,12 @@ class Run:
         self.meta = read_json(target.path / "meta.json") or {}
         return target.path
 
+    def _repr_html_(self) -> str:
+        """A notebook's view: status, regime, the headlines with their errors and parts."""
+        return run_html(
+            self.config.get("scene", "?"), self._summary, self._headline_names(), self.path
+        )
+
     def __repr__(self) -> str:
         scene = self.config.get("scene", "?")
         parts = [f"status {self.status}"]
@@ -555,6 +562,15 @@ class Sweep:
     def __len__(self) -> int:
         return len(self.results)
 
+    def _repr_html_(self) -> str:
+        """A notebook's view: the tally, and each run's swept values, status, regime and
+        headlines with their errors (the first :data:`rodsim.notebook.MAX_ROWS`)."""
+        from rodsim.campaign import run_status, tally_text  # deferred: see the imports
+
+        rows = [{**r, "run_status": run_status(r)} for r in self.results.to_dict("records")]
+        title = tally_text(self.results).removeprefix("tally: ") if rows else "no runs"
+        return sweep_html(title, rows, swept_keys(self.results), self.path)
+
     def __repr__(self) -> str:
         """``<rodsim.Sweep DIR: 8 runs: 6 ok, 1 inaccurate, 0 failed, 1 unstable; regimes:
         ...>`` (:func:`rodsim.campaign.tally_text`)."""
@@ -711,6 +727,14 @@ class SteadyBranch:
     @property
     def end_reason(self) -> str:
         return str(self.runs[0].summary.get("end_reason", "")) if self.runs else ""
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: per theta_I asked for, the velocity and its error."""
+        summaries = [
+            {**r.summary_dict(), "theta_I": r.config["light"]["theta_I"]} for r in self.runs
+        ]
+        text = repr(self).removeprefix("<rodsim.SteadyBranch ").removesuffix(">")
+        return branch_html(text, summaries)
 
     def __repr__(self) -> str:
         lam = self.runs[0].config["light"]["intensity"] if self.runs else math.nan

@@ -25,12 +25,13 @@ from rodsim.outputs import check_file_target
 from rodsim.plots import check_dpi, figure_format, is_rodsim_figure, save_figure
 from rodsim.run_plots import (
     animate_shapes,
+    is_steady_wave,
     plot_result,
     plot_shape,
     plot_timeseries,
     plot_wave,
 )
-from rodsim.sweep_plots import plot_branches, plot_map
+from rodsim.sweep_plots import plot_branches, plot_map, plot_vs, vs_column
 from rodsim.table import pd
 
 __all__ = [
@@ -42,7 +43,9 @@ __all__ = [
     "plot_map",
     "plot_shape",
     "plot_timeseries",
+    "plot_vs",
     "plot_wave",
+    "default_name",
     "savefig",
 ]
 
@@ -67,7 +70,12 @@ def savefig(fig: Any, output: str | Path, dpi: int | None = None) -> Path:
 
 
 def _kind(
-    result: Any, kind: str | None, y: str | None, map: tuple[str, str] | None, boundary=()
+    result: Any,
+    kind: str | None,
+    y: str | None,
+    map: tuple[str, str] | None,
+    boundary=(),
+    vs: str | None = None,
 ) -> Callable:
     kinds: dict[str, Callable] = {
         "timeseries": lambda r, ax: plot_timeseries(r, y, ax),
@@ -75,7 +83,14 @@ def _kind(
         "wave": lambda r, ax: plot_wave(r, None if ax is None else [ax]),
         "branches": plot_branches,
         "map": lambda r, ax: plot_map(r, *map, ax=ax, boundaries=boundary),
+        "vs": lambda r, ax: plot_vs(r, vs, y, ax),
     }
+    if vs is not None:
+        if kind not in (None, "vs") or map is not None:
+            raise ValueError("vs= draws a result against one key: not with a map or a kind")
+        return kinds["vs"]
+    if kind == "vs":
+        raise ValueError("kind 'vs': give vs=KEY, the swept key to draw against")
     if map is not None and kind in (None, "map"):
         if len(map) != 2:
             raise ValueError(f"map={map!r}: give two swept keys (x, y)")
@@ -95,6 +110,7 @@ def plot(
     *,
     y: str | None = None,
     map: tuple[str, str] | None = None,
+    vs: str | None = None,
     ax: Any = None,
     output: str | Path | None = None,
     dpi: int | None = None,
@@ -106,13 +122,17 @@ def plot(
     ----------
     result : Run, Sweep, str or Path
         A result, or the directory of one.
-    kind : {None, "timeseries", "shape", "wave", "branches", "map"}
+    kind : {None, "timeseries", "shape", "wave", "branches", "map", "vs"}
         None: what suits the result (a run's time series, a steady ring's wave, a static
-        state's shape, a sweep's runs overlaid).  ``"map"`` needs ``map``.
+        state's shape, a sweep's runs overlaid).  ``"map"`` needs ``map``, ``"vs"`` ``vs``.
     y : str, optional
-        The ``timeseries`` column to draw against t (default mid-height or distance).
+        The ``timeseries`` column to draw against t (default mid-height or distance); with
+        ``vs``, the sweep's result column (default its headline: the period, the velocity).
     map : (str, str), optional
         The two swept keys of a sweep's map (the beam's regimes, the ring's velocities).
+    vs : str, optional
+        A swept key: the sweep's result ``y`` against it, with the runs' error bars
+        (:func:`rodsim.sweep_plots.plot_vs`; ``rodsim plot DIR --vs KEY``).
     boundary : Run, path, or a list of them
         Boundary results (:func:`rodsim.boundary`) drawn over the map.
     ax : matplotlib Axes, optional
@@ -132,10 +152,14 @@ def plot(
         check_dpi(Path(output), dpi)
     if (map is not None or kind == "map") and not isinstance(result, Sweep):
         raise ValueError("a map is drawn from a sweep, not from a single run")
+    if (vs is not None or kind == "vs") and not isinstance(result, Sweep):
+        raise ValueError("vs= draws a sweep's result against a swept key, not a single run")
+    if vs is not None and not isinstance(vs, str):
+        raise ValueError(f"vs={vs!r}: give one swept key (a dotted name)")
     bounds = [_result(b) for b in (boundary if isinstance(boundary, (list, tuple)) else [boundary])]
     if bounds and map is None:
         raise ValueError("a boundary is drawn over a map: give map=(x, y)")
-    fig = _kind(result, kind, y, map, bounds)(result, ax)
+    fig = _kind(result, kind, y, map, bounds, vs)(result, ax)
     if output is not None:
         savefig(fig, output, dpi)
     return fig
@@ -173,3 +197,30 @@ def animate(run: Any, output: str | Path, fps: int = 10, dpi: int | None = None)
     figure_format(out, animation=True)
     out = check_file_target(out, is_rodsim_figure)
     return animate_shapes(_result(run), out, fps, dpi)
+
+
+def default_name(
+    result: Any,
+    kind: str | None = None,
+    y: str | None = None,
+    map: tuple[str, str] | None = None,
+    vs: str | None = None,
+    boundary: bool = False,
+) -> str:
+    """The file ``rodsim plot`` writes a figure to inside its directory, named after what it
+    draws, so that one plot never replaces another: ``map.png``, ``map-boundary.png``,
+    ``period-vs-light.intensity.png``, ``branches.png``, ``wave.png``, ``shape.png``,
+    ``timeseries.png`` (``timeseries-energy.png`` for ``y="energy"``)."""
+    if vs is not None:
+        column = y or vs_column(result.results, None, Path(result.path) / "results.csv")
+        return f"{column}-vs-{vs}.png"
+    if map is not None or kind == "map":
+        return "map-boundary.png" if boundary else "map.png"
+    if kind in ("branches", "shape", "wave"):
+        return f"{kind}.png"
+    if kind is None and y is None and not isinstance(result, Sweep):
+        if is_steady_wave(result):
+            return "wave.png"
+        if result.timeseries.empty:
+            return "shape.png"
+    return f"timeseries-{y}.png" if y else "timeseries.png"

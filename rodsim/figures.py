@@ -32,6 +32,7 @@ import numpy as np
 
 from rodsim.outputs import write_file_atomically
 from rodsim.plots import (
+    SNAP_CAPTION,
     colours,
     describe,
     ok_runs,
@@ -200,7 +201,7 @@ def beam_midheight(sweep: Any):
         ts = run_table(sweep, r["key"], "timeseries")
         ev = run_table(sweep, r["key"], "events")
         ax.plot(ts["t"], ts["mid_height"], lw=1)
-        snap_lines(ax, ev)
+        snap_lines(ax, ev, legend=False)
         if ev.empty:
             ax.text(0.99, 0.1, "static: no snaps", transform=ax.transAxes, ha="right", fontsize=8)
         ax.text(
@@ -219,7 +220,7 @@ def beam_midheight(sweep: Any):
     axes[-1, 0].set_xlabel("t / τ")
     fig.supylabel("mid-height / L (one scale)", fontsize=9)
     axes[0, 0].set_title(
-        f"flapping beam (red ↓, green ↑ snaps)\n{sweep_title(sweep, set(keys))}", fontsize=9
+        f"flapping beam (snaps: {SNAP_CAPTION})\n{sweep_title(sweep, set(keys))}", fontsize=9
     )
     return fig, pd.concat(rows, ignore_index=True)
 

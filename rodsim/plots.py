@@ -18,6 +18,7 @@ every curve, a legend names every parameter that differs, no two curves share a 
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 import os
@@ -29,8 +30,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from rodsim.notebook import show_once
 from rodsim.outputs import read_config_file, write_file_atomically
-from rodsim.table import pd
+from rodsim.table import pd, swept_keys
 
 __all__ = [
     "DEFAULT_DPI",
@@ -39,7 +41,10 @@ __all__ = [
     "LINESTYLES",
     "REGIME_COLOURS",
     "SOFTWARE",
+    "SNAP_CAPTION",
+    "SNAP_STYLES",
     "SYMBOLS",
+    "angle_text",
     "check_dpi",
     "colours",
     "describe",
@@ -64,6 +69,7 @@ __all__ = [
     "sweep_title",
     "swept_keys",
     "tidy",
+    "value_text",
 ]
 
 SOFTWARE = "rodsim"
@@ -87,6 +93,10 @@ LABELS = {
     "distance": "distance rolled / L",
     "velocity": r"velocity $v\,\tau / L$",
     "energy": r"bending energy $E\,L / B$",
+    "period": r"period / $\tau$",
+    "first_snap_time": r"first snap time / $\tau$",
+    "steady_velocity": r"steady velocity $v\,\tau / L$",
+    "n_snaps": "snaps",
 }
 """Axis labels (symbols and units) of the usual swept keys and time-series columns."""
 
@@ -169,7 +179,9 @@ def subplots(*args: Any, figsize=None, dpi=None, **kw: Any):
     bare ``Figure`` on the Agg canvas, drawn the same without pyplot's import (0.3 to 0.6 s,
     which ``make figures`` paid in each of its nine figure processes)."""
     if _pyplot_in_use():
-        return pyplot().subplots(*args, figsize=figsize, dpi=dpi, **kw)
+        fig, axes = pyplot().subplots(*args, figsize=figsize, dpi=dpi, **kw)
+        fig._ipython_display_ = functools.partial(show_once, fig)  # once in a notebook
+        return fig, axes
     _matplotlib()
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -326,22 +338,39 @@ def ok_runs(sweep: Any) -> pd.DataFrame:
     return res[res["status"] == "ok"] if "status" in res else res.iloc[0:0]
 
 
-def swept_keys(res: pd.DataFrame) -> list[str]:
-    """The config keys (dotted columns) of a sweep's results that take several values."""
-    return [c for c in res.columns if "." in c and res[c].nunique(dropna=False) > 1]
-
-
 # ----------------------------------------------------------------------------- legends
+
+
+ANGLE_KEYS = ("light.theta_I",)
+"""Config keys that are angles: their values print as multiples of pi where they are one."""
+
+
+def angle_text(value: float, digits: int = 3) -> str:
+    """``π/4`` for ``0.785398...``, ``-π/3``, ``2π/3``, ``0``; other angles to ``digits``
+    significant digits (``0.2``)."""
+    v = float(value)
+    for den in (1, 2, 3, 4, 5, 6, 8, 10, 12, 16):
+        num = v * den / math.pi
+        if abs(num - round(num)) < 1e-9 and round(num) != 0:
+            n = int(round(num))
+            top = {1: "", -1: "-"}.get(n, str(n))
+            return f"{top}π" + (f"/{den}" if den != 1 else "")
+    return f"{v:.{digits}g}"
+
+
+def value_text(key: str, value: Any, digits: int = 3) -> str:
+    """A config value as a legend or title shows it: angles as multiples of pi
+    (:func:`angle_text`), numbers to ``digits`` significant digits, the rest as text."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
+        return str(value)
+    if key in ANGLE_KEYS:
+        return angle_text(value, digits)
+    return f"{float(value):.{digits}g}"
 
 
 def describe(row: pd.Series | dict, keys: Sequence[str]) -> str:
     """``θI = 0.2, ΛL = -6``: the values of ``keys`` in ``row``, for a legend."""
-    parts = []
-    for k in keys:
-        v = row[k]
-        text = f"{float(v):.3g}" if isinstance(v, (int, float, np.number)) else str(v)
-        parts.append(f"{SYMBOLS.get(k, k)} = {text}")
-    return ", ".join(parts)
+    return ", ".join(f"{SYMBOLS.get(k, k)} = {value_text(k, row[k])}" for k in keys)
 
 
 LINESTYLES = ("-", "--", ":", "-.")
@@ -419,10 +448,14 @@ def fixed_title(config: dict, swept: set[str]) -> str:
     steady = config["scene"] == "ring" and config["ring"].get("method") == "steady"
     if config["scene"] == "clamped":
         items["clamped.end_distance"] = (r"$l_f/L$", config["clamped"]["end_distance"])
-    items["light.theta_I"] = (r"$\theta_I$", round(config["light"]["theta_I"], 4))
+    items["light.theta_I"] = (r"$\theta_I$", config["light"]["theta_I"])
     items["light.intensity"] = (r"$\Lambda L$", config["light"]["intensity"])
     step = f"rtol {t['rtol']:g}" if t["integrator"] == "rk23" else rf"$\Delta t$ = {t['dt']:g}"
-    parts = [f"{sym} = {val:g}" for key, (sym, val) in items.items() if key not in swept]
+    parts = [
+        f"{sym} = {value_text(key, val, 4)}"
+        for key, (sym, val) in items.items()
+        if key not in swept
+    ]
     return ", ".join([*parts, "steady wave (Newton)" if steady else f"{t['integrator']} {step}"])
 
 
@@ -434,11 +467,28 @@ def sweep_title(sweep: Any, swept: set[str]) -> str:
     return fixed_title(run_config(Path(sweep.path) / "runs" / str(res["key"].iloc[0])), swept)
 
 
-def snap_lines(ax, events: pd.DataFrame) -> None:
-    """Vertical lines at the snaps: red up-to-down, green down-to-up."""
+SNAP_STYLES = {
+    "up-to-down": {"color": "#0072B2", "ls": "-"},
+    "down-to-up": {"color": "#E69F00", "ls": "--"},
+}
+"""The snaps' lines: blue solid up-to-down, orange dashed down-to-up (Okabe & Ito's pair
+that colour-blind readers tell apart, and told apart by their dashes in grey too)."""
+
+SNAP_CAPTION = "blue solid: up-to-down, orange dashed: down-to-up"
+
+
+def snap_lines(ax, events: pd.DataFrame, legend: bool = True) -> None:
+    """Vertical lines at the snaps (:data:`SNAP_STYLES`), with a legend of the directions
+    drawn."""
+    seen = set()
     for _, ev in events.iterrows():
-        colour = "#D55E00" if ev["direction"] == "up-to-down" else "#009E73"
-        ax.axvline(ev["t"], color=colour, lw=0.8, alpha=0.8)
+        d = ev["direction"]
+        style = SNAP_STYLES.get(d, SNAP_STYLES["down-to-up"])
+        ax.axvline(ev["t"], lw=0.9, alpha=0.9, label=f"snap {d}" if d not in seen else None,
+                   **style)  # fmt: skip
+        seen.add(d)
+    if legend and seen:
+        ax.legend(fontsize=7, loc="upper right")
 
 
 def note(ax, text: str, where=(0.5, 0.5), **kw) -> None:

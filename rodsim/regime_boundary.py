@@ -109,9 +109,7 @@ def check_beam(cfg: dict[str, Any], along: str, values: Sequence[float]) -> list
         out.append(f"--along {along}: no values")
     length = float(cfg.get("rod", {}).get("length", 1.0))
     if along == "clamped.end_distance" and any(not 0 < v < length for v in values):
-        out.append(
-            f"--along clamped.end_distance: values must lie in (0, rod.length = {length:g})"
-        )
+        out.append(f"--along clamped.end_distance: values must lie in (0, rod.length = {length:g})")
     if along == "light.theta_I" and any(not abs(v) <= np.pi / 2 for v in values):
         out.append("--along light.theta_I: values must lie in [-pi/2, pi/2] (radians)")
     return out

@@ -49,6 +49,7 @@ from rodsim.theory import steady_profile
 
 __all__ = [
     "animate_shapes",
+    "is_steady_wave",
     "lab_angle",
     "plot_result",
     "plot_shape",
@@ -57,7 +58,8 @@ __all__ = [
 ]
 
 
-def _is_steady_wave(run: Any) -> bool:
+def is_steady_wave(run: Any) -> bool:
+    """Whether ``run`` is a steady ring's wave (``ring.method: steady``), not a time series."""
     ring = run.config.get("ring", {})
     return run.config.get("scene") == "ring" and ring.get("method") == "steady"
 
@@ -68,7 +70,7 @@ def plot_result(result: Any, y: str | None = None, ax=None):
     as its shape (:func:`plot_shape`), else the run's time series."""
     if is_sweep(result):
         return plot_timeseries(result, y, ax)
-    if y is None and _is_steady_wave(result):
+    if y is None and is_steady_wave(result):
         return plot_wave(result, None if ax is None else [ax])
     if y is None and result.timeseries.empty:
         return plot_shape(result, ax)
@@ -94,7 +96,7 @@ def plot_timeseries(result: Any, y: str | None = None, ax=None):
     result : Run or Sweep
     y : str, optional
         A column of ``timeseries.csv``; default ``mid_height`` (beam, with its snaps marked:
-        red up-to-down, green down-to-up) or ``distance`` (ring).
+        :data:`rodsim.plots.SNAP_CAPTION`) or ``distance`` (ring).
     ax : matplotlib Axes, optional
 
     Returns
@@ -110,11 +112,12 @@ def plot_timeseries(result: Any, y: str | None = None, ax=None):
     ax.plot(ts["t"], ts[y], lw=1.2, color="C0")
     if y == "mid_height":
         snap_lines(ax, result.events)
+        n = len(result.events)
         if result.events.empty:
             ax.text(0.98, 0.92, "static: no snaps", transform=ax.transAxes, ha="right")
-        ax.set_title(
-            f"clamped beam: {len(result.events)} snaps (red: up-to-down, green: down-to-up)"
-        )
+            ax.set_title("clamped beam: no snaps", fontsize=9)
+        else:
+            ax.set_title(f"clamped beam: {n} snap{'' if n == 1 else 's'}", fontsize=9)
     elif y == "distance":
         ax.set_title("rolling ring (distance counted once the ring is no longer round)")
     ax.set_xlabel(label("t"))
@@ -195,9 +198,10 @@ def plot_shape(run: Any, ax=None):
     fig, ax = new_axes(ax, (6.0, 3.4))
     _draw_shape(ax, frame, run.config, ring)
     t = float(frame["t"].iloc[0])
-    what = "static state" if run.timeseries.empty else f"shape at t = {t:.3g} τ"
+    what = "static state (time.t_end = 0)" if run.timeseries.empty else f"shape at t = {t:.3g} τ"
     regime = run.summary.get("regime", "")
-    ax.set_title(f"{'ring' if ring else 'clamped beam'}: {what}, regime {regime}", fontsize=9)
+    regime = f", regime {regime}" if isinstance(regime, str) and regime not in ("", "-") else ""
+    ax.set_title(f"{'ring' if ring else 'clamped beam'}: {what}{regime}", fontsize=9)
     return fig
 
 

@@ -3,6 +3,8 @@
 * :func:`plot_map` -- the beam's regime or the ring's steady velocity in each sampled cell.
 * :func:`plot_branches` -- ``v(theta_I)`` of the branches of steady waves (``ring.method:
   steady``), stable and unstable, with the end of steady rolling marked.
+* :func:`plot_vs` -- a result (the period, the velocity) against one swept key, with the
+  runs' error bars.
 
 Each takes a :class:`rodsim.Sweep` (:func:`plot_branches` also a steady :class:`rodsim.Run`)
 and an optional matplotlib ``ax``, and returns the figure (see :mod:`rodsim.plots`).
@@ -21,6 +23,7 @@ from rodsim.plots import (
     REGIME_COLOURS,
     colormap,
     colours,
+    describe,
     is_sweep,
     label,
     new_axes,
@@ -40,7 +43,9 @@ __all__ = [
     "draw_branches",
     "plot_branches",
     "plot_map",
+    "plot_vs",
     "rolling_rows",
+    "vs_column",
 ]
 
 
@@ -419,4 +424,84 @@ def plot_branches(result: Any, ax=None):
     ax.set_ylabel(r"wave velocity $v\,\tau / L$ (> 0: toward +x)")
     ax.legend(fontsize=7)
     ax.set_title("rolling ring: branches of steady waves", fontsize=9)
+    return fig
+
+
+# ----------------------------------------------------------------------------- a result vs a key
+
+VS_DEFAULTS = ("period", "first_snap_time", "steady_velocity", "mid_height")
+"""The headline :func:`plot_vs` draws when none is named: the first of these a sweep has
+a value of."""
+
+ERROR_COLUMNS = {"steady_velocity": "steady_velocity_error", "onset_intensity": "onset_error"}
+"""The absolute error of a column where it is not ``<column>_error``."""
+
+
+def vs_column(res: pd.DataFrame, y: str | None, where: Path) -> str:
+    """The result column :func:`plot_vs` draws: ``y`` checked, or the sweep's headline."""
+    if y is None:
+        for c in VS_DEFAULTS:
+            if c in res and np.isfinite(pd.to_numeric(res[c], errors="coerce")).any():
+                return c
+        raise ValueError(f"{where}: no headline with a value ({', '.join(VS_DEFAULTS)})")
+    if y not in res:
+        numeric = [
+            c
+            for c in res.columns
+            if "." not in c and c != "run_id" and _numeric(res[c]) and res[c].notna().any()
+        ]
+        raise ValueError(f"--y {y}: not a column of {where} (columns: {', '.join(numeric)})")
+    if "." in y:
+        raise ValueError(f"--y {y}: a config key; --vs draws a result (a column of a run)")
+    if not _numeric(res[y]):
+        raise ValueError(f"--y {y}: not a number in {where}")
+    return y
+
+
+def plot_vs(sweep: Any, key: str, y: str | None = None, ax=None):
+    """A sweep's result ``y`` against one swept ``key``, with the runs' error bars: the
+    period against Lambda, the velocity against theta_I.  ``y`` defaults to the headline the
+    sweep has (:data:`VS_DEFAULTS`); its error bar is ``<y>_error`` (time step and mesh,
+    :mod:`rodsim.accuracy`) where the table has one.  The sweep's other swept keys make one
+    series each; runs that are not ``ok`` are drawn as grey crosses at their value, if they
+    have one, and counted in the title.
+
+    Raises
+    ------
+    ValueError
+        ``key`` not a swept config key, ``y`` not a numeric result column, nothing to draw.
+    """
+    res, where = sweep.results, Path(sweep.path) / "results.csv"
+    swept = swept_keys(res)
+    if key not in res or "." not in key:
+        raise ValueError(
+            f"--vs {key}: not a swept key of {where} (swept: {', '.join(swept) or 'none'})"
+        )
+    y = vs_column(res, y, where)
+    err_col = ERROR_COLUMNS.get(y, f"{y}_error")
+    others = [k for k in swept if k != key]
+    fig, ax = new_axes(ax, (6.4, 3.8))
+    ok = res[res["status"] == "ok"]
+    groups = list(ok.groupby(others, sort=True)) if others else [((), ok)]
+    for i, (vals, g) in enumerate(groups):
+        g = g.sort_values(key)
+        vals = vals if isinstance(vals, tuple) else (vals,)
+        name = describe(dict(zip(others, vals, strict=True)), others) if others else None
+        yerr = pd.to_numeric(g[err_col], errors="coerce") if err_col in g else None
+        values = pd.to_numeric(g[y], errors="coerce")
+        ax.errorbar(g[key].to_numpy(float), values, yerr=yerr, fmt="o-", ms=3.5, lw=1,
+                    capsize=2.5, color=f"C{i % 10}", label=name)  # fmt: skip
+    bad = res[res["status"] != "ok"]
+    shown = bad[np.isfinite(pd.to_numeric(bad[y], errors="coerce"))] if len(bad) else bad
+    if len(shown):
+        ax.plot(shown[key].to_numpy(float), pd.to_numeric(shown[y]), "x", color="0.5",
+                label="not ok (no error bar to trust)")  # fmt: skip
+    if ok[y].notna().sum() == 0 and not len(shown):
+        raise ValueError(f"{where}: no run has a value of {y}; nothing to draw")
+    ax.set_xlabel(label(key))
+    ax.set_ylabel(label(y) + (" (bars: the runs' own errors)" if err_col in res else ""))
+    if others or len(shown):
+        ax.legend(fontsize=7)
+    note_bad = f"\n{len(bad)} of {len(res)} runs not ok (see results.csv)" if len(bad) else ""
+    ax.set_title(sweep_title(sweep, set(swept)) + note_bad, fontsize=8)
     return fig

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Table", "as_frame", "pandas_module", "pd"]
+__all__ = ["Table", "as_frame", "pandas_module", "pd", "swept_keys"]
 
 
 def pandas_module():
@@ -213,3 +213,9 @@ class Table:
 def as_frame(table: Any):
     """``table`` as a DataFrame: a :class:`Table` converted, anything else as it is."""
     return table.to_frame() if isinstance(table, Table) else table
+
+
+def swept_keys(res: Any) -> list[str]:
+    """The config keys (dotted columns) of a sweep's results (a DataFrame) that take
+    several values."""
+    return [c for c in res.columns if "." in c and res[c].nunique(dropna=False) > 1]

@@ -239,3 +239,84 @@ def test_a_figure_without_pyplot_is_the_figure_pyplot_draws(beam, tmp_path, what
         assert res.stdout.strip().splitlines()[-1] == str(way == "pyplot"), res.stderr
         outs[way] = out.read_bytes()
     assert outs["bare"] == outs["pyplot"]
+
+
+def test_a_result_against_one_swept_key_with_its_error_bars(beam_sweep, tmp_path):
+    """rodsim plot DIR --vs KEY: the period (the headline) against Lambda, one series per
+    value of the other swept key, each point with the run's own error bar."""
+    fig = rodsim.plot(beam_sweep, vs="light.intensity")
+    ax = fig.axes[0]
+    res = beam_sweep.results
+    ok = res[(res["status"] == "ok") & res["period"].notna()]
+    series = ax.containers  # one ErrorbarContainer per theta_I
+    assert len(series) == res["light.theta_I"].nunique()
+    drawn = {}
+    for c in series:
+        line, _, (bars,) = c.lines
+        for xv, yv, seg in zip(line.get_xdata(), line.get_ydata(), bars.get_segments()):
+            if np.isfinite(yv):
+                drawn[(float(xv), float(yv))] = 0.5 * (seg[1][1] - seg[0][1])
+    assert len(drawn) == len(ok)
+    for _, r in ok.iterrows():
+        assert drawn[(float(r["light.intensity"]), float(r["period"]))] == pytest.approx(
+            r["period_error"], rel=1e-9
+        )
+    assert "period" in ax.get_ylabel() and r"\Lambda" in ax.get_xlabel()
+    r = cli("plot", beam_sweep.path, "--vs", "light.intensity", "--y", "first_snap_time")
+    assert r.exit_code == 0, r.output
+    assert r.stdout.strip().endswith("first_snap_time-vs-light.intensity.png")
+    bad = {
+        ("--vs", "period"): "not a swept key",
+        ("--vs", "light.intensity", "--y", "light.theta_I"): "config key",
+        ("--vs", "light.intensity", "--y", "nope"): "not a column",
+        ("--map", "light.intensity", "period"): "is a result, not a swept key",
+        ("--vs", "light.intensity", "--gif"): "choose one",
+    }
+    for args, words in bad.items():
+        r = cli("plot", beam_sweep.path, *args)
+        assert r.exit_code == 2 and words in r.output, (args, r.output)
+
+
+def test_each_figure_has_a_name_of_its_own(beam, wave, beam_sweep):
+    from rodsim.drawing import default_name
+
+    assert default_name(beam) == "timeseries.png"
+    assert default_name(beam, y="energy") == "timeseries-energy.png"
+    assert default_name(wave) == "wave.png"
+    assert default_name(beam_sweep, map=("a.b", "c.d")) == "map.png"
+    assert default_name(beam_sweep, map=("a.b", "c.d"), boundary=True) == "map-boundary.png"
+    assert default_name(beam_sweep, vs="light.intensity") == "period-vs-light.intensity.png"
+
+
+def test_angles_print_as_multiples_of_pi_and_snaps_in_a_colour_blind_pair():
+    from rodsim.plots import SNAP_STYLES, angle_text, value_text
+
+    assert [angle_text(v) for v in (np.pi / 4, -np.pi / 3, 2 * np.pi / 3, np.pi / 2)] == [
+        "π/4",
+        "-π/3",
+        "2π/3",
+        "π/2",
+    ]
+    assert angle_text(0.2) == "0.2" and angle_text(0.0) == "0"
+    assert value_text("light.theta_I", np.pi / 4) == "π/4"
+    assert value_text("light.intensity", 0.7853981633974483) == "0.785"
+    colours = {s["color"] for s in SNAP_STYLES.values()}
+    assert colours == {"#0072B2", "#E69F00"}  # blue and orange, not red and green
+    assert len({s["ls"] for s in SNAP_STYLES.values()}) == 2  # and told apart in grey
+
+
+def test_a_notebook_shows_results_as_tables_and_a_figure_once(beam, beam_sweep, wave):
+    import matplotlib.pyplot as plt
+
+    page = beam._repr_html_()
+    assert "<table" in page and "status <b>" in page
+    assert "first snap" in page and "of which time step" in page
+    sw = beam_sweep._repr_html_()
+    assert sw.count("<tr>") == 1 + len(beam_sweep.results)
+    assert "light.theta_I" in sw and "±" in sw
+    branch = rodsim.steady(RING, {"rod.nodes": 31}, theta_I=[0.2])
+    assert "velocity" in branch._repr_html_() and "<td" in branch._repr_html_()
+    fig = rodsim.plot(beam)  # pyplot in use (imported here): the notebook shows it itself
+    assert fig.number in plt.get_fignums()
+    assert fig._ipython_display_() is None  # nothing drawn twice: pyplot holds it
+    plt.close(fig)

@@ -99,6 +99,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "rodsim.run_plots",
         "rodsim.sweep_plots",
         "rodsim.figures",
+        "rodsim.notebook",
     ),
     "front doors": (
         "rodsim.api",
@@ -120,6 +121,7 @@ DEFERRABLE: dict[str, str] = {
     "scipy.special": "the elastica's elliptic functions only; 0.1 to 0.4 s to import",
     "matplotlib": "optional (rodsim[plot]), and slow to import",
     "PIL": "optional, with matplotlib",
+    "IPython": "a notebook's own, imported only to show a figure in one",
     "dask": "optional (rodsim[dask])",
     "distributed": "optional (rodsim[dask])",
     "fcntl": "POSIX only",

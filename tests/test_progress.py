@@ -218,7 +218,8 @@ def test_a_sweep_prints_a_line_per_run_and_a_tally_on_stderr(tmp_path):
     res = pd.read_csv(out / "results.csv")
     assert (
         len(lines) == 3
-        and lines[-1] == "tally: 2 runs: 2 ok, 0 inaccurate, 0 failed; regimes: 1 static, 1 periodic"
+        and lines[-1]
+        == "tally: 2 runs: 2 ok, 0 inaccurate, 0 failed; regimes: 1 static, 1 periodic"
     )
     snapped = next(line for line in lines if line.startswith("run 1 "))
     row = res[res["run_id"] == 1].iloc[0]

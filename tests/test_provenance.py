@@ -84,7 +84,12 @@ def command(*args: str, **kw) -> subprocess.CompletedProcess:
 
 def test_a_command_exits_with_its_own_status_and_all_its_output(tmp_path):
     ok = command(
-        "run", "configs/default.yaml", "light.intensity=3", "time.t_end=8", "-o", str(tmp_path / "a")
+        "run",
+        "configs/default.yaml",
+        "light.intensity=3",
+        "time.t_end=8",
+        "-o",
+        str(tmp_path / "a"),
     )
     assert ok.returncode == 0 and ok.stdout.strip() == str(tmp_path / "a"), ok.stderr
     assert "clamped beam: status ok, regime static" in ok.stderr
