@@ -3,14 +3,26 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
+TESTSTAMP := $(VENV)/.test-tools-stamp
+# pip's own output goes to a log, shown only when it fails (setuptools' editable-install
+# banner is not what a first run should shout)
+PIPLOG := $(VENV)/pip.log
+PIP    = $(BIN)/python -m pip install --quiet --disable-pip-version-check
 
 .PHONY: install kernels run test test-numpy test-portable hostile bench lint clean beam-map ring-map figures docs-figures figures-check
 
+# what a run needs (and its plots); the test and lint tools only for make test and make lint
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
-	touch $(STAMP)
+	@echo "installing rodsim and what it needs into $(VENV) (pip's log: $(PIPLOG))"
+	@$(PYTHON) -m venv $(VENV)
+	@$(PIP) --upgrade pip > $(PIPLOG) 2>&1 || (cat $(PIPLOG); exit 1)
+	@$(PIP) -e '.[plot]' >> $(PIPLOG) 2>&1 || (cat $(PIPLOG); exit 1)
+	@touch $(STAMP)
+
+$(TESTSTAMP): $(STAMP)
+	@echo "installing the test and lint tools (pip's log: $(PIPLOG))"
+	@$(PIP) -e '.[test]' >> $(PIPLOG) 2>&1 || (cat $(PIPLOG); exit 1)
+	@touch $(TESTSTAMP)
 
 # the compiled kernels, ahead of time (rodsim.aot): built once for the kernels' source, two
 # modules in parallel; a no-op when they are built for it.  And the modules' bytecode, which
@@ -26,7 +38,7 @@ install: kernels
 run: kernels
 	$(BIN)/rodsim run configs/default.yaml -o outputs/default
 
-test: kernels
+test: kernels $(TESTSTAMP)
 	$(BIN)/python -m pytest
 
 # the same suite on the numpy reference backend, less the tests of files, processes and the
@@ -37,7 +49,7 @@ NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_
 	test_golden.py test_backends.py test_layers.py test_api.py test_tutorial.py test_drawing.py \
 	test_schema.py test_progress.py test_boundary.py test_aot.py test_honesty.py \
 	test_accuracy_request.py)
-test-numpy: kernels
+test-numpy: kernels $(TESTSTAMP)
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 
 # the golden cases and the backend agreement under another code-generation target and BLAS
@@ -45,17 +57,17 @@ test-numpy: kernels
 # runs numba's JIT kernels for this machine's own CPU (and checks the two agree): a result
 # that holds on one CPU only fails here first
 PORTABLE_ENV := RODSIM_KERNELS=jit NUMBA_CACHE_DIR=$(VENV)/numba-host OPENBLAS_CORETYPE=Nehalem
-test-portable: kernels
+test-portable: kernels $(TESTSTAMP)
 	$(PORTABLE_ENV) $(BIN)/python -m pytest tests/test_golden.py tests/test_backends.py \
 	    tests/test_stability.py tests/test_aot.py
 
 # a hostile user's campaign against the command line (about 180 cases, ~6 min): bad input,
 # paths, signals, concurrency, every command and every default of every scene
-hostile: kernels
+hostile: kernels $(TESTSTAMP)
 	$(BIN)/python tests/hostile/campaign.py
 
 # each benchmark writes docs/bench/*.csv; report.py renders them into the docs
-bench: kernels
+bench: kernels $(TESTSTAMP)
 	$(BIN)/python benchmarks/bench_cli.py
 	$(BIN)/python benchmarks/bench_api.py
 	$(BIN)/python benchmarks/bench_startup.py
@@ -71,7 +83,7 @@ bench: kernels
 	$(BIN)/python benchmarks/targets.py
 	$(BIN)/python benchmarks/report.py
 
-lint: $(STAMP)
+lint: $(TESTSTAMP)
 	$(BIN)/ruff check rodsim cli tests benchmarks
 	$(BIN)/ruff format --check rodsim cli tests benchmarks
 	$(BIN)/python tests/test_code_shape.py

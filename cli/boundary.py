@@ -21,6 +21,7 @@ from rodsim.cli.common import (
     run_target,
     with_accuracy,
 )
+from rodsim.status import BOUNDARY_RTOL
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
 
@@ -51,7 +52,7 @@ CONTEXT = {"help_option_names": ["-h", "--help"]}
 @click.option(
     "--rtol",
     type=float,
-    default=1e-3,
+    default=BOUNDARY_RTOL,
     show_default=True,
     help="A point is ok when its error (Newton and mesh) is below rtol |Lambda|.",
 )

@@ -103,7 +103,8 @@ def _said(row: dict) -> None:
     check_interrupt()
     what = "snaps" if row["snaps"] is True else ("static" if row["snaps"] is False else "?")
     note(
-        f"probe Lambda L = {row['intensity']:.6g}: {what} ({row['regime']}, {row['n_snaps']} snaps)"
+        f"probe Lambda L = {row['intensity']:.6g}: {what} ({row['regime']}, "
+        f"{_plural(int(row['n_snaps']), 'snap')})"
     )
 
 
@@ -112,10 +113,17 @@ def _describe(found, wall: float) -> str:
     n = len(found.tables["onset"])
     lam, err = found.headline["onset_intensity"], found.errors["onset_intensity"]
     if not found.ok:
-        return f"onset: status {found.status}: {found.message} ({n} probes, {wall:.2f} s)"
+        return (
+            f"onset: status {found.status}: {found.message} ({_plural(n, 'probe')}, {wall:.2f} s)"
+        )
     if math.isnan(lam):
-        return f"onset: {found.message} ({n} probes, {wall:.2f} s)"
-    return (
-        f"onset: Lambda L = {lam:.6g} +- {err:.2g} (static below, snaps above; {n} probes, "
-        f"{wall:.2f} s)"
+        return f"onset: {found.message} ({_plural(n, 'probe')}, {wall:.2f} s)"
+    # below and above in |Lambda|: for a negative Lambda, static nearer zero
+    side = (
+        "static for smaller |Lambda|, snaps for larger" if lam < 0 else "static below, snaps above"
     )
+    return f"onset: Lambda L = {lam:.6g} +- {err:.2g} ({side}; {_plural(n, 'probe')}, {wall:.2f} s)"
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"

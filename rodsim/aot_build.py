@@ -97,10 +97,11 @@ def _lock(handle) -> None:
 
 def _build(jobs: int, quiet: bool) -> list[Path]:
     todo = [g for g in GROUPS if aot.load_module(g) is None]  # missing, or damaged
+    total = len(todo)
     if todo and not quiet:
         print(
-            f"compiling the kernels ahead of time (once for this source; about half a minute "
-            f"on two cores): {', '.join(todo)}",
+            f"compiling the kernels ahead of time, {total} groups, once for this source (a "
+            f"minute or two on two idle cores, longer on a busy machine): {', '.join(todo)}",
             flush=True,
         )
     running: list[tuple[str, subprocess.Popen]] = []
@@ -119,6 +120,12 @@ def _build(jobs: int, quiet: bool) -> list[Path]:
             running.remove((group, proc))
             if proc.returncode != 0:
                 failed.append(group)
+            elif not quiet:
+                done = total - len(todo) - len(running)
+                print(
+                    f"  built {group} ({done} of {total}, {time.perf_counter() - start:.0f} s)",
+                    flush=True,
+                )
     if failed:
         raise RuntimeError(f"building the kernels failed for: {', '.join(failed)}")
     _remove_stale(aot.build_dir())

@@ -56,7 +56,7 @@ from rodsim.outputs import (
 from rodsim.registry import SCENES
 from rodsim.runner import TABLES
 from rodsim.runner import run as run_config
-from rodsim.status import BEAM_CURVES
+from rodsim.status import BEAM_CURVES, BOUNDARY_RTOL
 from rodsim.table import as_frame, pd, swept_keys
 
 if TYPE_CHECKING:
@@ -917,7 +917,7 @@ def boundary(
     along: Any,
     sign: int = +1,
     curves: Sequence[str] = BEAM_CURVES,
-    rtol: float = 1e-3,
+    rtol: float = BOUNDARY_RTOL,
     max_intensity: float = 100.0,
     output: str | Path | None = None,
     force: bool = False,

@@ -312,7 +312,8 @@ def _check_run_dir(
             names = ", ".join(sorted(p.name for p in entries)[:3])
             raise OutputError(
                 f"{path}: exists and is not a rodsim run directory (it holds {len(entries)} "
-                f"entries: {names}{', ...' if len(entries) > 3 else ''}); rodsim only replaces "
+                f"{'entry' if len(entries) == 1 else 'entries'}: {names}"
+                f"{', ...' if len(entries) > 3 else ''}); rodsim only replaces "
                 "its own runs: choose a new or empty directory"
             )
         if entries:

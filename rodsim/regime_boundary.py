@@ -432,6 +432,24 @@ MAX_REFINED_NODES = 401
 N = 401: memory O(N^2))."""
 
 
+def _not_ok(bad: pd.DataFrame, n: int, along: str, rtol: float) -> str:
+    """Why points are not ok, the worst of them, and what to change."""
+    rel = (bad["error"] / bad["threshold"].abs()).to_numpy(float)
+    rel = np.where(np.isfinite(rel), rel, np.inf)
+    worst = bad.iloc[int(np.argmax(rel))]
+    mesh = float(worst["mesh_error"]) >= 0.5 * float(worst["error"])
+    points = f"{len(bad)} of {n} point{'' if n == 1 else 's'}"
+    return (
+        f"{points} not ok: error above rtol {rtol:g} of |{worst['threshold_key']}| (the worst "
+        f"{rel.max():.2g}, "
+        f"{worst['curve']} at {along} = {float(worst['varied']):.6g}"
+        + (", mostly the mesh" if mesh else "")
+        + f"): raise rod.nodes, or ask for the accuracy (--accuracy {rtol:g}, "
+        "rodsim.boundary(accuracy=...): each point extrapolated in the mesh, the curves "
+        "refined), or a larger --rtol"
+    )
+
+
 def curve_result(
     rows: list[dict],
     along: str,
@@ -454,7 +472,9 @@ def curve_result(
         status = "ok"
     summary = {
         "status": status,
-        "reason": "; ".join(reasons + ([f"{len(bad)} points not ok"] if len(bad) else [])),
+        "reason": "; ".join(
+            reasons + ([_not_ok(bad, len(table), along, rtol)] if len(bad) else [])
+        ),
         "along": along,
         "points": len(table),
         "curves": ", ".join(f"{k}: {n} of {n_values} points" for k, (n, _) in reached.items()),

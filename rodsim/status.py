@@ -9,7 +9,15 @@ from __future__ import annotations
 
 from enum import Enum, IntEnum
 
-__all__ = ["BEAM_CURVES", "BeamRegime", "RingRegime", "RunStatus", "SolveStatus", "StepStatus"]
+__all__ = [
+    "BEAM_CURVES",
+    "BOUNDARY_RTOL",
+    "BeamRegime",
+    "RingRegime",
+    "RunStatus",
+    "SolveStatus",
+    "StepStatus",
+]
 
 
 class SolveStatus(IntEnum):
@@ -83,6 +91,11 @@ class BeamRegime(str, Enum):
     PERIODIC = "periodic"
     OTHER = "other"
 
+
+BOUNDARY_RTOL = 1e-2
+"""A boundary point's default tolerance (``rodsim boundary --rtol``): 1% of its threshold,
+a regime diagram's resolution, which the shipped configs' meshes reach (N = 41 to 101, mesh
+error included); ``--accuracy`` asks for more, and pays for it."""
 
 BEAM_CURVES = ("onset", "return")
 """The curves a beam's regime boundary traces (:mod:`rodsim.regime_boundary`): where its arch

@@ -21,6 +21,7 @@ import numpy as np
 
 from rodsim.plots import (
     REGIME_COLOURS,
+    SYMBOLS,
     colormap,
     colours,
     describe,
@@ -104,7 +105,7 @@ class _Axis:
         setlim(*self.limits())
         if self.numeric:
             setticks(self.values, minor=True)
-            setlabel(label(key) + "  (minor ticks: the sampled values)")
+            setlabel(label(key))
         else:
             setticks(range(self.values.size), list(self.values))
             setlabel(label(key))
@@ -297,14 +298,32 @@ def draw_boundary(ax, tables: Sequence[pd.DataFrame], x: str, y: str, ax_x, ax_y
                         zorder=3)  # fmt: skip
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
-    _boundary_legend(ax, drawn, {k: m for k, m in marks.items() if _has_kind(tables, k)}, clipped)
+    marks = {k: m for k, m in marks.items() if _has_kind(tables, k)}
+    _boundary_legend(ax, drawn, marks, clipped, _one_sign(tables, x, y, ax_x, ax_y))
+
+
+def _one_sign(tables: Sequence[pd.DataFrame], x: str, y: str, ax_x, ax_y) -> str:
+    """``"Lambda > 0 only"`` when the map spans both signs of its threshold key but the
+    curves trace one (a boundary is traced for one ``--sign``); ``""`` otherwise."""
+    for key, axis in ((y, ax_y), (x, ax_x)):
+        if not (axis.numeric and axis.values.min() < 0 < axis.values.max()):
+            continue
+        values = [t.loc[t["threshold_key"] == key, "threshold"].to_numpy(float) for t in tables]
+        values = np.concatenate(values) if values else np.array([])
+        if values.size and (values > 0).all():
+            return f"curves for {SYMBOLS.get(key, key)} > 0 only"
+        if values.size and (values < 0).all():
+            return f"curves for {SYMBOLS.get(key, key)} < 0 only"
+    return ""
 
 
 def _has_kind(tables: Sequence[pd.DataFrame], kind: str) -> bool:
     return any((t["kind"] == kind).any() for t in tables)
 
 
-def _boundary_legend(ax, curves: set[str], marks: dict[str, str], clipped: bool) -> None:
+def _boundary_legend(
+    ax, curves: set[str], marks: dict[str, str], clipped: bool, sign: str = ""
+) -> None:
     """The map's legend (regimes) with the boundaries' curves and point kinds added."""
     from matplotlib.lines import Line2D
 
@@ -317,6 +336,8 @@ def _boundary_legend(ax, curves: set[str], marks: dict[str, str], clipped: bool)
         for k, m in marks.items()
     ]
     title = "regime; boundaries"
+    if sign:
+        title += f"\n({sign})"
     if clipped:
         title += "\n(parts beyond the\nmap's extent cut)"
     if old is None:  # a velocity map: its colour bar holds the right side
@@ -484,7 +505,9 @@ def plot_vs(sweep: Any, key: str, y: str | None = None, ax=None):
     ok = res[res["status"] == "ok"]
     groups = list(ok.groupby(others, sort=True)) if others else [((), ok)]
     for i, (vals, g) in enumerate(groups):
-        g = g.sort_values(key)
+        g = g[np.isfinite(pd.to_numeric(g[y], errors="coerce"))].sort_values(key)
+        if g.empty:  # none of this series has the value (static beams: no period)
+            continue
         vals = vals if isinstance(vals, tuple) else (vals,)
         name = describe(dict(zip(others, vals, strict=True)), others) if others else None
         yerr = pd.to_numeric(g[err_col], errors="coerce") if err_col in g else None

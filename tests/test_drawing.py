@@ -248,14 +248,14 @@ def test_a_result_against_one_swept_key_with_its_error_bars(beam_sweep, tmp_path
     ax = fig.axes[0]
     res = beam_sweep.results
     ok = res[(res["status"] == "ok") & res["period"].notna()]
-    series = ax.containers  # one ErrorbarContainer per theta_I
-    assert len(series) == res["light.theta_I"].nunique()
+    series = ax.containers  # one ErrorbarContainer per theta_I with a period
+    assert len(series) == ok["light.theta_I"].nunique() >= 1
     drawn = {}
     for c in series:
         line, _, (bars,) = c.lines
-        for xv, yv, seg in zip(line.get_xdata(), line.get_ydata(), bars.get_segments()):
-            if np.isfinite(yv):
-                drawn[(float(xv), float(yv))] = 0.5 * (seg[1][1] - seg[0][1])
+        pairs = zip(line.get_xdata(), line.get_ydata(), bars.get_segments(), strict=True)
+        for xv, yv, seg in pairs:
+            drawn[(float(xv), float(yv))] = 0.5 * (seg[1][1] - seg[0][1])
     assert len(drawn) == len(ok)
     for _, r in ok.iterrows():
         assert drawn[(float(r["light.intensity"]), float(r["period"]))] == pytest.approx(

@@ -31,6 +31,8 @@ def test_the_tutorial_runs(tmp_path, monkeypatch, capsys):
             raise AssertionError(f"docs/tutorial.md, python block {i + 1}:\n{block}") from exc
     out = capsys.readouterr().out
     assert "did you mean 'light.intensity'" in out
+    sweep = namespace["sweep"]  # the sweep shows what it says: every run ok, both regimes
+    assert sweep.ok and set(sweep.results["regime"]) == {"static", "periodic"}
     for name in ("tutorial-beam.pdf", "tutorial-ring.svg", "tutorial-onset.png"):
         assert (tmp_path / "outputs" / name).stat().st_size > 1000
     assert (tmp_path / "outputs" / "tutorial-beam.pdf").read_bytes()[:5] == b"%PDF-"
