@@ -96,7 +96,7 @@ def boundary(
     t0 = time.perf_counter()
     with computing(out, "boundary"):
         found = api_boundary(
-            cfg, along=along, rtol=rtol, max_intensity=max_intensity, output=out, force=True,
+            cfg, along=along, rtol=rtol, max_intensity=max_intensity, output=out, force=force,
             **options,
         )  # fmt: skip
     click.echo(str(out))

@@ -106,6 +106,10 @@ def note_kernels() -> None:
     (:mod:`rodsim.aot`): a run on the compiled backend then waits for numba's JIT."""
     from rodsim import aot, backend
 
+    try:
+        backend.choose()  # a bad $RODSIM_BACKEND is bad input, as a bad $RODSIM_KERNELS
+    except ValueError as exc:
+        fail(str(exc))
     if os.environ.get(backend.ENV) == "numpy":
         return
     try:
@@ -129,7 +133,7 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     exits 2 with its problems; a write error or any other failure exits 1 with the reason,
     never a traceback.  ``before_exit``: called first (to close a progress bar)."""
     from rodsim.config import ConfigError
-    from rodsim.outputs import OutputError
+    from rodsim.outputs import OutputError, TargetTaken
 
     def leave() -> None:
         if before_exit is not None:
@@ -146,6 +150,9 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     except ConfigError as err:
         leave()
         fail(err.problems)
+    except TargetTaken as err:  # another run wrote there meanwhile: refused as if second
+        leave()
+        fail(str(err))
     except (OutputError, OSError) as exc:
         leave()
         fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)

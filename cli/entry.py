@@ -9,6 +9,8 @@ compute, ``docs/bench/startup.csv``), see :func:`exit_now`.
 from __future__ import annotations
 
 import atexit
+import contextlib
+import errno
 import os
 import signal
 import sys
@@ -86,6 +88,16 @@ def main() -> None:
         if code is None:
             raise
         interrupted(code)
+    except OSError as exc:  # stdout or stderr full, or gone: say so, not a traceback
+        _done()
+        if exc.errno not in (errno.ENOSPC, errno.EIO, errno.EDQUOT):  # a closed pipe: as before
+            raise
+        with contextlib.suppress(OSError, ValueError):
+            sys.stderr.write(
+                f"error: cannot write the command's output ({exc.strerror}); the files it "
+                "wrote are complete\n"
+            )
+        os._exit(1)
     except SystemExit as exc:
         _done()
         exit_now(exc.code)

@@ -141,7 +141,7 @@ def run(
     t0 = time.perf_counter()
     close = bar.close if bar is not None else None
     with computing(out, "run", before_exit=close):
-        result = api_run(cfg, output=out, force=True, progress=progress)
+        result = api_run(cfg, output=out, force=force, progress=progress)
     if close is not None:
         close()
     click.echo(str(out))

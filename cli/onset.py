@@ -90,7 +90,7 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force, accu
             tol=tol,
             scan=scan,
             output=out,
-            force=True,
+            force=force,
             progress=_said,
         )
     click.echo(str(out))

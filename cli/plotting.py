@@ -48,7 +48,9 @@ def _draw(draw, *args, **kw) -> None:
     error with the path and the reason (exit 2), not a traceback."""
     try:
         draw(*args, **kw)
-    except (ValueError, RuntimeError, KeyError, FileNotFoundError) as err:
+    except KeyError as err:  # a table without a column the figure needs
+        fail(f"{getattr(args[0], 'path', args[0])}: a table it read lacks the column {err}")
+    except (ValueError, RuntimeError, FileNotFoundError) as err:
         fail(str(err).strip("'\""))
     except OSError as err:
         where = err.filename or kw.get("output") or args[-1]

@@ -56,7 +56,7 @@ API = (
 
 DRAWING = (
     *("plot", "figure", "animate", "savefig", "FIGURES"),
-    *("plot_timeseries", "plot_shape", "plot_wave", "plot_map", "plot_branches"),
+    *("plot_timeseries", "plot_shape", "plot_wave", "plot_map", "plot_branches", "plot_vs"),
 )
 """The names of :mod:`rodsim.drawing` (figures) this package offers, loaded on first use."""
 

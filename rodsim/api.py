@@ -15,8 +15,10 @@ the command line's messages.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import math
+import numbers
 import os
 import sys
 import time
@@ -29,9 +31,20 @@ import yaml
 
 from rodsim import schema_table
 from rodsim.accuracy import judged_by
+from rodsim.arguments import (
+    check_count,
+    check_flag,
+    check_keys,
+    check_mapping,
+    check_number,
+    check_path,
+    check_plain,
+    check_progress,
+)
 from rodsim.config import (
     ConfigError,
     config_yaml,
+    flatten,
     parse_config_bytes,
     parse_overrides,
     read_raw,
@@ -50,6 +63,7 @@ from rodsim.outputs import (
     missing_files,
     read_config_file,
     read_json,
+    replaceable,
     run_files,
     write_atomically,
 )
@@ -178,6 +192,10 @@ def configure(config: Any, overrides: Any = None) -> dict[str, Any]:
     ConfigError
         Listing every problem (dotted key, value, rule).
     """
+    if isinstance(config, Mapping):
+        check_plain("config", config)
+    if isinstance(overrides, (Mapping, list, tuple)):
+        check_plain("overrides", overrides)
     strings, values = _split_overrides(overrides)
     raw, source, base = _source(config)
     return resolve(raw, strings, source, base, values=values)
@@ -347,7 +365,7 @@ class Run:
         """
         target = check_run_dir(Path(directory), self.config, force, self.options)
         files = run_files(self.config, self.result(), self.wall_time, self.options)
-        write_atomically(target.path, files)
+        write_atomically(target.path, files, replaceable(self.config, force, self.options))
         self.path = target.path
         self.meta = read_json(target.path / "meta.json") or {}
         return target.path
@@ -409,11 +427,14 @@ def run(
     -------
     Run
     """
+    output, force = check_path("output", output), check_flag("force", force)
+    if progress is not None and not callable(progress):
+        raise ConfigError([f"progress: {type(progress).__name__} given; expected a callable"])
     cfg = configure(config, with_accuracy(overrides, accuracy))
     if output is not None:
         target = check_run_dir(Path(output), cfg, force)
         t0 = time.perf_counter()
-        result = run_and_write(target.path, cfg, progress)
+        result = run_and_write(target.path, cfg, progress, replaceable(cfg, force))
         out = Run.from_result(cfg, result, time.perf_counter() - t0)
         out.path = target.path
         out.meta = read_json(target.path / "meta.json") or {}
@@ -455,6 +476,11 @@ def _load_run(path: Path) -> Run:
         cfg = read_config_file(path / "config.yaml") or {}
     except yaml.YAMLError as exc:
         raise ValueError(f"{path / 'config.yaml'}: not YAML ({exc})") from None
+    if not isinstance(cfg, dict):
+        raise ValueError(
+            f"{path / 'config.yaml'}: holds a {type(cfg).__name__}, not a config (a mapping "
+            "of keys); the run directory was changed after rodsim wrote it"
+        )
     summary = _read_table(path / "summary.csv")
     row = summary.iloc[0] if len(summary) else pd.Series(dtype=object)
     keep = [c for c in row.index if "." not in c]  # the config's columns are in .config
@@ -486,7 +512,7 @@ def load(directory: str | Path) -> Run | Sweep:
     ValueError
         If one of its tables is not a table rodsim wrote (emptied, truncated).
     """
-    path = Path(directory)
+    path = check_path("directory", directory, optional=False)
     if is_sweep_dir(path):
         return Sweep(path)
     if is_run_dir(path):
@@ -523,7 +549,9 @@ def init(name: str, output: str | Path | None = None) -> Path:
     ``ValueError`` with a suggestion for an unknown name."""
     from rodsim import example_configs  # deferred: see the imports
 
-    return example_configs.write_example(name, output)
+    if not isinstance(name, str):
+        raise ConfigError([f"name: {type(name).__name__} given; expected an example's name"])
+    return example_configs.write_example(name, check_path("output", output))
 
 
 # ----------------------------------------------------------------------------- sweeps
@@ -538,6 +566,11 @@ class Sweep:
         self.interrupted = interrupted
         self.results = _read_table(self.path / "results.csv")
         self.events = _read_table(self.path / "events.csv")
+        self.recovered = 0  # runs read from runs/ that results.csv does not list
+        found = _finished_runs(self.path, self.results)
+        if len(found):
+            self.recovered = len(found)
+            self.results = pd.concat([self.results, found], ignore_index=True)
 
     @property
     def ok(self) -> bool:
@@ -579,7 +612,44 @@ class Sweep:
         tally = tally_text(self.results).removeprefix("tally: ")
         tally = tally if len(self.results) else "no runs"
         note = ", interrupted" if self.interrupted else ""
+        if self.recovered:
+            note += f"; {self.recovered} finished runs read from runs/ (not in results.csv)"
         return f"<rodsim.Sweep {self.path}: {tally}{note}>"
+
+
+def _finished_runs(path: Path, results: pd.DataFrame) -> pd.DataFrame:
+    """The runs finished in ``path / "runs"`` that ``results.csv`` does not list (a sweep
+    killed, or interrupted, before it wrote its tables), as rows of the same form: ``key``,
+    the config keys that differ between them, ``status`` and the summary's columns."""
+    runs = path / "runs"
+    listed = set(results["key"].astype(str)) if "key" in results else set()
+    rows = []
+    with contextlib.suppress(OSError):
+        for d in sorted(p for p in runs.iterdir() if p.name not in listed):
+            row = _run_row(d)
+            if row is not None:
+                rows.append(row)
+    if not rows:
+        return pd.DataFrame()
+    found = pd.DataFrame(rows)
+    config = [c for c in found.columns if "." in c]
+    fixed = [c for c in config if found[c].nunique(dropna=False) <= 1 and c not in results]
+    return found.drop(columns=fixed)
+
+
+def _run_row(d: Path) -> dict | None:
+    """A results row of one finished run directory, or None if it is not one."""
+    if not (is_run_dir(d) and (d / "summary.csv").is_file()):
+        return None
+    try:
+        summary = _read_table(d / "summary.csv")
+        cfg = read_config_file(d / "config.yaml")
+    except (OSError, ValueError, yaml.YAMLError):
+        return None
+    if not len(summary) or not isinstance(cfg, dict):
+        return None
+    row = {k: v for k, v in summary.iloc[0].to_dict().items() if "." not in k}
+    return {"run_id": math.nan, "key": d.name, **flatten(cfg), **row}
 
 
 def local_workers(requested: int | None) -> int:
@@ -587,9 +657,11 @@ def local_workers(requested: int | None) -> int:
     cap = max(1, min(LOCAL_WORKER_LIMIT, os.cpu_count() or 1))
     if requested is None:
         return cap
+    if isinstance(requested, bool) or not isinstance(requested, numbers.Integral):
+        raise SweepError(f"workers {requested!r}: a whole number of processes")
     if requested < 1:
         raise SweepError(f"workers {requested}: must be at least 1")
-    return min(requested, cap)
+    return min(int(requested), cap)
 
 
 def sweep(
@@ -609,6 +681,9 @@ def sweep(
     accuracy: float | None = None,
 ) -> Sweep:
     """Run ``config`` over a grid of parameters, each run in its own process.
+
+    A script that calls it needs no ``if __name__ == "__main__":`` guard: the workers are
+    started without the script (they run plain configs), so its top level runs once.
 
     Parameters
     ----------
@@ -641,7 +716,13 @@ def sweep(
     Sweep
         Also when interrupted (``Sweep.interrupted``): what finished is kept.
     """
-    if executor not in ("local", "dask"):
+    check_mapping("grid", grid)
+    output = check_path("output", output)
+    zip_keys = check_keys("zip_keys", zip_keys)
+    force, retry_failed = check_flag("force", force), check_flag("retry_failed", retry_failed)
+    max_runs = check_count("max_runs", max_runs, 1, 10**8)
+    progress = check_progress("progress", progress)
+    if not isinstance(executor, str) or executor not in ("local", "dask"):
         raise SweepError(f"executor {executor!r}: expected local or dask")
     if scheduler and executor != "dask":
         raise SweepError("scheduler: only with executor dask")
@@ -814,12 +895,15 @@ def check_onset(cfg: dict, sign: int, max_intensity: float, tol: float, scan: in
         raise ConfigError(problems)
 
 
-def _finished(cfg: dict, result: dict, wall: float, options: dict, target) -> Run:
+def _finished(
+    cfg: dict, result: dict, wall: float, options: dict, target, force: bool = False
+) -> Run:
     """The :class:`Run` of a command's result, written into its checked ``target``
-    (:func:`rodsim.outputs.check_run_dir`) when there is one."""
+    (:func:`rodsim.outputs.check_run_dir`) when there is one, if it still may be."""
     out = Run.from_result(cfg, result, wall, options)
     if target is not None:
-        write_atomically(target.path, run_files(cfg, result, out.wall_time, options))
+        files = run_files(cfg, result, out.wall_time, options)
+        write_atomically(target.path, files, replaceable(cfg, force, options))
         out.path = target.path
         out.meta = read_json(target.path / "meta.json") or {}
     return out
@@ -851,6 +935,13 @@ def onset(
         With ``accuracy`` (``time.accuracy``), it is ``ok`` only within that relative error,
         and the search narrows to a third of it.
     """
+    output, force = check_path("output", output), check_flag("force", force)
+    sign = check_count("sign", sign, -1, 1)
+    max_intensity = check_number("max_intensity", max_intensity, 0.0, 1000.0, lo_open=True)
+    tol = check_number("tol", tol, 0.0, lo_open=True)
+    scan = check_count("scan", scan, 1, 100)
+    if progress is not None and not callable(progress):
+        raise ConfigError([f"progress: {type(progress).__name__} given; expected a callable"])
     cfg = configure(config, with_accuracy(overrides, accuracy))
     check_onset(cfg, sign, max_intensity, tol, scan)
     options = {"sign": "+" if sign > 0 else "-", "max": max_intensity, "tol": tol, "scan": scan}
@@ -875,7 +966,7 @@ def onset(
     if found.status == "ok" and math.isfinite(found.intensity):
         errors = onset_errors(cfg, found, sign, max_intensity, tol, progress)
     result = onset_result(found, max_intensity, tol, errors, judged_by(cfg["time"])[1])
-    return _finished(cfg, result, time.perf_counter() - t0, options, target)
+    return _finished(cfg, result, time.perf_counter() - t0, options, target, force)
 
 
 # ----------------------------------------------------------------------------- boundaries
@@ -902,6 +993,45 @@ def parse_along(along: Any) -> tuple[str, list[float]]:
         return key, [float(v) for v in values]
     except (TypeError, ValueError):
         raise ConfigError([f"along {key}: the values must be numbers"]) from None
+
+
+MAX_BOUNDARY_POINTS = 1000
+"""The most values a boundary is traced along: each is one or two Newton solves of an
+augmented system, some 0.05 to 0.5 s; a thousand is minutes already."""
+
+MAX_BOUNDARY_NODES = 2001
+"""The finest mesh a boundary is traced on: its augmented systems are solved dense, memory
+``O(N^2)`` (about 100 MB at N = 2001; N = 20001 would need 10 GB); a finer answer is what
+``--accuracy``'s extrapolation in the mesh gives."""
+
+
+def _boundary_size(cfg: dict, values: Sequence[float]) -> list[str]:
+    out = []
+    if len(values) > MAX_BOUNDARY_POINTS:
+        out.append(
+            f"along: {len(values)} values; a boundary is traced along at most "
+            f"{MAX_BOUNDARY_POINTS} (each point is a Newton solve)"
+        )
+    n = int(cfg["rod"]["nodes"])
+    if n > MAX_BOUNDARY_NODES:
+        out.append(
+            f"rod.nodes: {n}; a boundary is traced on at most {MAX_BOUNDARY_NODES} nodes (its "
+            "systems are solved dense, memory O(N^2)); --accuracy extrapolates in the mesh"
+        )
+    return out
+
+
+def _curves_problems(ring: bool, curves: list[str]) -> list[str]:
+    if ring:  # the ring has one curve: say so, not ignore what was asked
+        asked = [c for c in curves if c not in ("end-of-rolling",)]
+        if asked and list(curves) != list(BEAM_CURVES):
+            return [f"curves {', '.join(asked)}: a ring's boundary has one curve, end-of-rolling"]
+        return []
+    if not curves:
+        return [f"curves: none given; give {' and/or '.join(BEAM_CURVES)}"]
+    return [
+        f"curves {c!r}: expected {' or '.join(BEAM_CURVES)}" for c in curves if c not in BEAM_CURVES
+    ]
 
 
 def boundary_options(key: str, values, sign: int, curves, rtol: float) -> dict[str, Any]:
@@ -960,22 +1090,18 @@ def boundary(
     """
     from rodsim import regime_boundary, ring_boundary  # deferred: see the imports
 
+    output, force = check_path("output", output), check_flag("force", force)
+    curves = check_keys("curves", curves)
+    sign = check_count("sign", sign, -1, 1)
+    rtol = check_number("rtol", rtol, 0.0, 0.5, lo_open=True)
+    max_intensity = check_number("max_intensity", max_intensity, 0.0, 1000.0, lo_open=True)
     cfg = configure(config, with_accuracy(overrides, accuracy))
     key, values = parse_along(along)
     ring = cfg["scene"] == "ring"
     problems = (ring_boundary.check_ring if ring else regime_boundary.check_beam)(cfg, key, values)
-    if not ring:
-        problems += [
-            f"curves {c!r}: expected {' or '.join(BEAM_CURVES)}"
-            for c in curves
-            if c not in BEAM_CURVES
-        ]
-    if sign not in (1, -1):
-        problems.append(f"sign {sign!r}: +1 or -1")
-    if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
-        problems.append(f"rtol {rtol!r}: a number in (0, 1)")
-    if not (isinstance(max_intensity, (int, float)) and 0 < max_intensity < math.inf):
-        problems.append(f"max {max_intensity!r}: the largest |Lambda| must be finite and > 0")
+    problems += _boundary_size(cfg, values) + _curves_problems(ring, curves)
+    if sign == 0:
+        problems.append("sign 0: +1 or -1")
     if problems:
         raise ConfigError(problems)
     extrapolate = cfg["time"]["accuracy"] > 0  # asked for: rtol is the accuracy, and the
@@ -990,4 +1116,4 @@ def boundary(
         result = regime_boundary.beam_result(
             cfg, key, values, sign, list(curves), max_intensity, rtol, extrapolate
         )
-    return _finished(cfg, result, time.perf_counter() - t0, options, target)
+    return _finished(cfg, result, time.perf_counter() - t0, options, target, force)

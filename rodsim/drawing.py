@@ -15,11 +15,14 @@ also written, in the format of the suffix (``.pdf`` and ``.svg`` as vectors, ``.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from rodsim.api import Sweep, load
+from rodsim.api import Run, Sweep, load
+from rodsim.arguments import check_count, check_path
+from rodsim.config import ConfigError
 from rodsim.figures import RECIPES, draw_figure, write_figure
 from rodsim.outputs import check_file_target
 from rodsim.plots import check_dpi, figure_format, is_rodsim_figure, save_figure
@@ -45,7 +48,6 @@ __all__ = [
     "plot_timeseries",
     "plot_vs",
     "plot_wave",
-    "default_name",
     "savefig",
 ]
 
@@ -53,9 +55,30 @@ FIGURES = tuple(RECIPES)
 """The names of the paper's figures (:func:`figure`)."""
 
 
-def _result(result: Any) -> Any:
+def _result(result: Any, name: str = "result") -> Any:
     """A run or sweep, read from its directory when given a path."""
-    return load(result) if isinstance(result, (str, Path)) else result
+    if isinstance(result, (str, os.PathLike)):
+        return load(result)
+    if (
+        isinstance(result, (Run, Sweep))
+        or all(hasattr(result, a) for a in ("config", "summary", "timeseries"))
+        or all(hasattr(result, a) for a in ("path", "results"))
+    ):
+        return result
+    raise ConfigError(
+        [f"{name}: {type(result).__name__} given; expected a rodsim.Run, a rodsim.Sweep or "
+         "the path of a run or sweep directory"]
+    )  # fmt: skip
+
+
+def _check_axes(ax: Any) -> None:
+    if ax is not None and not (hasattr(ax, "figure") and hasattr(ax, "plot")):
+        raise ConfigError([f"ax: {type(ax).__name__} given; expected a matplotlib Axes"])
+
+
+def _check_dpi_arg(dpi: Any) -> None:
+    if dpi is not None:
+        check_count("dpi", dpi, 10, 2400)
 
 
 def savefig(fig: Any, output: str | Path, dpi: int | None = None) -> Path:
@@ -147,6 +170,16 @@ def plot(
         run, a map over a key the sweep does not vary, branches of a time-stepping run).
     """
     result = _result(result)
+    _check_axes(ax)
+    _check_dpi_arg(dpi)
+    output = check_path("output", output)
+    for name, v in (("kind", kind), ("y", y), ("vs", vs)):
+        if v is not None and not isinstance(v, str):
+            raise ConfigError([f"{name}: {type(v).__name__} given; expected a string"])
+    if map is not None and not (
+        isinstance(map, (tuple, list)) and len(map) == 2 and all(isinstance(k, str) for k in map)
+    ):
+        raise ConfigError([f"map: {map!r}; give two swept keys, (x, y)"])
     if output is not None:  # refuse a bad target before drawing
         figure_format(Path(output))
         check_dpi(Path(output), dpi)
@@ -176,8 +209,15 @@ def figure(
     the table holding exactly what the figure plots.  Given ``output``, both are written
     (the table as ``output`` with the suffix ``.csv``).  ``boundary``: the boundary results
     a ``*-diagram`` figure draws over its map."""
-    sweep = _result(sweep)
-    bounds = [_result(b) for b in (boundary if isinstance(boundary, (list, tuple)) else [boundary])]
+    if not isinstance(name, str):
+        raise ConfigError([f"name: {type(name).__name__} given; expected one of {FIGURES}"])
+    sweep = _result(sweep, "sweep")
+    _check_dpi_arg(dpi)
+    bounds = [
+        _result(b, "boundary")
+        for b in (boundary if isinstance(boundary, (list, tuple)) else [boundary])
+    ]
+    output = check_path("output", output)
     if output is None:
         return draw_figure(name, sweep, bounds)
     out = Path(output)
@@ -193,10 +233,13 @@ def figure(
 def animate(run: Any, output: str | Path, fps: int = 10, dpi: int | None = None) -> Path:
     """Write a run's shapes (recorded every ``output.shape_every``) as an animated GIF at
     ``fps`` frames per second; returns its path."""
-    out = Path(output)
+    out = check_path("output", output, optional=False)
+    fps = check_count("fps", fps, 1, 100)
+    _check_dpi_arg(dpi)
+    run = _result(run, "run")
     figure_format(out, animation=True)
     out = check_file_target(out, is_rodsim_figure)
-    return animate_shapes(_result(run), out, fps, dpi)
+    return animate_shapes(run, out, fps, dpi)
 
 
 def default_name(

@@ -8,11 +8,14 @@ an example is named by its file's stem (``ring_rolling``) or by a short name
 from __future__ import annotations
 
 import difflib
+import errno
 import os
+import tempfile
 import textwrap
 from importlib.resources import files
 from pathlib import Path
 
+from rodsim.provenance import process_umask
 from rodsim.table import pd
 
 __all__ = [
@@ -134,12 +137,47 @@ def write_example(name: str, output: str | Path | None = None) -> Path:
             else "a file"
         )
         raise FileExistsError(f"{target}: exists ({what}); rodsim never overwrites it")
-    try:
-        with open(target, "x", encoding="utf-8", newline="") as fh:
-            fh.write(text)
-    except FileExistsError:  # created meanwhile, or a dangling symbolic link
-        raise FileExistsError(f"{target}: exists; rodsim never overwrites it") from None
+    _write_new(target, text)
     return target
+
+
+def _write_new(target: Path, text: str) -> None:
+    """Write ``text`` as the new file ``target``, whole or not at all: into a temporary
+    beside it, then linked to its name (which fails if the name exists: nothing is ever
+    overwritten).  A full disk leaves no empty config behind."""
+    target = Path(target)
+    fd, name = tempfile.mkstemp(prefix=f".{target.name}.tmp-{os.getpid()}-", dir=target.parent)
+    tmp = Path(name)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~process_umask())
+        try:
+            os.link(tmp, target)
+        except FileExistsError:  # created meanwhile, or a dangling symbolic link
+            raise FileExistsError(f"{target}: exists; rodsim never overwrites it") from None
+        except OSError as exc:  # no hard links here (FAT, some network mounts)
+            if exc.errno not in (errno.EPERM, errno.EXDEV, errno.ENOTSUP, errno.EMLINK):
+                raise
+            _write_exclusive(target, text)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _write_exclusive(target: Path, text: str) -> None:
+    """``open(target, "x")`` and write, removing the file again if the write fails."""
+    try:
+        fh = open(target, "x", encoding="utf-8", newline="")
+    except FileExistsError:
+        raise FileExistsError(f"{target}: exists; rodsim never overwrites it") from None
+    try:
+        with fh:
+            fh.write(text)
+    except BaseException:
+        target.unlink(missing_ok=True)
+        raise
 
 
 def examples_text(width: int = 100) -> str:

@@ -19,6 +19,7 @@ left it empty) counts as "not run", with a warning.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import json
 import multiprocessing as mp
@@ -30,7 +31,7 @@ import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -288,6 +289,28 @@ def _start_server(ctx) -> None:
         signal.signal(signal.SIGINT, old)
 
 
+@contextlib.contextmanager
+def _main_left_out() -> Iterator[None]:
+    """Start a worker without the caller's script: multiprocessing runs the ``__main__``
+    module again in each child it starts by spawn or forkserver (which is why scripts need an
+    ``if __name__ == "__main__":`` guard), but a worker needs nothing of it (its tasks are
+    plain configs).  While a worker starts, ``__main__`` shows no ``__file__`` or
+    ``__spec__``, as an interactive session's does, so the child runs no script: a
+    script that calls :func:`rodsim.sweep` needs no guard."""
+    main = sys.modules.get("__main__")
+    saved = {a: getattr(main, a) for a in ("__file__", "__spec__") if hasattr(main, a)}
+    try:
+        for a in saved:
+            if a == "__file__":
+                delattr(main, a)
+            else:
+                setattr(main, a, None)
+        yield
+    finally:
+        for a, v in saved.items():
+            setattr(main, a, v)
+
+
 def _start_worker(ctx, work: list[tuple[dict, str]]):
     """``(process, "")``, or ``(None, why)`` when no worker could be started: the worker
     server died (killed, say, by an out-of-memory killer) and could not be started again."""
@@ -295,7 +318,8 @@ def _start_worker(ctx, work: list[tuple[dict, str]]):
     for attempt in range(START_TRIES):
         p = ctx.Process(target=_child, args=(work, os.getpid()), daemon=True)
         try:
-            p.start()
+            with _main_left_out():
+                p.start()
             return p, ""
         except (EOFError, OSError) as exc:  # the server died: it is started anew on retry
             why = f"no worker could be started ({type(exc).__name__}: {exc})"

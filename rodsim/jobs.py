@@ -19,17 +19,21 @@ __all__ = ["run_and_write", "steady_runs_and_write"]
 
 
 def run_and_write(
-    out: Path, cfg: dict[str, Any], progress: Callable | None = None
+    out: Path,
+    cfg: dict[str, Any],
+    progress: Callable | None = None,
+    may_replace: Callable[[Path], Any] | None = None,
 ) -> dict[str, Any]:
     """Run ``cfg`` (:func:`rodsim.runner.run`) and write its outputs atomically into ``out``;
     returns the runner's result, its tables as :class:`rodsim.table.Table` (no pandas).
 
-    ``progress(fraction)``, if given, is called as the run advances.
+    ``progress(fraction)``, if given, is called as the run advances; ``may_replace``, the
+    check of what ``out`` holds just before the swap (:func:`rodsim.outputs.replaceable`).
     """
     t0 = time.perf_counter()
     result = run(cfg, progress=progress, frames=False)
     wall = time.perf_counter() - t0
-    write_atomically(out, run_files(cfg, result, wall))
+    write_atomically(out, run_files(cfg, result, wall), may_replace)
     return result
 
 

@@ -38,8 +38,11 @@ import json
 import os
 import re
 import shutil
+import signal
 import sys
 import tempfile
+import threading
+import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -49,13 +52,15 @@ import numpy as np
 import yaml
 
 from rodsim.config import config_key, flatten
-from rodsim.provenance import git_commit, version_of
+from rodsim.provenance import git_commit, process_umask, version_of
 from rodsim.table import Table
 from rodsim.table_text import to_csv
 from rodsim.version import __version__
 
 __all__ = [
     "OutputError",
+    "TargetTaken",
+    "replaceable",
     "RUN_FILES",
     "check_file_target",
     "check_run_dir",
@@ -459,7 +464,15 @@ def remove_dead_temporaries(parent: Path, name: str) -> list[str]:
     return removed
 
 
-def write_atomically(out: Path, files: dict[str, str]) -> None:
+class TargetTaken(OutputError):
+    """The output directory changed while the run computed: another writer put there what
+    this one may not replace (a run of another config, without ``force``).  The refusal the
+    run would have had, had it come second; nothing of it is written."""
+
+
+def write_atomically(
+    out: Path, files: dict[str, str], may_replace: Callable[[Path], Any] | None = None
+) -> None:
     """Write ``files`` (name -> text) as the directory ``out``, replacing a previous run.
 
     The files go to a temporary sibling of ``out`` (fsynced, the last one last), which is then
@@ -467,6 +480,15 @@ def write_atomically(out: Path, files: dict[str, str]) -> None:
     moved into the new one, and the rest of the previous run is deleted after the swap.  On
     any error the temporary directory (and any parent directory made for it) is removed and
     ``out`` is as it was.
+
+    Two writers of one ``out`` take turns (a lock on its parent directory, held for the
+    swap), and each checks, just before its swap, that what ``out`` holds then is what it
+    may replace: ``may_replace(out)`` (the check the caller made before computing, such as
+    :func:`check_run_dir`) raising :class:`OutputError` becomes :class:`TargetTaken`, and
+    the later writer is refused as it would have been had it started second.  From the
+    swap on, the write is committed: SIGINT and SIGTERM are held until the previous run is
+    removed (:func:`_committing`), so that no interrupt leaves a half-removed run behind or
+    tells the caller a finished run failed.
     """
     out = Path(out)
     created = _make_parents(out)
@@ -482,15 +504,89 @@ def write_atomically(out: Path, files: dict[str, str]) -> None:
                 os.fsync(fh.fileno())
         (tmp / TEMP_MARKER).unlink()  # the run it becomes is not a temporary
         _fsync_dir(tmp)
-        tmp, previous = _swap_in(tmp, out)
-        if previous is not None:
-            _keep_foreign(previous, out)
-        _fsync_dir(out.parent)
+        with _parent_locked(out), _committing(out):
+            _recheck(out, may_replace)
+            tmp, previous = _swap_in(tmp, out)
+            if previous is not None:
+                _keep_foreign(previous, out)
+            if tmp is not None:
+                shutil.rmtree(tmp, ignore_errors=True)
+                tmp = None
+            _fsync_dir(out.parent)
         created = []
     finally:
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
         _remove_created(created)
+
+
+def replaceable(
+    cfg: dict[str, Any], force: bool, options: dict[str, Any] | None = None
+) -> Callable[[Path], Any]:
+    """What :func:`write_atomically` checks just before its swap: that ``out`` holds what a
+    run of ``cfg`` may replace (:func:`check_run_dir`, with the caller's own ``force``)."""
+    return lambda out: check_run_dir(out, cfg, force, options)
+
+
+def _recheck(out: Path, may_replace: Callable[[Path], Any] | None) -> None:
+    if may_replace is None or not out.exists():
+        return
+    try:
+        may_replace(out)
+    except OutputError as err:
+        raise TargetTaken(f"{err} (written there by another run while this one computed)") from None
+
+
+@contextlib.contextmanager
+def _parent_locked(out: Path) -> Iterator[None]:
+    """An exclusive lock on the directory that holds ``out`` (``flock`` of the directory
+    itself: no lock file is left behind), for two writers of one ``out`` to take turns;
+    nothing where directories cannot be locked."""
+    try:
+        import fcntl  # deferred: POSIX only
+    except ImportError:  # pragma: no cover - elsewhere, the recheck alone narrows the race
+        yield
+        return
+    try:
+        fd = os.open(out.parent, os.O_RDONLY)
+    except OSError:
+        yield
+        return
+    try:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+@contextlib.contextmanager
+def _committing(out: Path) -> Iterator[None]:
+    """SIGINT and SIGTERM held while a run is put in place and the previous one removed
+    (in the main thread, where Python takes signals).  A SIGINT that came meanwhile is
+    spent on nothing: the run it would have stopped has finished, and the caller gets it
+    (with a warning); a SIGTERM is delivered again once the write is done."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    got: list[int] = []
+    handlers = {}
+    for s in (signal.SIGINT, signal.SIGTERM):
+        handlers[s] = signal.signal(s, lambda signum, frame: got.append(signum))
+    try:
+        yield
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+        if signal.SIGINT in got:
+            warnings.warn(
+                f"{out}: an interrupt came as the finished run was being put in place; the "
+                "run is complete and kept",
+                RuntimeWarning,
+                stacklevel=4,
+            )
+        if signal.SIGTERM in got:
+            os.kill(os.getpid(), signal.SIGTERM)
 
 
 def _keep_foreign(previous: Path, out: Path) -> None:
@@ -529,23 +625,38 @@ def _swap_in(new: Path, out: Path) -> tuple[Path | None, Path | None]:
     raise OutputError(f"{out}: changed while rodsim was writing it; try again")
 
 
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _umask()
+_UMASK = process_umask()
 """The process's umask, read once (files and run directories get the usual permissions)."""
 
 
+_TEMP_FILE = re.compile(r"^\.(?P<name>.+)\.tmp-(?P<pid>\d+)-[a-z0-9_]{8}(?:\.[^.]*)?$")
+
+
+def remove_dead_temporary_files(parent: Path, name: str) -> list[str]:
+    """Remove the temporary files of ``parent / name`` (``.NAME.tmp-PID-XXXXXXXX``) whose
+    writer is gone (killed mid-write: a 0-byte figure or table); a live writer's are kept."""
+    removed = []
+    with contextlib.suppress(OSError):
+        for p in parent.glob(f".{glob.escape(name)}.tmp-*"):
+            m = _TEMP_FILE.match(p.name)
+            if m and m["name"] == name and p.is_file() and not pid_alive(int(m["pid"])):
+                p.unlink(missing_ok=True)
+                removed.append(p.name)
+    return removed
+
+
 def write_file_atomically(path: Path, write: Callable[[Path], None]) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``."""
+    """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it to ``path``.
+
+    The temporary (``.NAME.tmp-PID-XXXXXXXX``) is removed on any error; one left by a writer
+    that was killed is removed by the next write of ``path``."""
     path = Path(path)
     created = _make_parents(path)
     tmp = None
     try:
-        fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
+        remove_dead_temporary_files(path.parent, path.name)
+        prefix = f".{path.name}.tmp-{os.getpid()}-"
+        fd, name = tempfile.mkstemp(prefix=prefix, suffix=path.suffix, dir=path.parent)
         os.close(fd)
         tmp = Path(name)
         tmp.chmod(0o666 & ~_UMASK)  # mkstemp makes it private; the table is an ordinary file

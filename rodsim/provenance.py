@@ -22,7 +22,7 @@ import re
 from importlib.util import find_spec
 from pathlib import Path
 
-__all__ = ["git_commit", "version_of"]
+__all__ = ["git_commit", "process_umask", "version_of"]
 
 _SHA = re.compile(r"^[0-9a-f]{40}([0-9a-f]{24})?$")
 
@@ -143,3 +143,12 @@ def version_of(package: str) -> str:
     import importlib.metadata as metadata  # deferred: no wheel layout beside it (the module)
 
     return metadata.version(package)
+
+
+@functools.cache
+def process_umask() -> int:
+    """The process's umask, read once (the files rodsim writes get the usual permissions;
+    reading it sets it, so it is read before any thread starts writing)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask

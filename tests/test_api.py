@@ -47,7 +47,7 @@ def test_the_package_offers_the_api_without_loading_the_library():
 )
 def test_a_config_as_a_path_a_yaml_string_or_a_dict(config):
     cfg = rodsim.configure(config, SMALL)
-    assert cfg["rod"]["nodes"] == 31 and cfg["time"]["t_end"] == 4.0
+    assert cfg["rod"]["nodes"] == 31 and cfg["time"]["t_end"] == 12.0
     assert cfg["light"]["theta_I"] == pytest.approx(math.pi / 4, rel=1e-15)
 
 
@@ -194,5 +194,5 @@ def test_the_onset_from_python():
     assert err == pytest.approx(parts) and s["onset_mesh_error"] > 0 and s["onset_time_error"] > 0
     probes = found.tables["onset"]
     assert probes["snaps"].astype(str).isin(["True", "False"]).all()
-    with pytest.raises(rodsim.ConfigError, match="--tol"):
+    with pytest.raises(rodsim.ConfigError, match="tol: 0.0 must be a finite number > 0"):
         rodsim.onset(DEFAULT, tol=0.0)

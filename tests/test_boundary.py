@@ -250,7 +250,7 @@ def test_cli_boundary_writes_its_curve_and_refuses_nonsense(tmp_path):
         (["--along", "light.theta_I"], "along"),
         (["--along", "light.theta_I=0.5", "--curves", "nope"], "curves"),
         (["--along", "light.theta_I=0.5", "--max", "-3"], "max"),
-        (["--along", "clamped.end_distance=1.5"], "(0, 1)"),
+        (["--along", "clamped.end_distance=1.5"], "(0, rod.length = 1)"),
     ):
         r = CliRunner().invoke(main, ["boundary", "configs/default.yaml", *bad, "-o",
                                       str(tmp_path / "x")])  # fmt: skip

@@ -78,6 +78,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     ),
     "runs": (
         "rodsim.config",
+        "rodsim.arguments",
         "rodsim.grid",
         "rodsim.schema_table",
         "rodsim.example_configs",

@@ -263,3 +263,20 @@ def test_dask_executor_with_a_scheduler_address(tmp_path):
         )
     assert r.exit_code == 0, r.output
     assert list(pd.read_csv(tmp_path / "d" / "results.csv")["status"]) == ["ok"]
+
+
+def test_a_script_without_a_main_guard_runs_its_sweep_once(tmp_path):
+    """The workers are started without the caller's script: its top level (here a print and
+    the sweep itself) runs once, not once more in each worker, and needs no guard."""
+    script = tmp_path / "noguard.py"
+    script.write_text(
+        "import rodsim\n"
+        "print('top level')\n"
+        f"sw = rodsim.sweep({str(Path('configs/default.yaml').resolve())!r}, "
+        "{'light.intensity': [3, 4]}, overrides={'rod.nodes': 31, 'time.t_end': 8, "
+        f"'time.dt': 0.05}}, output={str(tmp_path / 'sw')!r}, progress=False)\n"
+        "print(sw.ok, len(sw))\n"
+    )
+    res = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines() == ["top level", "True 2"], res.stdout + res.stderr
