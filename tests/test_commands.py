@@ -42,7 +42,9 @@ def commands(text: str) -> list[str]:
 
 
 def test_the_reader_finds_the_commands():
-    text = "```sh\n.venv/bin/rodsim run a.yaml \\\n    x=1   # note\nrodsim sweep CONFIG AXIS\n```\n"
+    text = (
+        "```sh\n.venv/bin/rodsim run a.yaml \\\n    x=1   # note\nrodsim sweep CONFIG AXIS\n```\n"
+    )
     text += "```python\nrodsim.run('a')\n```\n```\nrodsim show b.yaml\n```\n"
     assert commands(text) == [".venv/bin/rodsim run a.yaml x=1", "rodsim show b.yaml"]
 
