@@ -151,17 +151,26 @@ def _source(config: Any) -> tuple[dict, str, Path | None]:
     if isinstance(config, Mapping):
         if not config:
             raise ConfigError(["config: config is empty (start from `rodsim init`)"])
-        return copy.deepcopy(dict(config)), "config", Path.cwd()
+        return copy.deepcopy(dict(config)), "config", _working_dir()
     if isinstance(config, Path) or (
         isinstance(config, str) and "\n" not in config and not _looks_like_yaml(config)
     ):
         p = Path(config)
         return read_raw(p), str(p), p.parent
     if isinstance(config, str):
-        return parse_config_bytes(config.encode(), "<string>"), "<string>", Path.cwd()
+        return parse_config_bytes(config.encode(), "<string>"), "<string>", _working_dir()
     raise ConfigError(
         [f"config: {type(config).__name__} given; expected a path, a YAML string or a dict"]
     )
+
+
+def _working_dir() -> Path | None:
+    """The folder a relative table file is read from: the working directory, or None where it
+    was removed (an absolute path still works; a relative one is then refused as missing)."""
+    try:
+        return Path.cwd()
+    except OSError:
+        return None
 
 
 def _looks_like_yaml(text: str) -> bool:
@@ -751,7 +760,7 @@ def plan_sweep(config, grid, overrides=None, zip_keys=(), max_runs=MAX_RUNS, out
     raw, source, base = _source(config)
     values = {**parse_overrides(strings), **values}
     axes = grid if isinstance(grid, list) else campaign.axes_of_grid(grid, max_runs)
-    tasks, keys = campaign.plan(raw, source, base, axes, zip_keys, max_runs, values)
+    tasks, keys = campaign.plan(raw, source, base, axes, zip_keys, max_runs, values, _warn)
     stem = Path(source).stem if source not in ("config", "<string>") else "sweep"
     out = check_sweep_dir(Path(output) if output is not None else Path("outputs") / f"{stem}-sweep")
     return tasks, keys, out

@@ -100,8 +100,10 @@ def plan(
     zip_keys: Iterable[str] = (),
     max_runs: int = MAX_RUNS,
     overrides: dict[str, Any] | None = None,
+    say: Callable[[str], None] | None = None,
 ) -> tuple[list[Task], list[str]]:
-    """The sweep's tasks (resolved configs with their keys) and the swept keys.
+    """The sweep's tasks (resolved configs with their keys) and the swept keys.  Points that
+    resolve to the same config are one run (``say`` is told which).
 
     Raises
     ------
@@ -125,7 +127,28 @@ def plan(
         tasks.append(Task(i, run_key(cfg), cfg, point))
     if problems:
         raise ConfigError(problems)
-    return tasks, keys
+    return _one_run_each(tasks, say), keys
+
+
+def _one_run_each(tasks: list[Task], say: Callable[[str], None] | None) -> list[Task]:
+    """The tasks with repeated configs dropped (``light.intensity=10,10,10.0,1e1`` is one
+    run: the same resolved config has the same key, and runs once), and a word of each."""
+    seen: dict[str, Task] = {}
+    repeats: dict[str, list[Task]] = {}
+    for t in tasks:
+        if t.key in seen:
+            repeats.setdefault(t.key, []).append(t)
+        else:
+            seen[t.key] = t
+    if say is not None:
+        for key, extra in repeats.items():
+            first = seen[key]
+            ids = ", ".join(str(t.run_id) for t in extra)
+            say(
+                f"note: run{'s' if len(extra) > 1 else ''} {ids} repeat the config of run "
+                f"{first.run_id} ({_fmt(first.params)}): run once"
+            )
+    return list(seen.values())
 
 
 def split_cached(

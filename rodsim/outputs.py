@@ -173,7 +173,10 @@ def _check_writable_parent(path: Path) -> None:
 
 
 def _check_not_cwd(path: Path) -> None:
-    cwd = Path.cwd().resolve()
+    try:
+        cwd = Path.cwd().resolve()
+    except OSError:  # the working directory was removed: an absolute path is still fine
+        return
     if path == cwd or path in cwd.parents:
         raise OutputError(
             f"{path}: is the current directory or contains it; give a new directory, e.g. "
@@ -304,10 +307,31 @@ def check_run_dir(
     return _checked(lambda p: _check_run_dir(p, cfg, force, options), path)
 
 
+def _check_not_inside_a_result(path: Path) -> None:
+    """A run is not written inside another run's or a sweep's directory (which then holds
+    files it did not write, and is refused as a run itself)."""
+    for parent in path.parents:
+        if is_run_dir(parent):
+            raise OutputError(
+                f"{path}: inside the rodsim run directory {parent}; give a directory outside it"
+            )
+        if is_sweep_dir(parent):
+            raise OutputError(
+                f"{path}: inside the rodsim sweep directory {parent} (its runs are its own, "
+                "under runs/); give a directory outside it"
+            )
+
+
 def _check_run_dir(
     path: Path, cfg: dict[str, Any] | None, force: bool, options: dict[str, Any] | None
 ) -> RunTarget:
     _check_not_cwd(path)
+    _check_not_inside_a_result(path)
+    if path.is_dir() and os.path.ismount(path):
+        raise OutputError(
+            f"{path}: is a mount point; rodsim puts its output directory in place whole, "
+            f"which a mount point cannot be: give a directory inside it (-o {path / 'run'})"
+        )
     target = RunTarget(path)
     if path.exists():
         if not path.is_dir():

@@ -92,8 +92,17 @@ class _StrictLoader(yaml.SafeLoader):
 
 def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False):
     seen: dict[Any, int] = {}
+    merges: list[int] = []
     for key_node, _ in node.value:
-        if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+        if getattr(key_node, "tag", "") == "tag:yaml.org,2002:merge":
+            merges.append(key_node.start_mark.line + 1)
+            if len(merges) > 1:
+                raise YamlInputError(
+                    f"two '<<' merge keys in one mapping (line {merges[0]} and line "
+                    f"{merges[1]}): the last would win; merge several with <<: [*a, *b]"
+                )
+            continue
+        if not isinstance(key_node, yaml.ScalarNode):
             continue
         key = loader.construct_object(key_node, deep=True)
         line = key_node.start_mark.line + 1
