@@ -57,6 +57,19 @@ def _draw(draw, *args, **kw) -> None:
         fail(f"{where}: {err.strerror or err}")
 
 
+def _say_stride(run) -> None:
+    """A word when the animation shows every k-th of the run's uniform times."""
+    from rodsim.cli.common import note
+    from rodsim.run_plots import MAX_GIF_FRAMES, gif_times
+
+    times, stride = gif_times(run)
+    if stride > 1:
+        note(
+            f"note: {times.size} frames, every {stride}th of the run's shapes (a GIF holds at "
+            f"most {MAX_GIF_FRAMES})"
+        )
+
+
 def _result(path: Path, run_id: int | None):
     """The run or sweep of ``path`` (``--run``: one run of a sweep)."""
     import rodsim
@@ -169,6 +182,7 @@ def plot(path: Path, map_keys, vs_key, column, gif, branches, run_id, dpi, bound
             fail(f"{path}: --gif animates one run: add --run RUN_ID")
         target = _target(out, where / "shapes.gif", animation=True)
         _draw(rodsim.animate, result, target, dpi=dpi)
+        _say_stride(result)
         click.echo(str(target))
         return
     else:

@@ -20,6 +20,7 @@ import hashlib
 import json
 import math
 import numbers
+import os
 import re
 from fractions import Fraction
 from pathlib import Path
@@ -152,8 +153,24 @@ DRIVES: tuple[str, ...] = ("light", "prescribed")
 """What may set the natural curvature (the key ``drive``); each drive reads the section of its
 name, and a run never reads the other drives' sections (:func:`scene_view`)."""
 
-MAX_SHAPE_ROWS = 20_000_000
-"""Largest shapes.csv a run may plan to write (rows): about 1 GB."""
+def _memory_bytes() -> int:
+    """The machine's physical memory (8 GiB where it cannot be read)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 8 << 30
+
+
+SHAPE_ROW_BYTES = 2 * 7 * 8
+"""Memory a shape row takes while a run holds it: seven doubles, in the records and again in
+the table written from them (the file itself is written in pieces)."""
+
+MEMORY_GB = _memory_bytes() / 2**30
+"""This machine's memory (GiB), which the largest output follows."""
+
+MAX_SHAPE_ROWS = int(min(20_000_000, _memory_bytes() // 4 // SHAPE_ROW_BYTES))
+"""Largest shapes.csv a run may plan to write (rows): 20 million (about 1 GB of text), or
+what a quarter of this machine's memory holds, if less."""
 
 
 RULES: dict[str, Rule] = {
@@ -275,7 +292,12 @@ RULES: dict[str, Rule] = {
         choices=BACKENDS,
     ),
     "output.shape_every": rule(
-        "float", "shape output cadence (0: first, last and snaps)", "tau", lo=0.0
+        "float",
+        "shape output cadence (0: first, last and snaps); shapes.csv holds at most 20 "
+        "million rows (frames x rod.nodes), fewer where a quarter of the memory holds less "
+        f"at {SHAPE_ROW_BYTES} bytes a row",
+        "tau",
+        lo=0.0,
     ),
 }
 
@@ -528,7 +550,8 @@ def _budget_problems(resolved: dict) -> list[str]:
         if rows > MAX_SHAPE_ROWS:
             problems.append(
                 f"output.shape_every: {every:g} tau would write about {rows:.3g} shape rows "
-                f"(at most {MAX_SHAPE_ROWS}): use a larger output.shape_every"
+                f"(at most {MAX_SHAPE_ROWS:.3g} on this machine, {MEMORY_GB:.0f} GB of memory "
+                f"at {SHAPE_ROW_BYTES} bytes a row held): use a larger output.shape_every"
             )
     return problems
 

@@ -780,7 +780,8 @@ def _contact_newton(y, m2, ref_y, ref_m2, ref_c, c, s, h, length):
         gp = np.sum(ddp * (p - c)) + np.sum(dp * dp) - gp0
         if gp <= 1e-12:
             return s, False
-        step = min(max(g / gp, -2 * h), 2 * h)
+        big = max(2 * h, 0.01 * length)  # a step of two segments, or of 1% of L on fine meshes
+        step = min(max(g / gp, -big), big)
         s = (s - step) % length
         if abs(step) < 1e-13 * length:
             return s, True

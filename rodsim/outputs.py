@@ -54,7 +54,7 @@ import yaml
 from rodsim.config import config_key, flatten
 from rodsim.provenance import git_commit, process_umask, version_of
 from rodsim.table import Table
-from rodsim.table_text import to_csv
+from rodsim.table_text import csv_chunks, to_csv
 from rodsim.version import __version__
 
 __all__ = [
@@ -523,7 +523,8 @@ def write_atomically(
         tmp.chmod(0o777 & ~_UMASK)  # mkdtemp makes it private; a run is as readable as any file
         for name, text in files.items():
             with open(tmp / name, "w", encoding="utf-8") as fh:
-                fh.write(text)
+                for piece in [text] if isinstance(text, str) else text:  # or its pieces
+                    fh.write(piece)
                 fh.flush()
                 os.fsync(fh.fileno())
         (tmp / TEMP_MARKER).unlink()  # the run it becomes is not a temporary
@@ -780,8 +781,9 @@ def run_files(
     result: dict[str, Any],
     wall: float,
     options: dict[str, Any] | None = None,
-) -> dict[str, str]:
-    """The text of each file of a run directory (``meta.json`` last); ``options``: the
+) -> dict[str, str | Iterator[str]]:
+    """The text of each file of a run directory (``meta.json`` last), ``shapes.csv`` as its
+    pieces (:func:`rodsim.table_text.csv_chunks`, made as they are written); ``options``: the
     command's own settings that shaped the result (the onset's search), kept in the marker."""
     row = {**flatten(cfg), **result["summary"]}
     summary = Table.from_records([row], list(row))
@@ -812,7 +814,7 @@ def run_files(
         "summary.csv": summary.to_csv(index=False),
         "timeseries.csv": to_csv(result["timeseries"]),
         "events.csv": to_csv(result["events"]),
-        "shapes.csv": to_csv(result["shapes"]),
+        "shapes.csv": csv_chunks(result["shapes"]),  # written as it is made: it may be large
         "config.yaml": yaml.dump(cfg, Dumper=SAFE_DUMPER, sort_keys=True),
         RUN_MARKER: json.dumps(
             {"rodsim_run": FORMAT, "config_key": key, **({"options": options} if options else {})}

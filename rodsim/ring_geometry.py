@@ -108,6 +108,12 @@ CONTACTS.register("node-shift", doc="the node nearest the centre of mass (the su
 ROUND_TOL = 1e-3
 """Relative spread of the radius below which the ring counts as round (contact neutral)."""
 
+CONTACT_STEP = 0.01
+"""The largest Newton step of the contact, as a fraction of L, or two segments if more: a
+step bounded by segments alone (40 of them) could not follow a contact that moved more than
+80 segments in one time step, which on a fine mesh (N = 10001: 0.8% of L) is an ordinary
+step of rolling, and reported it as a jump (a tumble)."""
+
 NODE_SHIFT_JUMP = 3
 """node-shift: a walk of more than this many nodes in one call counts as a jump."""
 
@@ -174,7 +180,8 @@ def _contact_newton(curve, ref, c: np.ndarray, s: float, h: float, L: float):
         gp = ddp @ (p - c) + dp @ dp - gp0
         if gp <= 1e-12:
             return s, False  # not a minimum of the distance here
-        step = float(np.clip(g / gp, -2 * h, 2 * h))
+        big = max(2 * h, CONTACT_STEP * L)
+        step = float(np.clip(g / gp, -big, big))
         s = (s - step) % L
         if abs(step) < 1e-13 * L:
             return s, True

@@ -244,15 +244,31 @@ def plot_wave(run: Any, axes: Sequence | None = None):
     return fig
 
 
+MAX_GIF_FRAMES = 1000
+"""The most frames a GIF holds (100 s at 10 fps; each frame a byte per pixel in memory as it
+is written, some 0.3 MB): a run recorded at more uniform times is shown at every k-th
+(:func:`gif_times`)."""
+
+
+def gif_times(run: Any) -> tuple[np.ndarray, int]:
+    """The times an animation of ``run`` shows, and the stride ``k`` (1: every uniform
+    time; more when the run recorded over :data:`MAX_GIF_FRAMES` of them)."""
+    cfg = run.config
+    times = _uniform_frames(run.shapes, float(cfg.get("output", {}).get("shape_every", 0.0)))
+    stride = max(1, -(-times.size // MAX_GIF_FRAMES))
+    return times[::stride], stride
+
+
 def animate_shapes(run: Any, out: Path, fps: int = 10, dpi: int | None = None) -> Path:
     """Write a run's shapes as an animated GIF at uniform times (the ``output.shape_every``
-    grid), axes in units of L, the light's direction, a material mark on a ring."""
+    grid, at most :data:`MAX_GIF_FRAMES` of them), axes in units of L, the light's
+    direction, a material mark on a ring."""
     sh = run.shapes
     if sh.empty:
         raise ValueError("the run recorded no shapes (shapes.csv is empty)")
     check_dpi(out, dpi)
     cfg = run.config
-    times = _uniform_frames(sh, float(cfg.get("output", {}).get("shape_every", 0.0)))
+    times, _ = gif_times(run)
     ring = cfg.get("scene") == "ring"
     pad = 0.08
     x0, x1 = sh["x"].min() - pad, sh["x"].max() + pad
@@ -295,14 +311,17 @@ def _save_gif(fig, draw, n_frames: int, out: Path, fps: int, animated=()) -> Non
         artist.set_animated(True)
     fig.canvas.draw()
     background = fig.canvas.copy_from_bbox(fig.bbox)
-    frames = []
-    for i in range(n_frames):
+
+    def frame(i: int):
         draw(i)
         fig.canvas.restore_region(background)
         for artist in animated:
             fig.draw_artist(artist)
-        frames.append(Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()))
-    frames = _quantized(frames)
+        return Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+
+    palette = _palette([frame(i) for i in sorted({0, n_frames // 2, n_frames - 1})])
+    # each frame on the palette as it is drawn: a byte a pixel, not three, held to the end
+    frames = [frame(i).quantize(palette=palette, dither=Image.Dither.NONE) for i in range(n_frames)]
     write_file_atomically(
         out,
         lambda p: frames[0].save(
@@ -317,18 +336,16 @@ def _save_gif(fig, draw, n_frames: int, out: Path, fps: int, animated=()) -> Non
     )
 
 
-def _quantized(frames: list, colors: int = 64) -> list:
-    """The frames on one palette of ``colors``, chosen (median cut) from the first, middle and
-    last frames together, without dithering: the GIF's global colour table."""
+def _palette(picks: list, colors: int = 64):
+    """One palette of ``colors``, chosen (median cut) from the first, middle and last frames
+    together: the GIF's global colour table (the frames go on it without dithering)."""
     from PIL import Image
 
-    picks = [frames[0], frames[len(frames) // 2], frames[-1]]
     w, h = picks[0].size
     strip = Image.new("RGB", (w, h * len(picks)))
     for k, frame in enumerate(picks):
         strip.paste(frame, (0, k * h))
-    palette = strip.quantize(colors=colors)
-    return [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
+    return strip.quantize(colors=colors)
 
 
 def _uniform_frames(shapes: pd.DataFrame, every: float) -> np.ndarray:

@@ -168,6 +168,19 @@ class Table:
         """A column's values as an array."""
         return np.asarray(self._data[column])
 
+    def rows(self, start: int, stop: int) -> Table:
+        """Rows ``start`` to ``stop`` (views of the array columns)."""
+        return Table(self.columns, {c: self._data[c][start:stop] for c in self.columns})
+
+    def head(self, n: int) -> Table:
+        """The first ``n`` rows."""
+        return self.rows(0, n)
+
+    @property
+    def of_arrays(self) -> bool:
+        """Whether every column is an array (one dtype from its first row to its last)."""
+        return all(isinstance(self._data[c], np.ndarray) for c in self.columns)
+
     def __setitem__(self, column: str, values: Sequence) -> None:
         """Set a column's values (a new column goes last)."""
         if self.columns and len(values) != len(self):

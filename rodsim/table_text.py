@@ -15,6 +15,7 @@ text, on every double class (subnormal, powers of ten and two, random bit patter
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,7 @@ import numpy as np
 from rodsim import aot
 from rodsim.table import Table
 
-__all__ = ["CHUNK_ROWS", "FIELD_BYTES", "numeric_bits", "to_csv"]
+__all__ = ["CHUNK_ROWS", "FIELD_BYTES", "csv_chunks", "numeric_bits", "to_csv"]
 
 FIELD_BYTES = 26
 """Bytes a field may take with its comma: repr of a double is at most 24 characters
@@ -57,17 +58,35 @@ def numeric_bits(table: Table) -> tuple[np.ndarray, np.ndarray] | None:
 def to_csv(table: Any) -> str:
     """``table`` as CSV text (a :class:`~rodsim.table.Table`, or anything with pandas'
     ``to_csv``): :meth:`Table.to_csv`'s text, written by the compiled kernel where it can."""
+    return "".join(csv_chunks(table))
+
+
+def csv_chunks(table: Any) -> Iterator[str]:
+    """The text of :func:`to_csv` in pieces of :data:`CHUNK_ROWS` rows (the header first),
+    each made as it is asked for: a large table (a run's shapes) is written to its file
+    without its whole text, or its bits, in memory at once."""
     if not isinstance(table, Table):
-        return table.to_csv(index=False)
+        yield table.to_csv(index=False)
+        return
     kernels = aot.load()  # None without the built modules, or with RODSIM_KERNELS=jit
-    numbers = numeric_bits(table) if kernels is not None else None
-    if numbers is None:
-        return table.to_csv(index=False)
-    bits, integer = numbers
-    header = Table(table.columns).to_csv(index=False)
-    parts = [header]
-    buffer = np.empty(min(len(bits), CHUNK_ROWS) * (FIELD_BYTES * bits.shape[1] + 1), np.uint8)
-    for start in range(0, len(bits), CHUNK_ROWS):
-        n = kernels.csv_rows(bits[start : start + CHUNK_ROWS], integer, buffer)
-        parts.append(buffer[:n].tobytes().decode("ascii"))
-    return "".join(parts)
+    if kernels is None or not len(table):
+        yield table.to_csv(index=False)
+        return
+    if not table.of_arrays:  # lists: their dtype is the whole column's, not a chunk's
+        numbers = numeric_bits(table)
+        chunks = [] if numbers is None else [numbers]
+    else:
+        chunks = None
+    if chunks == [] or (chunks is None and numeric_bits(table.head(1)) is None):
+        yield table.to_csv(index=False)
+        return
+    yield Table(table.columns).to_csv(index=False)
+    width = len(table.columns)
+    buffer = np.empty(min(len(table), CHUNK_ROWS) * (FIELD_BYTES * width + 1), np.uint8)
+    for start in range(0, len(table), CHUNK_ROWS):
+        if chunks is not None:
+            bits, integer = chunks[0][0][start : start + CHUNK_ROWS], chunks[0][1]
+        else:
+            bits, integer = numeric_bits(table.rows(start, start + CHUNK_ROWS))
+        n = kernels.csv_rows(bits, integer, buffer)
+        yield buffer[:n].tobytes().decode("ascii")

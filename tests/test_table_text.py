@@ -110,9 +110,24 @@ def test_a_run_writes_the_same_files_with_and_without_the_kernel(tmp_path, monke
 
     cfg = validate({"rod": {"nodes": 21}, "time": {"t_end": 1.5, "dt": 0.02}})
     result = runner.run(cfg, frames=False)
-    fast = outputs.run_files(cfg, result, 0.0)
+    def text(files):  # shapes.csv comes in pieces, made as they are written
+        return {k: v if isinstance(v, str) else "".join(v) for k, v in files.items()}
+
+    fast = text(outputs.run_files(cfg, result, 0.0))
     monkeypatch.setattr(table_text.aot, "load", lambda: None)
-    slow = outputs.run_files(cfg, result, 0.0)
+    slow = text(outputs.run_files(cfg, result, 0.0))
     for name in ("timeseries.csv", "shapes.csv", "events.csv"):
         assert fast[name] == slow[name], name
     assert len(result["timeseries"]) > 50 and len(result["shapes"]) >= 2 * 21
+
+
+def test_a_large_table_is_written_in_pieces_that_make_the_same_text():
+    n = 3 * table_text.CHUNK_ROWS + 17
+    rng = np.random.default_rng(5)
+    t = Table(["t", "node", "x"], {"t": rng.random(n), "node": np.arange(n), "x": rng.normal(size=n)})
+    pieces = list(table_text.csv_chunks(t))
+    if table_text.aot.load() is not None:
+        assert len(pieces) == 1 + 4  # the header, then one piece per chunk of rows
+    assert "".join(pieces) == t.to_csv(index=False)
+    mixed = Table(["a"], {"a": [1, 2.5]})  # a list: its dtype is the whole column's
+    assert "".join(table_text.csv_chunks(mixed)) == mixed.to_csv(index=False)

@@ -233,3 +233,15 @@ def test_a_bad_backend_is_bad_input_and_a_full_stdout_is_said(tmp_path):
     assert res.returncode == 1 and "Traceback" not in res.stderr
     assert "cannot write the command's output" in res.stderr
     assert rodsim.load(tmp_path / "b").ok  # the run itself was written
+
+
+def test_a_fine_ring_rolls_as_the_coarse_one_does():
+    """N = 10001: the contact moves more than 80 segments in one of rk23's steps, which a
+    Newton step bounded by segments alone called a jump (a tumble, status ok); it rolls at
+    the coarse mesh's velocity, within the errors the runs state."""
+    over = {"light.intensity": 1, "light.theta_I": 0.3}
+    coarse = rodsim.run("configs/ring_map.yaml", over).summary_dict()
+    fine = rodsim.run("configs/ring_map.yaml", {**over, "rod.nodes": 10001}).summary_dict()
+    assert coarse["regime"] == fine["regime"] == "rolling" and fine["status"] == "ok"
+    bound = coarse["steady_velocity_error"] + fine["steady_velocity_error"]
+    assert abs(fine["steady_velocity"] - coarse["steady_velocity"]) <= bound
