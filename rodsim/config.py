@@ -153,6 +153,7 @@ DRIVES: tuple[str, ...] = ("light", "prescribed")
 """What may set the natural curvature (the key ``drive``); each drive reads the section of its
 name, and a run never reads the other drives' sections (:func:`scene_view`)."""
 
+
 def _memory_bytes() -> int:
     """The machine's physical memory (8 GiB where it cannot be read)."""
     try:

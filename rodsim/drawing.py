@@ -34,7 +34,7 @@ from rodsim.run_plots import (
     plot_timeseries,
     plot_wave,
 )
-from rodsim.sweep_plots import plot_branches, plot_map, plot_vs, vs_column
+from rodsim.sweep_plots import check_vs_key, plot_branches, plot_map, plot_vs, vs_column
 from rodsim.table import pd
 
 __all__ = [
@@ -255,7 +255,9 @@ def default_name(
     ``period-vs-light.intensity.png``, ``branches.png``, ``wave.png``, ``shape.png``,
     ``timeseries.png`` (``timeseries-energy.png`` for ``y="energy"``)."""
     if vs is not None:
-        column = y or vs_column(result.results, None, Path(result.path) / "results.csv")
+        where = Path(result.path) / "results.csv"
+        check_vs_key(result.results, vs, where)
+        column = y or vs_column(result.results, None, where)
         return f"{column}-vs-{vs}.png"
     if map is not None or kind == "map":
         return "map-boundary.png" if boundary else "map.png"

@@ -45,6 +45,7 @@ __all__ = [
     "plot_branches",
     "plot_map",
     "plot_vs",
+    "check_vs_key",
     "rolling_rows",
     "vs_column",
 ]
@@ -458,6 +459,15 @@ ERROR_COLUMNS = {"steady_velocity": "steady_velocity_error", "onset_intensity": 
 """The absolute error of a column where it is not ``<column>_error``."""
 
 
+def check_vs_key(res: pd.DataFrame, key: str, where: Path) -> None:
+    """Refuse a ``--vs`` key that is not one of the sweep's swept config keys."""
+    if key not in res or "." not in key:
+        swept = swept_keys(res)
+        raise ValueError(
+            f"--vs {key}: not a swept key of {where} (swept: {', '.join(swept) or 'none'})"
+        )
+
+
 def vs_column(res: pd.DataFrame, y: str | None, where: Path) -> str:
     """The result column :func:`plot_vs` draws: ``y`` checked, or the sweep's headline."""
     if y is None:
@@ -493,11 +503,8 @@ def plot_vs(sweep: Any, key: str, y: str | None = None, ax=None):
         ``key`` not a swept config key, ``y`` not a numeric result column, nothing to draw.
     """
     res, where = sweep.results, Path(sweep.path) / "results.csv"
+    check_vs_key(res, key, where)
     swept = swept_keys(res)
-    if key not in res or "." not in key:
-        raise ValueError(
-            f"--vs {key}: not a swept key of {where} (swept: {', '.join(swept) or 'none'})"
-        )
     y = vs_column(res, y, where)
     err_col = ERROR_COLUMNS.get(y, f"{y}_error")
     others = [k for k in swept if k != key]

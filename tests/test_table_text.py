@@ -110,6 +110,7 @@ def test_a_run_writes_the_same_files_with_and_without_the_kernel(tmp_path, monke
 
     cfg = validate({"rod": {"nodes": 21}, "time": {"t_end": 1.5, "dt": 0.02}})
     result = runner.run(cfg, frames=False)
+
     def text(files):  # shapes.csv comes in pieces, made as they are written
         return {k: v if isinstance(v, str) else "".join(v) for k, v in files.items()}
 
@@ -124,7 +125,9 @@ def test_a_run_writes_the_same_files_with_and_without_the_kernel(tmp_path, monke
 def test_a_large_table_is_written_in_pieces_that_make_the_same_text():
     n = 3 * table_text.CHUNK_ROWS + 17
     rng = np.random.default_rng(5)
-    t = Table(["t", "node", "x"], {"t": rng.random(n), "node": np.arange(n), "x": rng.normal(size=n)})
+    t = Table(
+        ["t", "node", "x"], {"t": rng.random(n), "node": np.arange(n), "x": rng.normal(size=n)}
+    )
     pieces = list(table_text.csv_chunks(t))
     if table_text.aot.load() is not None:
         assert len(pieces) == 1 + 4  # the header, then one piece per chunk of rows

@@ -1991,6 +1991,196 @@ def _(ctx):
         ctx.fail(res, "output written after an interrupted load")
 
 
+# --- 15. round three: two writers at once, sizes, the first day's mistakes
+
+QUICK_RUN = """scene: clamped
+rod: {nodes: 21}
+light: {theta_I: pi/4, intensity: 3, faces: top}
+time: {t_end: 8, dt: 0.05}
+"""
+
+
+def _two_at_once(ctx, cmd: str, texts: list[str]) -> None:
+    """Two commands of ``cmd`` with different configs, started together into one new
+    directory: one finishes (0 or 1), the other is refused as if it came second (exit 2,
+    'another config'), and the directory holds the winner's run."""
+    names = [ctx.cfg(t, f"c{i}.yaml") for i, t in enumerate(texts)]
+    procs = [ctx.start(cmd, n, "-o", "o") for n in names]
+    outs = [(p.wait(TIMEOUT), p.stderr.read().decode(errors="replace")) for p in procs]
+    codes = sorted(rc for rc, _ in outs)
+    if codes[1] != 2 or codes[0] not in (0, 1):
+        raise CaseFail(f"{cmd} twice into one new directory: exit codes {codes}, expected one 2")
+    loser = next(err for rc, err in outs if rc == 2)
+    if "another config" not in loser:
+        raise CaseFail(f"the refused {cmd} does not say why: {loser.strip()[-200:]}")
+    if "Traceback" in loser:
+        raise CaseFail(f"the refused {cmd} printed a traceback")
+    if not (ctx.tmp / "o" / "summary.csv").is_file():
+        raise CaseFail(f"{cmd}: the kept run is incomplete")
+
+
+@case("writers.two-runs-one-new-directory")
+def _(ctx):
+    _two_at_once(ctx, "run", [QUICK_RUN, QUICK_RUN.replace("pi/4", "0.5")])
+
+
+@case("writers.two-onsets-one-new-directory")
+def _(ctx):
+    _two_at_once(ctx, "onset", [ONSET, ONSET.replace("pi/4", "1.0")])
+
+
+@case("boundary.too-many-points")
+def _(ctx):
+    c = ctx.cfg(BEAM)
+    res = ctx.run("boundary", c, "--along", "light.theta_I=linspace(0.3,1.3,10000)", "-o", "b")
+    expect_usage(ctx, res, r"along", r"at most 1000")
+
+
+@case("boundary.too-many-nodes")
+def _(ctx):
+    c = ctx.cfg(BEAM)
+    res = ctx.run("boundary", c, "rod.nodes=20001", "--along", "light.theta_I=0.5", "-o", "b")
+    expect_usage(ctx, res, r"rod\.nodes", r"O\(N\^2\)|memory")
+
+
+@case("boundary.theta_I-nan-inf-5")
+def _(ctx):
+    c = ctx.cfg(BEAM)
+    for bad in ("nan", "inf", "5"):
+        res = ctx.run("boundary", c, "--along", f"light.theta_I={bad},0.5", "-o", "b")
+        expect_usage(ctx, res, r"theta_I", r"pi/2")
+
+
+@case("boundary.curves-empty")
+def _(ctx):
+    c = ctx.cfg(BEAM)
+    res = ctx.run("boundary", c, "--along", "light.theta_I=0.5", "--curves", "", "-o", "b")
+    expect_usage(ctx, res, r"curves", r"none|onset")
+
+
+@case("boundary.ring-curves")
+def _(ctx):
+    c = ctx.cfg(RING)
+    res = ctx.run("boundary", c, "--along", "light.intensity=1,2", "--curves", "onset")
+    expect_usage(ctx, res, r"curves", r"one curve|end-of-rolling")
+
+
+@case("env.RODSIM_BACKEND-bogus")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    old = os.environ.get("RODSIM_BACKEND")
+    os.environ["RODSIM_BACKEND"] = "bogus"
+    try:
+        res = ctx.run("run", c, "-o", "out")
+    finally:
+        if old is None:
+            del os.environ["RODSIM_BACKEND"]
+        else:
+            os.environ["RODSIM_BACKEND"] = old
+    expect_usage(ctx, res, r"RODSIM_BACKEND", r"expected one of")
+
+
+_yaml_case(
+    "two-merge-keys",
+    b"scene: clamped\nlight:\n  <<: {intensity: 3}\n  <<: {theta_I: 0.2}\n",
+    r"<<|merge",
+    r"two",
+)
+_yaml_case("syntax-error-line", b"scene: clamped\nlight: [1,\n  b: 2\n", r"line \d", r"column")
+
+
+@case("override.matlab-range")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    expect_usage(
+        ctx, ctx.run("run", c, "light.intensity=8:20:2"), r"light\.intensity", r"range\(8,21,2\)"
+    )
+
+
+@case("override.degrees")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    expect_usage(ctx, ctx.run("run", c, "light.theta_I=45"), r"theta_I", r"radians.*pi/4")
+
+
+@case("sweep.repeated-values-run-once")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    res = ctx.run("sweep", c, "light.intensity=3,3,3.0,3e0", "-o", "sw")
+    if res.rc != 0:
+        ctx.fail(res, "expected exit 0")
+    if "run once" not in res.err:
+        ctx.fail(res, "the repeated values are not said to be one run")
+    runs = list((ctx.tmp / "sw" / "runs").iterdir())
+    if len(runs) != 1:
+        ctx.fail(res, f"{len(runs)} run directories for one config")
+
+
+@case("output.inside-a-run")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    first = ctx.run("run", c, "-o", "run1")
+    expect_finished(ctx, first, ctx.tmp / "run1")
+    res = ctx.run("run", c, "-o", "run1/sub")
+    expect_usage(ctx, res, r"run1", r"inside")
+
+
+@case("output.mount-point")
+def _(ctx):
+    if not os.path.ismount("/dev/shm"):
+        return
+    c = ctx.cfg(QUICK_RUN)
+    expect_usage(ctx, ctx.run("run", c, "-o", "/dev/shm"), r"/dev/shm", r"mount point")
+
+
+@case("output.stdout-full")
+def _(ctx):
+    if not Path("/dev/full").exists():
+        return
+    c = ctx.cfg(QUICK_RUN)
+    with open("/dev/full", "wb") as full:
+        proc = subprocess.run(RODSIM + ["run", c, "-o", "out"], cwd=ctx.tmp, stdout=full,
+                              stderr=subprocess.PIPE, timeout=TIMEOUT)  # fmt: skip
+    err = proc.stderr.decode(errors="replace")
+    if proc.returncode != 1 or "Traceback" in err or "cannot write" not in err:
+        raise CaseFail(f"stdout on a full device: exit {proc.returncode}, {err.strip()[-200:]}")
+    if not (ctx.tmp / "out" / "summary.csv").is_file():
+        raise CaseFail("stdout on a full device: the run itself was not written")
+
+
+@case("output.removed-working-directory")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    gone = ctx.tmp / "gone"
+    gone.mkdir()
+    proc = subprocess.Popen(
+        ["sh", "-c", f"cd {shlex.quote(str(gone))} && rmdir {shlex.quote(str(gone))} && "
+         + shlex.join(RODSIM + ["run", str(ctx.tmp / c), "-o", str(ctx.tmp / "abs")])],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    out, err = proc.communicate(timeout=TIMEOUT)
+    if proc.returncode != 0:
+        raise CaseFail(f"an absolute -o from a removed directory: exit {proc.returncode}, "
+                       f"{err.decode(errors='replace').strip()[-200:]}")  # fmt: skip
+
+
+@case("plot.map-result-column")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    sw = ctx.run("sweep", c, "light.intensity=3,4", "-o", "sw")
+    if sw.rc != 0:
+        ctx.fail(sw, "the sweep did not finish ok")
+    res = ctx.run("plot", "sw", "--map", "light.intensity", "period")
+    expect_usage(ctx, res, r"period", r"result|--vs")
+
+
+@case("plot.vs-not-swept")
+def _(ctx):
+    c = ctx.cfg(QUICK_RUN)
+    ctx.run("sweep", c, "light.intensity=3,4", "-o", "sw")
+    expect_usage(ctx, ctx.run("plot", "sw", "--vs", "period"), r"period", r"swept")
+
+
 # ---------------------------------------------------------------------------------------
 
 
