@@ -264,6 +264,10 @@ def default_name(
     if kind in ("branches", "shape", "wave"):
         return f"{kind}.png"
     if kind is None and y is None and not isinstance(result, Sweep):
+        if "boundary" in result.tables:
+            return "curves.png"
+        if "onset" in result.tables:
+            return "onset.png"
         if is_steady_wave(result):
             return "wave.png"
         if result.timeseries.empty:

@@ -48,7 +48,11 @@ from rodsim.table import pd
 from rodsim.theory import steady_profile
 
 __all__ = [
+    "MAX_GIF_FRAMES",
     "animate_shapes",
+    "gif_times",
+    "plot_curves",
+    "plot_onset",
     "is_steady_wave",
     "lab_angle",
     "plot_result",
@@ -70,11 +74,68 @@ def plot_result(result: Any, y: str | None = None, ax=None):
     as its shape (:func:`plot_shape`), else the run's time series."""
     if is_sweep(result):
         return plot_timeseries(result, y, ax)
+    tables = getattr(result, "tables", {})
+    if y is None and "boundary" in tables:
+        return plot_curves(result, ax)
+    if y is None and "onset" in tables:
+        return plot_onset(result, ax)
     if y is None and is_steady_wave(result):
         return plot_wave(result, None if ax is None else [ax])
     if y is None and result.timeseries.empty:
         return plot_shape(result, ax)
     return plot_timeseries(result, y, ax)
+
+
+CURVE_MARKS = {"onset": "o-", "return": "s--", "end-of-rolling": "o-"}
+
+
+def plot_curves(run: Any, ax=None):
+    """A boundary result's curves (``rodsim boundary``): each threshold against the varied
+    key (the onset's Lambda against theta_I), each point with its own error bar (Newton and
+    mesh); points that are not ``ok`` are grey crosses."""
+    tb = run.tables["boundary"]
+    if tb.empty:
+        raise ValueError("the boundary has no points (boundary.csv is empty)")
+    fig, ax = new_axes(ax, (6.4, 3.8))
+    for i, (curve, g) in enumerate(tb.groupby("curve", sort=False)):
+        g = g.sort_values("varied")
+        good = g[g["status"] == "ok"]
+        mark = CURVE_MARKS.get(curve, "o-")
+        ax.errorbar(good["varied"], good["threshold"], yerr=good["error"], capsize=2,
+                    fmt=mark, ms=3, lw=1, color=f"C{i}", label=curve)  # fmt: skip
+        bad = g[g["status"] != "ok"]
+        if len(bad):
+            ax.plot(bad["varied"], bad["threshold"], "x", color="0.5", label=f"{curve}: not ok")
+    ax.set_xlabel(label(str(tb["varied_key"].iloc[0])))
+    ax.set_ylabel(label(str(tb["threshold_key"].iloc[0])) + " (bars: each point's error)")
+    ax.legend(fontsize=7)
+    s = run.summary
+    ax.set_title(f"boundary along {s.get('along', '')}: {s.get('curves', '')}", fontsize=8)
+    return fig
+
+
+def plot_onset(run: Any, ax=None):
+    """An onset search (``rodsim onset``): each probe's Lambda, static or snapping, and the
+    onset with its error band."""
+    probes = run.tables["onset"]
+    fig, ax = new_axes(ax, (6.4, 2.8))
+    snapped = probes["snaps"].astype(str) == "True"
+    ax.plot(probes.loc[~snapped, "intensity"], np.zeros((~snapped).sum()), "o",
+            color="#0072B2", label="static")  # fmt: skip
+    ax.plot(probes.loc[snapped, "intensity"], np.ones(snapped.sum()), "s", color="#E69F00",
+            label="snaps")  # fmt: skip
+    lam = float(run.summary.get("onset_intensity", np.nan))
+    err = float(run.summary.get("onset_error", np.nan))
+    if np.isfinite(lam):
+        ax.axvline(lam, color="k", lw=1, label=f"onset {tidy(lam, err, 6)}")
+        if np.isfinite(err):
+            ax.axvspan(lam - err, lam + err, color="0.8", zorder=0)
+    ax.set_yticks([0, 1], ["static", "snaps"])
+    ax.set_ylim(-0.5, 1.5)
+    ax.set_xlabel(label("light.intensity"))
+    ax.legend(fontsize=7, loc="center left")
+    ax.set_title("onset of snapping: the probes", fontsize=9)
+    return fig
 
 
 def _default_column(columns: Sequence[str]) -> str:

@@ -20,6 +20,7 @@ from rodsim.cli.main import main
 pytest.importorskip("matplotlib")
 
 BEAM = "configs/beam_periodic.yaml"
+DEFAULT_BEAM = "configs/default.yaml"
 RING = "configs/ring_rolling.yaml"
 
 
@@ -320,3 +321,27 @@ def test_a_notebook_shows_results_as_tables_and_a_figure_once(beam, beam_sweep, 
     assert fig.number in plt.get_fignums()
     assert fig._ipython_display_() is None  # nothing drawn twice: pyplot holds it
     plt.close(fig)
+
+
+def test_a_boundary_draws_its_curves_and_an_onset_its_probes(tmp_path):
+    """The onset against theta_I (a boundary's curve), with each point's error bar, and an
+    onset search's probes with the onset's band: what rodsim plot DIR draws for them."""
+    curve = rodsim.boundary(
+        DEFAULT_BEAM, {"rod.nodes": 31}, along="light.theta_I=0.6,0.8,1.0", curves=["onset"]
+    )
+    fig = rodsim.plot(curve)
+    ax = fig.axes[0]
+    (bars,) = ax.containers
+    ys = bars.lines[0].get_ydata()
+    table = curve.tables["boundary"].sort_values("varied")
+    assert list(ys) == pytest.approx(list(table["threshold"]))
+    assert r"\Lambda" in ax.get_ylabel() and r"\theta_I" in ax.get_xlabel()
+    found = rodsim.onset(DEFAULT_BEAM, {"rod.nodes": 31, "time.dt": 0.05}, tol=0.2)
+    fig = rodsim.plot(found)
+    lines = [
+        line.get_xdata()[0] for line in fig.axes[0].lines if line.get_label().startswith("onset")
+    ]
+    assert lines == [pytest.approx(found.headline["onset_intensity"])]
+    from rodsim.drawing import default_name
+
+    assert default_name(curve) == "curves.png" and default_name(found) == "onset.png"
