@@ -97,6 +97,7 @@ def boundary(
     with computing(out, "boundary"):
         found = api_boundary(
             cfg, along=along, rtol=rtol, max_intensity=max_intensity, output=out, force=force,
+            progress=lambda text: note(f"boundary: {text} ({time.perf_counter() - t0:.1f} s)"),
             **options,
         )  # fmt: skip
     click.echo(str(out))

@@ -1061,6 +1061,7 @@ def boundary(
     output: str | Path | None = None,
     force: bool = False,
     accuracy: float | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> Run:
     """Regime boundaries traced as curves (``rodsim boundary``; :mod:`rodsim.regime_boundary`).
 
@@ -1090,6 +1091,8 @@ def boundary(
         are in the asymptotic range.
     max_intensity : float
         The largest ``|Lambda|`` the one-parameter continuation goes to (1/L).
+    progress : callable, optional
+        Told, as text, of each curve traced on each mesh (the beam's).
 
     Returns
     -------
@@ -1101,6 +1104,8 @@ def boundary(
 
     output, force = check_path("output", output), check_flag("force", force)
     curves = check_keys("curves", curves)
+    if progress is not None and not callable(progress):
+        raise ConfigError([f"progress: {type(progress).__name__} given; expected a callable"])
     sign = check_count("sign", sign, -1, 1)
     rtol = check_number("rtol", rtol, 0.0, 0.5, lo_open=True)
     max_intensity = check_number("max_intensity", max_intensity, 0.0, 1000.0, lo_open=True)
@@ -1123,6 +1128,6 @@ def boundary(
         result = ring_boundary.ring_result(cfg, key, values, rtol)
     else:
         result = regime_boundary.beam_result(
-            cfg, key, values, sign, list(curves), max_intensity, rtol, extrapolate
+            cfg, key, values, sign, list(curves), max_intensity, rtol, extrapolate, progress
         )
     return _finished(cfg, result, time.perf_counter() - t0, options, target, force)

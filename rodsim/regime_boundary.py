@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -293,12 +293,15 @@ def beam_boundary(
     max_intensity: float = 100.0,
     mesh_error: bool = True,
     extrapolate: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> list[tuple[Curve, ...]]:
     """The beam's ``onset`` and ``return`` curves along ``along`` at ``values``, each on the
     config's mesh and on the mesh of half the nodes (``(fine, coarse)``; coarse None when
     the mesh has too few nodes to halve, or without ``mesh_error``); with ``extrapolate``
     (second-order clamps), also on the mesh of a quarter (``(fine, coarse, coarser)``), for
-    Richardson's extrapolant (:func:`rodsim.mesh_error.extrapolate`)."""
+    Richardson's extrapolant (:func:`rodsim.mesh_error.extrapolate`).  ``progress`` is told
+    of each curve traced on each mesh (``"onset on N = 101: 30 points"``)."""
+    say = progress if progress is not None else (lambda text: None)
     nodes = int(cfg["rod"]["nodes"])
     coarse = (nodes + 1) // 2 if nodes >= 11 else None
     coarser = (coarse + 1) // 2 if coarse is not None else None
@@ -308,11 +311,14 @@ def beam_boundary(
     for name in curves:
         arch = up if name == "onset" else -up
         fine = _curve(cfg, nodes, along, list(values), arch, sign, max_intensity, name)
+        say(f"{name} on N = {nodes}: {len(fine.points)} points")
         rough = None
         if mesh_error and coarse is not None and fine.points:
             rough = _coarse_curve(cfg, coarse, along, fine, nodes, arch, sign, max_intensity)
+            say(f"{name} on N = {coarse} (its mesh error): {len(rough.points)} points")
         if extrapolate and rough is not None and rough.points:
             rougher = _coarse_curve(cfg, coarser, along, rough, coarse, arch, sign, max_intensity)
+            say(f"{name} on N = {coarser} (its extrapolant): {len(rougher.points)} points")
             out.append((fine, rough, rougher))
         else:
             out.append((fine, rough))
@@ -401,6 +407,7 @@ def beam_result(
     max_intensity: float,
     rtol: float,
     extrapolate: bool = False,
+    progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """The beam's curves (:func:`beam_boundary`) as a result (:func:`boundary_result`).
     With ``extrapolate`` (an accuracy asked for), a curve whose points' mesh errors exceed
@@ -408,7 +415,9 @@ def beam_result(
     square root of ``rtol / 2`` over the largest relative mesh error, the fourth root where
     the points were extrapolated, at most :data:`MAX_REFINED_NODES` nodes);
     ``refined_nodes`` in the summary says so."""
-    found = beam_boundary(cfg, along, values, sign, curves, max_intensity, extrapolate=extrapolate)
+    found = beam_boundary(
+        cfg, along, values, sign, curves, max_intensity, extrapolate=extrapolate, progress=progress
+    )
     result = boundary_result(cfg, along, values, found, rtol)
     table = result["boundary"]
     bad = table[table["status"] == "inaccurate"]
@@ -421,7 +430,11 @@ def beam_result(
     if finer <= nodes:
         return result
     c = {**cfg, "rod": {**cfg["rod"], "nodes": finer}}
-    found = beam_boundary(c, along, values, sign, curves, max_intensity, extrapolate=True)
+    if progress is not None:
+        progress(f"refining: the curves again on N = {finer}")
+    found = beam_boundary(
+        c, along, values, sign, curves, max_intensity, extrapolate=True, progress=progress
+    )
     refined = boundary_result(c, along, values, found, rtol)
     refined["summary"]["refined_nodes"] = finer
     return refined
