@@ -162,6 +162,11 @@ def _memory_bytes() -> int:
         return 8 << 30
 
 
+MAX_STEADY_NODES = 4001
+"""The finest mesh of a steady ring (``ring.method: steady``): its Newton and continuation
+systems are dense, ``O(N^2)`` memory (some 130 MB a matrix at N = 4001) and ``O(N^3)``
+work (minutes there)."""
+
 SHAPE_ROW_BYTES = 2 * 7 * 8
 """Memory a shape row takes while a run holds it: seven doubles, in the records and again in
 the table written from them (the file itself is written in pieces)."""
@@ -447,6 +452,14 @@ def _cross_problems(resolved: dict, bad_keys: set[str]) -> list[str]:
             problems.append(
                 f"clamped.end_distance: {lf!r} must be < rod.length ({length!r}) to buckle"
             )
+    n = resolved["rod"]["nodes"]
+    steady = scene == "ring" and resolved.get("ring", {}).get("method") == "steady"
+    if steady and "rod.nodes" not in bad_keys and n > MAX_STEADY_NODES:
+        problems.append(
+            f"rod.nodes: {n}; the steady wave (ring.method: steady) is solved on at most "
+            f"{MAX_STEADY_NODES} nodes (its Newton systems are dense, memory O(N^2), and take "
+            "minutes there); ring.method: time takes any mesh"
+        )
     if not bad_keys & {"light.t_on", "light.t_off"} and not lt["t_off"] > lt["t_on"]:
         problems.append(f"light.t_off: {lt['t_off']!r} must be > light.t_on ({lt['t_on']!r})")
     if scene == "ring" and resolved["drive"] == "light" and "light.faces" not in bad_keys:

@@ -548,9 +548,23 @@ def write_atomically(
 def replaceable(
     cfg: dict[str, Any], force: bool, options: dict[str, Any] | None = None
 ) -> Callable[[Path], Any]:
-    """What :func:`write_atomically` checks just before its swap: that ``out`` holds what a
-    run of ``cfg`` may replace (:func:`check_run_dir`, with the caller's own ``force``)."""
-    return lambda out: check_run_dir(out, cfg, force, options)
+    """What :func:`write_atomically` checks just before its swap: that ``out`` holds no run
+    of another config that came meanwhile, unless ``force`` (the caller's own).  Files a
+    user put into the previous run directory while this one computed are no reason to
+    refuse: they are moved into the new run (:func:`_keep_foreign`); a directory that is no
+    run at all is refused by the swap itself."""
+
+    def check(out: Path) -> None:
+        if force or not is_run_dir(out):
+            return
+        found = previous_run(out, cfg, options)
+        if found.previous == "other":
+            raise OutputError(
+                f"{out}: holds a run of another config ({found.note}); give another -o, "
+                "or --force to replace it"
+            )
+
+    return check
 
 
 def _recheck(out: Path, may_replace: Callable[[Path], Any] | None) -> None:

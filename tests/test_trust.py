@@ -178,6 +178,8 @@ SELF["a"] = SELF
          "memory O(N^2)"),
         (lambda: rodsim.boundary("configs/ring_rolling.yaml",
                                  along="light.intensity=1,2", curves=["onset"]), "one curve"),
+        (lambda: rodsim.configure("configs/ring_rolling.yaml",
+                                  {"ring.method": "steady", "rod.nodes": 20001}), "at most 4001"),
         (lambda: rodsim.load(3), "directory: int 3 given"),
         (lambda: rodsim.plot(3), "expected a rodsim.Run"),
         (lambda: rodsim.animate(DEFAULT, "a.gif", fps=0), "fps: 0"),
@@ -245,3 +247,23 @@ def test_a_fine_ring_rolls_as_the_coarse_one_does():
     assert coarse["regime"] == fine["regime"] == "rolling" and fine["status"] == "ok"
     bound = coarse["steady_velocity_error"] + fine["steady_velocity_error"]
     assert abs(fine["steady_velocity"] - coarse["steady_velocity"]) <= bound
+
+
+def test_a_long_animation_shows_every_kth_frame(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from rodsim import run_plots
+
+    run = rodsim.run(
+        DEFAULT,
+        {"rod.nodes": 21, "time.t_end": 3, "time.dt": 0.05, "output.shape_every": 0.1},
+        output=tmp_path / "r",
+    )
+    times, stride = run_plots.gif_times(run)
+    assert stride == 1 and times.size == 31
+    monkeypatch.setattr(run_plots, "MAX_GIF_FRAMES", 8)
+    times, stride = run_plots.gif_times(run)
+    assert stride == 4 and times.size == 8 and times[1] == pytest.approx(0.4)
+    out = rodsim.animate(run, tmp_path / "a.gif")
+    with Image.open(out) as im:
+        assert im.n_frames == 8
