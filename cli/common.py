@@ -133,7 +133,7 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     exits 2 with its problems; a write error or any other failure exits 1 with the reason,
     never a traceback.  ``before_exit``: called first (to close a progress bar)."""
     from rodsim.config import ConfigError
-    from rodsim.outputs import OutputError, TargetTaken
+    from rodsim.outputs import OutputError
 
     def leave() -> None:
         if before_exit is not None:
@@ -150,10 +150,10 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     except ConfigError as err:
         leave()
         fail(err.problems)
-    except TargetTaken as err:  # another run wrote there meanwhile: refused as if second
-        leave()
+    except OutputError as err:  # the target refused, as at the start (another run wrote
+        leave()  # there meanwhile: refused as if it had come second)
         fail(str(err))
-    except (OutputError, OSError) as exc:
+    except OSError as exc:
         leave()
         fail(f"cannot write {out}: {getattr(exc, 'strerror', None) or exc}", code=1)
     except Exception as exc:  # a failed computation writes nothing and says why

@@ -597,7 +597,7 @@ def _build_fixture(kind: str) -> Path:
         (d / "c.yaml").write_text(RING + "output: {shape_every: 2}\n")
         env_cmd = ["run", "c.yaml", "-o", "out"]
     elif kind == "beam_sweep":
-        (d / "c.yaml").write_text(BEAM)
+        (d / "c.yaml").write_text(BEAM.replace("t_end: 3", "t_end: 14"))  # static, periodic
         env_cmd = ["sweep", "c.yaml", "light.theta_I=pi/4", "light.intensity=6,10", "-o", "out"]
     elif kind == "static_sweep":
         (d / "c.yaml").write_text(STATIC)
