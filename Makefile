@@ -48,7 +48,7 @@ NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_
 	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py \
 	test_golden.py test_backends.py test_layers.py test_api.py test_tutorial.py test_drawing.py \
 	test_schema.py test_progress.py test_boundary.py test_aot.py test_honesty.py \
-	test_accuracy_request.py)
+	test_accuracy_request.py test_commands.py test_trust.py)
 test-numpy: kernels $(TESTSTAMP)
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 
@@ -117,7 +117,8 @@ DATA := $(FIG)/data
 SWEEP = $(BIN)/rodsim sweep
 OKFAIL = || test $$? -eq 1
 # a figure is redrawn when its data or the code that draws it changes
-FIGCODE := $(addprefix rodsim/,plots.py run_plots.py sweep_plots.py figures.py drawing.py)
+FIGCODE := $(addprefix rodsim/,plots.py run_plots.py sweep_plots.py figures.py drawing.py \
+	notebook.py)
 
 $(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP) | kernels
 	$(SWEEP) configs/fig_ring.yaml light.theta_I=0.2,0.3 light.intensity=0.5,1,2 \
