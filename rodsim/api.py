@@ -30,8 +30,9 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 from rodsim import schema_table
-from rodsim.accuracy import judged_by
+from rodsim.accuracy import HEADLINE_LABELS, judged_by, length_unit, unit_text
 from rodsim.arguments import (
+    check_callable,
     check_count,
     check_flag,
     check_keys,
@@ -213,12 +214,14 @@ def configure(config: Any, overrides: Any = None) -> dict[str, Any]:
 # ----------------------------------------------------------------------------- one run
 
 
-def _headline_text(name: str, value: Any, error: Any) -> str:
-    unit = {"steady_velocity": " L/tau", "first_snap_time": " tau", "period": " tau"}
+def _headline_text(name: str, value: Any, error: Any, length: str = "L") -> str:
+    """``period = 3.039 +- 0.013 tau``, the unit in the run's unit of length."""
+    label = HEADLINE_LABELS.get(name)
+    unit = f" {unit_text(label[1], length)}" if label else ""
     if not isinstance(value, (int, float)) or isinstance(value, bool) or math.isnan(value):
         return f"{name} = -"
     err = f" +- {error:.2g}" if isinstance(error, float) and error == error else ""
-    return f"{name} = {value:.6g}{err}{unit.get(name, '')}"
+    return f"{name} = {value:.6g}{err}{unit}"
 
 
 class Run:
@@ -391,7 +394,8 @@ class Run:
         if self.regime not in ("", "-"):
             parts.append(f"regime {self.regime}")
         errs = self.errors
-        parts += [_headline_text(k, v, errs.get(k)) for k, v in self.headline.items()]
+        unit = length_unit(self.config.get("rod", {}).get("length", 1.0))
+        parts += [_headline_text(k, v, errs.get(k), unit) for k, v in self.headline.items()]
         if self.message and not self.ok:
             parts.append(f"reason: {self.message}")
         where = f", {self.path}" if self.path is not None else ""
@@ -437,8 +441,7 @@ def run(
     Run
     """
     output, force = check_path("output", output), check_flag("force", force)
-    if progress is not None and not callable(progress):
-        raise ConfigError([f"progress: {type(progress).__name__} given; expected a callable"])
+    progress = check_callable("progress", progress)
     cfg = configure(config, with_accuracy(overrides, accuracy))
     if output is not None:
         target = check_run_dir(Path(output), cfg, force)
@@ -949,8 +952,7 @@ def onset(
     max_intensity = check_number("max_intensity", max_intensity, 0.0, 1000.0, lo_open=True)
     tol = check_number("tol", tol, 0.0, lo_open=True)
     scan = check_count("scan", scan, 1, 100)
-    if progress is not None and not callable(progress):
-        raise ConfigError([f"progress: {type(progress).__name__} given; expected a callable"])
+    progress = check_callable("progress", progress)
     cfg = configure(config, with_accuracy(overrides, accuracy))
     check_onset(cfg, sign, max_intensity, tol, scan)
     options = {"sign": "+" if sign > 0 else "-", "max": max_intensity, "tol": tol, "scan": scan}
@@ -1104,8 +1106,7 @@ def boundary(
 
     output, force = check_path("output", output), check_flag("force", force)
     curves = check_keys("curves", curves)
-    if progress is not None and not callable(progress):
-        raise ConfigError([f"progress: {type(progress).__name__} given; expected a callable"])
+    progress = check_callable("progress", progress)
     sign = check_count("sign", sign, -1, 1)
     rtol = check_number("rtol", rtol, 0.0, 0.5, lo_open=True)
     max_intensity = check_number("max_intensity", max_intensity, 0.0, 1000.0, lo_open=True)

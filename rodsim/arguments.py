@@ -22,6 +22,7 @@ from rodsim.config import ConfigError
 from rodsim.safeyaml import MAX_DEPTH, MAX_NODES
 
 __all__ = [
+    "check_callable",
     "check_count",
     "check_flag",
     "check_keys",
@@ -94,6 +95,13 @@ def check_progress(name: str, value: Any) -> bool | Callable | None:
     if hasattr(value, "on_run"):
         return value
     raise ConfigError([f"{name}: {_got(value)} given; expected True, False or a callable"])
+
+
+def check_callable(name: str, value: Any) -> Callable | None:
+    """None or a callable (a run's or an onset's progress)."""
+    if value is None or callable(value):
+        return value
+    raise ConfigError([f"{name}: {_got(value)} given; expected a callable"])
 
 
 def check_keys(name: str, value: Any) -> list[str]:

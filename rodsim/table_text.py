@@ -72,21 +72,20 @@ def csv_chunks(table: Any) -> Iterator[str]:
     if kernels is None or not len(table):
         yield table.to_csv(index=False)
         return
-    if not table.of_arrays:  # lists: their dtype is the whole column's, not a chunk's
-        numbers = numeric_bits(table)
-        chunks = [] if numbers is None else [numbers]
-    else:
-        chunks = None
-    if chunks == [] or (chunks is None and numeric_bits(table.head(1)) is None):
+    starts = range(0, len(table), CHUNK_ROWS)
+    if table.of_arrays:  # each chunk's bits as it is written (one dtype a column)
+        numeric = numeric_bits(table.head(1)) is not None
+        parts = (numeric_bits(table.rows(s, s + CHUNK_ROWS)) for s in starts)
+    else:  # lists: their dtype is the whole column's, not a chunk's
+        whole = numeric_bits(table)
+        numeric = whole is not None
+        parts = ((whole[0][s : s + CHUNK_ROWS], whole[1]) for s in starts) if numeric else ()
+    if not numeric:
         yield table.to_csv(index=False)
         return
     yield Table(table.columns).to_csv(index=False)
     width = len(table.columns)
     buffer = np.empty(min(len(table), CHUNK_ROWS) * (FIELD_BYTES * width + 1), np.uint8)
-    for start in range(0, len(table), CHUNK_ROWS):
-        if chunks is not None:
-            bits, integer = chunks[0][0][start : start + CHUNK_ROWS], chunks[0][1]
-        else:
-            bits, integer = numeric_bits(table.rows(start, start + CHUNK_ROWS))
+    for bits, integer in parts:
         n = kernels.csv_rows(bits, integer, buffer)
         yield buffer[:n].tobytes().decode("ascii")

@@ -155,3 +155,31 @@ def test_every_failed_status_has_a_reason(tmp_path):
         assert r.exit_code == 1 and s["status"] != "ok", (ov, s["status"])
         assert isinstance(s["reason"], str) and len(s["reason"]) > 10, (ov, s["reason"])
         assert f"status {s['status']}: " + s["reason"][:20] in r.output
+
+
+@pytest.mark.parametrize(
+    ("override", "words"),
+    [
+        ("light.intensity=8:20:2", "range(8,21,2)"),  # YAML 1.1 read it as 30002
+        ("light.theta_I=45", "45 degrees is pi/4 = 0.785398"),
+        ("light.theta_I=-100", "-100 degrees is -5*pi/9"),
+    ],
+)
+def test_a_habit_from_elsewhere_gets_the_value_it_meant(override, words):
+    r = CliRunner().invoke(main, ["run", "configs/default.yaml", override, "-o", "never"])
+    assert r.exit_code == 2 and words in r.output, r.output
+
+
+def test_a_yaml_syntax_error_names_its_line_and_column(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scene: clamped\nlight: [1,\n  b: 2\n")
+    r = CliRunner().invoke(main, ["run", str(bad), "-o", str(tmp_path / "o")])
+    assert r.exit_code == 2 and "line 4, column 1" in r.output and "line 2, column 8" in r.output
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_value_within_its_error_of_zero_says_so():
+    from rodsim.accuracy import format_headline
+
+    line = format_headline({"steady_velocity": 3e-6, "steady_velocity_error": 4.5e-6}, "ring")
+    assert "zero within its error" in line and "relative" not in line

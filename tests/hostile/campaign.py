@@ -2029,40 +2029,28 @@ def _(ctx):
     _two_at_once(ctx, "onset", [ONSET, ONSET.replace("pi/4", "1.0")])
 
 
-@case("boundary.too-many-points")
-def _(ctx):
-    c = ctx.cfg(BEAM)
-    res = ctx.run("boundary", c, "--along", "light.theta_I=linspace(0.3,1.3,10000)", "-o", "b")
-    expect_usage(ctx, res, r"along", r"at most 1000")
+BOUNDARY_BAD = [
+    # (case name, config, arguments after CONFIG, key named, reason)
+    ("too-many-points", BEAM, ["--along", "light.theta_I=linspace(0.3,1.3,10000)"], r"along",
+     r"at most 1000"),
+    ("too-many-nodes", BEAM, ["rod.nodes=20001", "--along", "light.theta_I=0.5"], r"rod\.nodes",
+     r"O\(N\^2\)|memory"),
+    ("theta_I-nan", BEAM, ["--along", "light.theta_I=nan,0.5"], r"theta_I", r"pi/2"),
+    ("theta_I-inf", BEAM, ["--along", "light.theta_I=inf,0.5"], r"theta_I", r"pi/2"),
+    ("theta_I-5", BEAM, ["--along", "light.theta_I=5,0.5"], r"theta_I", r"pi/2"),
+    ("curves-empty", BEAM, ["--along", "light.theta_I=0.5", "--curves", ""], r"curves",
+     r"none|onset"),
+    ("ring-curves", RING, ["--along", "light.intensity=1,2", "--curves", "onset"], r"curves",
+     r"one curve|end-of-rolling"),
+]  # fmt: skip
 
+for _name, _base, _args, _key, _reason in BOUNDARY_BAD:
 
-@case("boundary.too-many-nodes")
-def _(ctx):
-    c = ctx.cfg(BEAM)
-    res = ctx.run("boundary", c, "rod.nodes=20001", "--along", "light.theta_I=0.5", "-o", "b")
-    expect_usage(ctx, res, r"rod\.nodes", r"O\(N\^2\)|memory")
+    def _fn(ctx, base=_base, args=_args, key=_key, reason=_reason):
+        res = ctx.run("boundary", ctx.cfg(base), *args, "-o", "b")
+        expect_usage(ctx, res, key, reason)
 
-
-@case("boundary.theta_I-nan-inf-5")
-def _(ctx):
-    c = ctx.cfg(BEAM)
-    for bad in ("nan", "inf", "5"):
-        res = ctx.run("boundary", c, "--along", f"light.theta_I={bad},0.5", "-o", "b")
-        expect_usage(ctx, res, r"theta_I", r"pi/2")
-
-
-@case("boundary.curves-empty")
-def _(ctx):
-    c = ctx.cfg(BEAM)
-    res = ctx.run("boundary", c, "--along", "light.theta_I=0.5", "--curves", "", "-o", "b")
-    expect_usage(ctx, res, r"curves", r"none|onset")
-
-
-@case("boundary.ring-curves")
-def _(ctx):
-    c = ctx.cfg(RING)
-    res = ctx.run("boundary", c, "--along", "light.intensity=1,2", "--curves", "onset")
-    expect_usage(ctx, res, r"curves", r"one curve|end-of-rolling")
+    add(f"boundary.{_name}", _fn)
 
 
 @case("env.RODSIM_BACKEND-bogus")
