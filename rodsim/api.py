@@ -15,7 +15,6 @@ the command line's messages.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import math
 import numbers
@@ -45,7 +44,6 @@ from rodsim.arguments import (
 from rodsim.config import (
     ConfigError,
     config_yaml,
-    flatten,
     parse_config_bytes,
     parse_overrides,
     read_raw,
@@ -579,7 +577,9 @@ class Sweep:
         self.results = _read_table(self.path / "results.csv")
         self.events = _read_table(self.path / "events.csv")
         self.recovered = 0  # runs read from runs/ that results.csv does not list
-        found = _finished_runs(self.path, self.results)
+        from rodsim.campaign import finished_runs  # deferred: see the imports
+
+        found = finished_runs(self.path, self.results)
         if len(found):
             self.recovered = len(found)
             self.results = pd.concat([self.results, found], ignore_index=True)
@@ -627,41 +627,6 @@ class Sweep:
         if self.recovered:
             note += f"; {self.recovered} finished runs read from runs/ (not in results.csv)"
         return f"<rodsim.Sweep {self.path}: {tally}{note}>"
-
-
-def _finished_runs(path: Path, results: pd.DataFrame) -> pd.DataFrame:
-    """The runs finished in ``path / "runs"`` that ``results.csv`` does not list (a sweep
-    killed, or interrupted, before it wrote its tables), as rows of the same form: ``key``,
-    the config keys that differ between them, ``status`` and the summary's columns."""
-    runs = path / "runs"
-    listed = set(results["key"].astype(str)) if "key" in results else set()
-    rows = []
-    with contextlib.suppress(OSError):
-        for d in sorted(p for p in runs.iterdir() if p.name not in listed):
-            row = _run_row(d)
-            if row is not None:
-                rows.append(row)
-    if not rows:
-        return pd.DataFrame()
-    found = pd.DataFrame(rows)
-    config = [c for c in found.columns if "." in c]
-    fixed = [c for c in config if found[c].nunique(dropna=False) <= 1 and c not in results]
-    return found.drop(columns=fixed)
-
-
-def _run_row(d: Path) -> dict | None:
-    """A results row of one finished run directory, or None if it is not one."""
-    if not (is_run_dir(d) and (d / "summary.csv").is_file()):
-        return None
-    try:
-        summary = _read_table(d / "summary.csv")
-        cfg = read_config_file(d / "config.yaml")
-    except (OSError, ValueError, yaml.YAMLError):
-        return None
-    if not len(summary) or not isinstance(cfg, dict):
-        return None
-    row = {k: v for k, v in summary.iloc[0].to_dict().items() if "." not in k}
-    return {"run_id": math.nan, "key": d.name, **flatten(cfg), **row}
 
 
 def local_workers(requested: int | None) -> int:

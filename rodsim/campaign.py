@@ -17,6 +17,8 @@ command line prints them, :func:`rodsim.sweep` shows them on its progress bar.
 
 from __future__ import annotations
 
+import contextlib
+import math
 from collections import Counter
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass
@@ -24,12 +26,19 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from rodsim.accuracy import NO_HEADLINE_REGIMES, format_headline
 from rodsim.config import ConfigError, flatten, resolve
 from rodsim.executors import Task, cached_status, execute, execute_dask, run_key
 from rodsim.grid import MAX_RUNS, SweepError, expand_axes, parse_axis
-from rodsim.outputs import open_sweep_dir, remove_stale_temporaries, write_file_atomically
+from rodsim.outputs import (
+    is_run_dir,
+    open_sweep_dir,
+    read_config_file,
+    remove_stale_temporaries,
+    write_file_atomically,
+)
 from rodsim.records import EVENT_COLUMNS
 from rodsim.status import RunStatus
 from rodsim.table import pandas_module, pd
@@ -40,6 +49,7 @@ __all__ = [
     "Reporter",
     "axes_of_grid",
     "describe_row",
+    "finished_runs",
     "plan",
     "run_planned",
     "run_status",
@@ -492,3 +502,38 @@ def _write_tables(
         text = df.to_csv(index=False)
         write_file_atomically(out / name, lambda p, text=text: p.write_text(text))
     return rows
+
+
+def finished_runs(path: Path, results: pd.DataFrame) -> pd.DataFrame:
+    """The runs finished in ``path / "runs"`` that ``results.csv`` does not list (a sweep
+    killed, or interrupted, before it wrote its tables), as rows of the same form: ``key``,
+    the config keys that differ between them, ``status`` and the summary's columns."""
+    runs = path / "runs"
+    listed = set(results["key"].astype(str)) if "key" in results else set()
+    rows = []
+    with contextlib.suppress(OSError):
+        for d in sorted(p for p in runs.iterdir() if p.name not in listed):
+            row = _run_row(d)
+            if row is not None:
+                rows.append(row)
+    if not rows:
+        return pd.DataFrame()
+    found = pd.DataFrame(rows)
+    config = [c for c in found.columns if "." in c]
+    fixed = [c for c in config if found[c].nunique(dropna=False) <= 1 and c not in results]
+    return found.drop(columns=fixed)
+
+
+def _run_row(d: Path) -> dict | None:
+    """A results row of one finished run directory, or None if it is not one."""
+    if not (is_run_dir(d) and (d / "summary.csv").is_file()):
+        return None
+    try:
+        summary = pd.read_csv(d / "summary.csv")
+        cfg = read_config_file(d / "config.yaml")
+    except (OSError, ValueError, yaml.YAMLError):
+        return None
+    if not len(summary) or not isinstance(cfg, dict):
+        return None
+    row = {k: v for k, v in summary.iloc[0].to_dict().items() if "." not in k}
+    return {"run_id": math.nan, "key": d.name, **flatten(cfg), **row}
