@@ -24,13 +24,13 @@ $(TESTSTAMP): $(STAMP)
 	@$(PIP) -e '.[test]' >> $(PIPLOG) 2>&1 || (cat $(PIPLOG); exit 1)
 	@touch $(TESTSTAMP)
 
-# the compiled kernels, ahead of time (rodsim.aot): built once for the kernels' source, two
+# the compiled kernels, ahead of time (rodsim.kernels.aot): built once for the kernels' source, two
 # modules in parallel; a no-op when they are built for it.  And the modules' bytecode, which
 # Python would otherwise compile anew in every process where PYTHONDONTWRITEBYTECODE is set.  Without a C compiler to link them,
 # runs use numba's JIT kernels instead (compiled on first use, and cached)
 kernels: $(STAMP)
 	@$(BIN)/python -m compileall -q rodsim cli  # bytecode, even where PYTHONDONTWRITEBYTECODE
-	@$(BIN)/python -m rodsim.aot_build || echo "the kernels were not built ahead of time" \
+	@$(BIN)/python -m rodsim.kernels.build || echo "the kernels were not built ahead of time" \
 	    "(above: why); numba's JIT compiles them on first use instead, about a minute, once"
 
 install: kernels

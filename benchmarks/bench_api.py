@@ -2,7 +2,7 @@
 
 In one process: the first ``rodsim.run`` of a config (imports, kernels loaded from numba's
 cache, the run), then the median of later calls, against the median of the same run through
-the runner alone (``rodsim.runner.run`` on the resolved config: the compute).  The difference
+the runner alone (``rodsim.runs.runner.run`` on the resolved config: the compute).  The difference
 is what the API adds to each call (resolving the config, wrapping the tables); the ratio says
 how close a notebook's loop of runs is to its compute.  Also ``Run.save`` and ``rodsim.plot``.
 
@@ -32,7 +32,7 @@ def _what(cfg: dict) -> str:
 
 def _one(path: str, reps: int, tmp: Path) -> list[dict]:
     import rodsim
-    from rodsim import runner
+    from rodsim.runs import runner
 
     t0 = time.perf_counter()
     first = rodsim.run(path)

@@ -28,7 +28,7 @@ import numpy as np
 from common import ROOT, timed, write
 
 import rodsim
-from rodsim.regime_boundary import beam_boundary
+from rodsim.bifurcation.regime_boundary import beam_boundary
 
 BEAM = str(ROOT / "configs/default.yaml")
 RING = str(ROOT / "configs/ring_rolling.yaml")
@@ -138,7 +138,7 @@ def onset_curve(quick: bool) -> list[dict]:
 
 def ring_curve() -> list[dict]:
     """The end-of-rolling curve against two branches, warmed first."""
-    from rodsim.ring_boundary import end_of_rolling
+    from rodsim.bifurcation.ring_boundary import end_of_rolling
 
     over = {"rod.nodes": 51, "ring.method": "steady"}
     cfg = rodsim.configure(RING, over)

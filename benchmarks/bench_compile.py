@@ -4,10 +4,10 @@ its set-up costs; measured in one run:
 * ``pip install -e '.[test]'`` into a new virtual environment (what ``make`` does first; the
   wheels come from pip's cache or index, as on the machine that runs this), then the kernels
   built ahead of time in it (numba's first use in that environment);
-* the kernels built ahead of time into an empty directory (``python -m rodsim.aot_build``,
+* the kernels built ahead of time into an empty directory (``python -m rodsim.kernels.build``,
   three modules, two at a time: what ``make kernels`` does today);
 * numba's JIT compiling every kernel a run uses into an empty cache (the short runs of
-  :func:`rodsim.warmup.warm`: what ``make install`` did before);
+  :func:`rodsim.sweeps.warmup.warm`: what ``make install`` did before);
 * a new process running those short runs with the kernels built, and with numba's JIT
   loading its cache.
 
@@ -23,7 +23,10 @@ import tempfile
 
 from common import ROOT, timed, write
 
-WARM = "import warnings; warnings.simplefilter('ignore'); from rodsim.warmup import warm; warm()"
+WARM = (
+    "import warnings; warnings.simplefilter('ignore'); "
+    "from rodsim.sweeps.warmup import warm; warm()"
+)
 
 
 def run(env: dict) -> None:
@@ -41,7 +44,7 @@ def pip_install(tmp: str) -> str:
 
 
 def build(python: str, env: dict) -> None:
-    cmd = [python, "-m", "rodsim.aot_build", "--quiet"]
+    cmd = [python, "-m", "rodsim.kernels.build", "--quiet"]
     subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
 
 

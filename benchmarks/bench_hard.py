@@ -19,8 +19,8 @@ import warnings
 import numpy as np
 from common import timed, write
 
-from rodsim.config import validate
-from rodsim.runner import run
+from rodsim.runs.config import validate
+from rodsim.runs.runner import run
 
 warnings.simplefilter("ignore")
 

@@ -8,18 +8,18 @@ drops out and the machine's noise does not dominate; the flapping beam snaps aft
 difference of 70 steps before it was a few milliseconds, within the noise), medians of
 repeats, interleaved:
 
-* the bare step: :func:`rodsim.runner.simulate` with ``time.error_estimate: companion``, the
+* the bare step: :func:`rodsim.runs.runner.simulate` with ``time.error_estimate: companion``, the
   time loop and its records, no error carried;
-* the step with its embedded error estimate (:mod:`rodsim.global_error`: one more tangent
+* the step with its embedded error estimate (:mod:`rodsim.stepping.global_error`: one more tangent
   solve a step), what a run's kernel now computes; the ratios are to this step, and also
   given to the bare one;
 * before: a real run the way it was, its headline error from a companion run at twice the
   step (``time.error_estimate: companion``), its files written (``Run.save``) by Python's
   ``repr``;
 * after: a real run with its embedded estimate, without, then with its files, these written
-  by Python's ``repr`` and by the CSV kernel (:mod:`rodsim.table_text`, the default);
+  by Python's ``repr`` and by the CSV kernel (:mod:`rodsim.files.table_text`, the default);
 * the ring of ``configs/ring_rolling.yaml`` (N = 101, rk23 at rtol 1e-5), per tau (the
-  difference of runs to 10 and 30 tau): its bare run (:func:`rodsim.runner.simulate`: rk23
+  difference of runs to 10 and 30 tau): its bare run (:func:`rodsim.runs.runner.simulate`: rk23
   with its own local error control) and a real run with its files, whose headline error
   still comes from a companion run at ten times the tolerance (no embedded global estimate
   for the ring: not a target of the issue, measured so that it shows).
@@ -37,8 +37,8 @@ import time
 from common import write
 
 import rodsim
-import rodsim.table_text
-from rodsim.runner import simulate
+import rodsim.files.table_text
+from rodsim.runs.runner import simulate
 
 T0, T1, DT = 1.0, 6.0, 0.01
 BELOW_ONSET = 3.0  # 1/L: the default's onset is at 6.4
@@ -47,7 +47,8 @@ KERNEL = "the step with its embedded error estimate (runner.simulate)"
 
 
 class _NoKernels:
-    """In place of :mod:`rodsim.aot` for :mod:`rodsim.table_text`: no kernels built."""
+    """In place of :mod:`rodsim.kernels.aot` for :mod:`rodsim.files.table_text`: no kernels
+    built."""
 
     @staticmethod
     def load():
@@ -109,11 +110,11 @@ def main() -> None:
         rodsim.run(c).save(tempfile.mkdtemp(dir=tmp.name))
 
     def saved_by_python(c):  # the tables' text by Python's repr, as before the CSV kernel
-        kernels, rodsim.table_text.aot = rodsim.table_text.aot, _NoKernels
+        kernels, rodsim.files.table_text.aot = rodsim.files.table_text.aot, _NoKernels
         try:
             saved(c)
         finally:
-            rodsim.table_text.aot = kernels
+            rodsim.files.table_text.aot = kernels
 
     ways = {
         BARE: ("companion", lambda c: simulate(c, frames=False)),

@@ -2,7 +2,7 @@
 run without it, in one process, alternating (``docs/bench/mesh-cost.csv``); and the orders
 the estimates assume, measured on the default beam (``docs/bench/mesh-orders.csv``).
 
-The mesh part is the same run on the mesh of half the segments (rodsim.mesh_error); the
+The mesh part is the same run on the mesh of half the segments (rodsim.stepping.mesh_error); the
 "without" is ``runner.run`` with its mesh part replaced by nothing, which is what a run cost
 before the mesh error was estimated.  CPU time of this process, median of the repeats; the
 machine and the date are on each row.  Usage: python benchmarks/bench_mesh.py [--quick]
@@ -20,7 +20,7 @@ import time
 from common import ROOT, write
 
 import rodsim
-from rodsim import runner
+from rodsim.runs import runner
 
 
 def _without_mesh(cfg, summary, progress=None, extrapolate=False):
@@ -31,7 +31,7 @@ def _without_mesh(cfg, summary, progress=None, extrapolate=False):
 
 COMMAND = """
 import sys
-from rodsim import runner
+from rodsim.runs import runner
 if sys.argv[1] == "without":
     def _without(cfg, summary, progress=None, extrapolate=False):
         heads = runner.SCENES[cfg["scene"]].headlines(summary)

@@ -28,9 +28,9 @@ import numpy as np
 import pandas as pd
 from common import timed, write
 
-from rodsim.config import load_config, validate
-from rodsim.elastica import clamped_first_mode
-from rodsim.runner import run, simulate
+from rodsim.mechanics.elastica import clamped_first_mode
+from rodsim.runs.config import load_config, validate
+from rodsim.runs.runner import run, simulate
 
 warnings.simplefilter("ignore")
 RING = {
@@ -47,7 +47,7 @@ BEAM = {
 REFERENCES = Path(__file__).resolve().parent / "precision_references.csv"
 """The references, computed once (``--references``) and kept with the benchmark: the beam
 extrapolated in N from three meshes with rk23 at a tight rtol (``time.accuracy`` 1e-8,
-rodsim.accuracy_plan), the ring stepped at N = 801 with rk23 at rtol 1e-9 (its swinging mesh
+rodsim.runs.accuracy_plan), the ring stepped at N = 801 with rk23 at rtol 1e-9 (its swinging mesh
 error is about 1e-7 of v there: no ring row below that can be checked), the static elastica
 exact."""
 TARGETS = {

@@ -5,15 +5,15 @@ Each row is the median of fresh processes (``python -c``), measured in one run:
 * ``import rodsim`` (the package face: no numpy), ``import rodsim.cli.main`` (``--help``),
   ``import rodsim.api`` (what a run imports), and the heavy libraries, each alone: numpy
   (which a run imports), pandas, scipy.linalg, scipy.optimize and numba (which it no longer
-  does: :mod:`rodsim.table`, :mod:`rodsim.roots`, :mod:`rodsim.aot`);
+  does: :mod:`rodsim.core.table`, :mod:`rodsim.core.roots`, :mod:`rodsim.kernels.aot`);
 * the first ``rodsim.run`` of ``configs/default.yaml`` in a process (imports done: the kernels
   load, then the run), and a second one (the compute alone);
 * the whole command, ``rodsim run configs/default.yaml -o DIR --force``;
 * the whole command again through ``python -c`` (:func:`rodsim.cli.entry.main`), as it is
   and with one saving switched off, in alternation: the quick exit
-  (:func:`rodsim.cli.entry.exit_now`) and the CSV kernel (:mod:`rodsim.table_text`);
+  (:func:`rodsim.cli.entry.exit_now`) and the CSV kernel (:mod:`rodsim.files.table_text`);
 
-the last two for the kernels built ahead of time (:mod:`rodsim.aot`, the default) and for
+the last two for the kernels built ahead of time (:mod:`rodsim.kernels.aot`, the default) and for
 numba's JIT loading its cache (``RODSIM_KERNELS=jit``, how every run started before), in
 alternation; and ``rodsim --help`` and ``rodsim show`` (which load no kernel).
 
@@ -60,7 +60,8 @@ VARIANTS = {
     "the whole command": "",
     "  with the interpreter's teardown (no quick exit)": "e.exit_now = lambda code: None",
     "  with its tables written by Python's repr (no CSV kernel)": (
-        "import types, rodsim.table_text as tt; tt.aot = types.SimpleNamespace(load=lambda: None)"
+        "import types, rodsim.files.table_text as tt; "
+        "tt.aot = types.SimpleNamespace(load=lambda: None)"
     ),
 }
 VARIANT = """
@@ -100,7 +101,7 @@ def main() -> None:
     for name, code in IMPORTS.items():
         t = statistics.median(_python(code) for _ in range(reps)) - base
         rows.append({"figure": name + " (beyond python)", "value": t, "unit": "s", "repeats": reps})
-    # the kernels built ahead of time (rodsim.aot, today's default) and numba's JIT loading
+    # the kernels built ahead of time (rodsim.kernels.aot, today's default) and numba's JIT loading
     # its cache (RODSIM_KERNELS=jit, how every run started before), interleaved
     kinds = {"ahead-of-time kernels": "aot", "numba's JIT kernels, cached": "jit"}
     pairs = {k: [] for k in kinds}

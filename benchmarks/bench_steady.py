@@ -1,7 +1,8 @@
 """Benchmark: answering directly -- the ring's steady wave, and beams that stop when converged.
 
 * ``steady.csv`` -- the ring's steady velocity by Newton on the travelling wave
-  (:func:`rodsim.travelling.solve_wave`, from the linear theory), CPU time (median of 5, this
+  (:func:`rodsim.bifurcation.travelling.solve_wave`, from the linear theory), CPU time (median of 5,
+  this
   process) and its error against the same wave solved to 1e-13; a whole ``ring.method:
   steady`` run (continuation from theta_I = 0 to where steady rolling ends, stability at every
   point); and the time stepping of the same ring (``ring_rolling.yaml``) for scale.
@@ -11,7 +12,7 @@
   (``meta.json``), and the largest estimated headline error.
 * ``steady-solvers.csv`` -- one branch (Lambda = 1, to its end) with the Newton systems solved
   by the dense Jacobian and by GMRES on Jacobian products, against N: where
-  :data:`rodsim.travelling.DENSE_JACOBIAN_MAX` sits.
+  :data:`rodsim.bifurcation.travelling.DENSE_JACOBIAN_MAX` sits.
 * ``beam-stop.csv`` -- the default config with and without ``clamped.stop_when_converged``:
   equilibrium solves, the period and its change.
 
@@ -36,10 +37,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from common import ROOT, timed, write  # noqa: E402
 
-from rodsim.config import load_config, resolve  # noqa: E402
-from rodsim.ring_geometry import ring_problem  # noqa: E402
-from rodsim.runner import run, simulate  # noqa: E402
-from rodsim.travelling import WaveModel, linear_guess, solve_wave  # noqa: E402
+from rodsim.bifurcation.travelling import WaveModel, linear_guess, solve_wave  # noqa: E402
+from rodsim.runs.config import load_config, resolve  # noqa: E402
+from rodsim.runs.runner import run, simulate  # noqa: E402
+from rodsim.scenes.ring_contact import ring_problem  # noqa: E402
 
 warnings.simplefilter("ignore")
 
@@ -169,8 +170,8 @@ def beam_rows() -> list[dict]:
 def solver_rows() -> list[dict]:
     """A branch (theta_I = 0 to where steady rolling ends, 12 targets, Lambda = 1) with its
     Newton and continuation systems solved by the dense Jacobian and by GMRES."""
-    from rodsim import travelling
-    from rodsim.continuation import follow, start_wave
+    from rodsim.bifurcation import travelling
+    from rodsim.bifurcation.continuation import follow, start_wave
 
     targets = [0.0, *np.linspace(0.05, 0.6, 12)]
     rows, keep = [], travelling.DENSE_JACOBIAN_MAX

@@ -26,10 +26,10 @@ import numpy as np
 from common import timed, write
 from numba import njit
 
-from rodsim import kernels
-from rodsim.config import load_config
-from rodsim.runner import simulate
-from rodsim.warmup import warm
+from rodsim.kernels import jit as kernels
+from rodsim.runs.config import load_config
+from rodsim.runs.runner import simulate
+from rodsim.sweeps.warmup import warm
 
 warnings.simplefilter("ignore")
 SIZES = (51, 101, 201, 401, 801, 1601)

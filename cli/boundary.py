@@ -21,7 +21,7 @@ from rodsim.cli.common import (
     run_target,
     with_accuracy,
 )
-from rodsim.status import BOUNDARY_RTOL
+from rodsim.core.status import BOUNDARY_RTOL
 
 CONTEXT = {"help_option_names": ["-h", "--help"]}
 
@@ -81,7 +81,7 @@ def boundary(
     """
     from rodsim.api import boundary as api_boundary
     from rodsim.api import boundary_options, parse_along
-    from rodsim.config import ConfigError
+    from rodsim.runs.config import ConfigError
 
     cfg, stem = load(config, with_accuracy(list(overrides), accuracy))
     rtol = float(cfg["time"]["accuracy"]) or rtol  # as rodsim.boundary takes it

@@ -47,7 +47,7 @@ def note(text: str) -> None:
 def load(config: str, overrides: list[str]) -> tuple[dict, str]:
     """Resolved config from a file or ``-`` (stdin), and a name for default outputs."""
     from rodsim.api import configure
-    from rodsim.config import ConfigError, parse_config_bytes, read_bounded, resolve
+    from rodsim.runs.config import ConfigError, parse_config_bytes, read_bounded, resolve
 
     try:
         if config == "-":
@@ -103,8 +103,8 @@ def exit_code_of(exc: KeyboardInterrupt) -> int:
 
 def note_kernels() -> None:
     """A word on stderr when the compiled kernels are not built ahead of time for this source
-    (:mod:`rodsim.aot`): a run on the compiled backend then waits for numba's JIT."""
-    from rodsim import aot, backend
+    (:mod:`rodsim.kernels.aot`): a run on the compiled backend then waits for numba's JIT."""
+    from rodsim.kernels import aot, backend
 
     try:
         backend.choose()  # a bad $RODSIM_BACKEND is bad input, as a bad $RODSIM_KERNELS
@@ -121,7 +121,7 @@ def note_kernels() -> None:
     if built is None:
         note(
             "the compiled kernels are not built for this source: numba compiles them on first "
-            "use (once, about a minute); `python -m rodsim.aot_build` builds them ahead of time"
+            "use (once, about a minute); `python -m rodsim.kernels.build` builds them ahead of time"
         )
 
 
@@ -132,8 +132,8 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     inside compiled code, says "nothing written" and exits with its code; invalid input
     exits 2 with its problems; a write error or any other failure exits 1 with the reason,
     never a traceback.  ``before_exit``: called first (to close a progress bar)."""
-    from rodsim.config import ConfigError
-    from rodsim.outputs import OutputError
+    from rodsim.files.outputs import OutputError
+    from rodsim.runs.config import ConfigError
 
     def leave() -> None:
         if before_exit is not None:
@@ -203,7 +203,7 @@ def output_option(help_text: str):
 
 def accuracy_option(what: str = "headline"):
     """The ``--accuracy REL`` option: the config key ``time.accuracy``
-    (:mod:`rodsim.accuracy_plan`)."""
+    (:mod:`rodsim.runs.accuracy_plan`)."""
     return click.option(
         "--accuracy",
         type=float,
@@ -234,7 +234,7 @@ def run_target(path: Path, cfg: dict, force: bool, options: dict | None = None) 
     """The checked output directory of a run (exit 2 if it may not be written).  A run of the
     same config already there is not computed again: its path is printed, and the command
     exits with its status (0 ok, 1 otherwise), unless ``force``."""
-    from rodsim.outputs import OutputError, check_run_dir
+    from rodsim.files.outputs import OutputError, check_run_dir
 
     try:
         target = check_run_dir(path, cfg, force, options)

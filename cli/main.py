@@ -74,9 +74,9 @@ def main() -> None:
 
 def _describe(cfg: dict, summary: dict, wall: float) -> str:
     """A one-line human summary of a run (stderr): status, regime, and each headline with
-    its error in its units (:func:`rodsim.accuracy.format_headline`)."""
-    from rodsim.accuracy import format_headline, length_unit
-    from rodsim.conventions import dimensionless
+    its error in its units (:func:`rodsim.stepping.accuracy.format_headline`)."""
+    from rodsim.core.conventions import dimensionless
+    from rodsim.stepping.accuracy import format_headline, length_unit
 
     scene = "ring" if cfg["scene"] == "ring" else "clamped beam"
     parts = [f"{scene}: status {summary.get('status')}"]
@@ -165,8 +165,8 @@ NO_HEADLINE_REGIMES = ("other", "tumbling", "not-steady", "no-wave", "unstable-w
 
 def _why(summary: dict, ok: bool) -> str | None:
     """The line that says why a run is not ok, or why an ok run has no headline value
-    (:func:`rodsim.accuracy.status_note`, shared with the sweep's lines)."""
-    from rodsim.accuracy import status_note
+    (:func:`rodsim.stepping.accuracy.status_note`, shared with the sweep's lines)."""
+    from rodsim.stepping.accuracy import status_note
 
     return status_note(summary, ok)
 
@@ -193,7 +193,7 @@ def schema(filter_: str | None, as_json: bool, markdown: bool) -> None:
     found in the keys' names (theta) or, failing that, in their descriptions (rk23).
     docs/config.md holds the same table (rodsim schema --markdown > docs/config.md).
     """
-    from rodsim.schema_table import config_reference, schema_json, schema_markdown, schema_text
+    from rodsim.runs.schema_table import config_reference, schema_json, schema_markdown, schema_text
 
     if as_json and markdown:
         fail("schema: give --json or --markdown, not both")
@@ -222,7 +222,7 @@ def show(config: str, overrides: tuple[str, ...], all_: bool) -> None:
     config has no clamped section) nor that of the other drive (light or prescribed).  The
     output is a config: rodsim run of it runs the same.
     """
-    from rodsim.config import config_yaml
+    from rodsim.runs.config import config_yaml
 
     cfg, _ = load(config, list(overrides))
     click.echo(config_yaml(cfg, all=all_), nl=False)
@@ -245,7 +245,7 @@ def init(name: str | None, out: str | None, list_: bool) -> None:
     NAME is beam (the flapping beam), ring (the rolling ring) or any example listed by
     --list.  Then: rodsim run NAME.yaml.
     """
-    from rodsim.example_configs import example_text, examples_text, write_example
+    from rodsim.runs.example_configs import example_text, examples_text, write_example
 
     if list_ or name is None:
         click.echo(examples_text(width=_width()), nl=False)

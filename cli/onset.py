@@ -1,4 +1,5 @@
-"""``rodsim onset``: the clamped beam's flapping onset in ``Lambda`` (:mod:`rodsim.snap_onset`)."""
+"""``rodsim onset``: the clamped beam's flapping onset in ``Lambda``
+(:mod:`rodsim.runs.snap_onset`)."""
 
 from __future__ import annotations
 
@@ -72,7 +73,7 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force, accu
     """
     from rodsim.api import check_onset
     from rodsim.api import onset as api_onset
-    from rodsim.config import ConfigError
+    from rodsim.runs.config import ConfigError
 
     cfg, stem = load(config, with_accuracy(list(overrides), accuracy))
     try:

@@ -29,8 +29,8 @@ DPI_HELP = "Resolution of a PNG or GIF, in dots per inch (default 150; a PDF or 
 def _target(out: Path | None, default: Path, animation: bool = False, table: bool = False) -> Path:
     """The file to write: a default name inside a rodsim directory, or a checked ``-o``
     (its suffix says the format; ``table``: a tidy CSV of the same name goes beside it)."""
-    from rodsim.outputs import OutputError, check_file_target
-    from rodsim.plots import figure_format, is_rodsim_figure
+    from rodsim.files.outputs import OutputError, check_file_target
+    from rodsim.plots.common import figure_format, is_rodsim_figure
 
     target = default if out is None else out
     try:
@@ -60,7 +60,7 @@ def _draw(draw, *args, **kw) -> None:
 def _say_stride(run) -> None:
     """A word when the animation shows every k-th of the run's uniform times."""
     from rodsim.cli.common import note
-    from rodsim.run_plots import MAX_GIF_FRAMES, gif_times
+    from rodsim.plots.run_plots import MAX_GIF_FRAMES, gif_times
 
     times, stride = gif_times(run)
     if stride > 1:
@@ -148,7 +148,7 @@ def plot(path: Path, map_keys, vs_key, column, gif, branches, run_id, dpi, bound
     map-boundary.png, period-vs-light.intensity.png, timeseries-energy.png, ...).
     """
     import rodsim
-    from rodsim.drawing import default_name
+    from rodsim.api.drawing import default_name
 
     chosen = [
         n

@@ -26,9 +26,9 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outd
     """Tasks (resolved configs with keys), the swept keys and the sweep directory (checked);
     exits 2 on any problem (:func:`rodsim.api.plan_sweep`)."""
     from rodsim.api import plan_sweep
-    from rodsim.config import ConfigError
-    from rodsim.grid import SweepError, parse_axis
-    from rodsim.outputs import OutputError
+    from rodsim.files.outputs import OutputError
+    from rodsim.runs.config import ConfigError
+    from rodsim.sweeps.grid import SweepError, parse_axis
 
     try:
         parsed = [parse_axis(a, max_runs) for a in axes]
@@ -43,7 +43,7 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outd
 
 def _workers(requested: int | None) -> int:
     from rodsim.api import local_workers
-    from rodsim.grid import SweepError
+    from rodsim.sweeps.grid import SweepError
 
     try:
         n = local_workers(requested)
@@ -72,13 +72,13 @@ def _dry_run(tasks, status) -> None:
 
 def _reporter(todo):
     """``(bar, reporter)``: a tqdm bar on a terminal (None otherwise), and the
-    :class:`~rodsim.campaign.Reporter` that prints one line per run on stderr (above the bar)
-    and the tally at the end (:func:`rodsim.campaign.describe_row`, :func:`tally_text`).
+    :class:`~rodsim.sweeps.campaign.Reporter` that prints one line per run on stderr (above the bar)
+    and the tally at the end (:func:`rodsim.sweeps.campaign.describe_row`, :func:`tally_text`).
 
     When every run is cached nothing is printed but ``N runs, all cached`` (said before): the
     results are those of the earlier sweep.
     """
-    from rodsim.campaign import Reporter
+    from rodsim.sweeps.campaign import Reporter
 
     bar = progress_bar(len(todo), "runs") if todo else None
 
@@ -99,8 +99,8 @@ def _reporter(todo):
 def _connect(executor: str, scheduler: str | None, nworkers: int, todo):
     """The Dask client and cluster of ``--executor dask`` (None, None otherwise), connected
     before the sweep directory is touched: exit 2 if there is no scheduler to use."""
-    from rodsim.executors import connect_dask
-    from rodsim.grid import SweepError
+    from rodsim.sweeps.executors import connect_dask
+    from rodsim.sweeps.grid import SweepError
 
     if executor != "dask" or not todo:
         return None, None
@@ -166,9 +166,9 @@ def sweep(
     headline with its error; reused runs marked cached) and a tally of the statuses and
     regimes; stdout only the sweep directory.
     """
-    from rodsim.campaign import run_planned, split_cached
-    from rodsim.grid import MAX_RUNS, SweepError
-    from rodsim.outputs import OutputError
+    from rodsim.files.outputs import OutputError
+    from rodsim.sweeps.campaign import run_planned, split_cached
+    from rodsim.sweeps.grid import MAX_RUNS, SweepError
 
     if not axes:
         fail("sweep: give at least one KEY=VALUES axis")

@@ -18,33 +18,43 @@ From Python (the command line is a thin layer over these; see ``docs/tutorial.md
   :func:`show`, :func:`schema`, :func:`examples`, :func:`init` -- what ``rodsim show``,
   ``schema`` and ``init`` print or write;
 * :func:`plot`, :func:`figure`, :func:`animate`, :func:`savefig` -- figures of runs and
-  sweeps that return the matplotlib figure (:mod:`rodsim.drawing`).
+  sweeps that return the matplotlib figure (:mod:`rodsim.api.drawing`).
 
 The library is built in layers, each importing only from those below it
 (``docs/architecture.md``; ``tests/test_layers.py`` keeps them):
 
-* foundations -- :mod:`~rodsim.conventions` (units, signs), :mod:`~rodsim.status`
-  (statuses, regimes), :mod:`~rodsim.registry` (what a config can name),
-  :mod:`~rodsim.records`, :mod:`~rodsim.safeyaml`, :mod:`~rodsim.version`;
-* numerics -- :mod:`~rodsim.rod`, :mod:`~rodsim.constraints`, :mod:`~rodsim.linalg`,
-  :mod:`~rodsim.stability`, :mod:`~rodsim.equilibrium`, :mod:`~rodsim.light`,
-  :mod:`~rodsim.prescribed`, :mod:`~rodsim.kernels` and :mod:`~rodsim.backend`,
-  :mod:`~rodsim.elastica` and :mod:`~rodsim.theory` (exact and analytic references);
-* models -- :mod:`~rodsim.dynamics`, :mod:`~rodsim.steppers`, :mod:`~rodsim.timeloop`,
-  :mod:`~rodsim.accuracy`, :mod:`~rodsim.ring_geometry`, :mod:`~rodsim.travelling`,
-  :mod:`~rodsim.continuation`;
+* foundations -- :mod:`~rodsim.core.conventions` (units, signs), :mod:`~rodsim.core.status`
+  (statuses, regimes), :mod:`~rodsim.core.registry` (what a config can name),
+  :mod:`~rodsim.core.records`, :mod:`~rodsim.core.safeyaml`, :mod:`~rodsim.core.version`;
+* numerics -- :mod:`~rodsim.mechanics.rod`, :mod:`~rodsim.mechanics.constraints`,
+  :mod:`~rodsim.mechanics.linalg`,
+  :mod:`~rodsim.mechanics.stability`, :mod:`~rodsim.mechanics.equilibrium`,
+  :mod:`~rodsim.mechanics.light`,
+  :mod:`~rodsim.mechanics.prescribed`, :mod:`~rodsim.kernels.jit` and
+  :mod:`~rodsim.kernels.backend`,
+  :mod:`~rodsim.mechanics.elastica` and :mod:`~rodsim.mechanics.theory` (exact and analytic
+  references);
+* models -- :mod:`~rodsim.stepping.dynamics`, :mod:`~rodsim.stepping.steppers`,
+  :mod:`~rodsim.stepping.timeloop`,
+  :mod:`~rodsim.stepping.accuracy`, :mod:`~rodsim.scenes.ring_contact`,
+  :mod:`~rodsim.bifurcation.travelling`,
+  :mod:`~rodsim.bifurcation.continuation`;
 * scenes -- :mod:`rodsim.scenes` (the protocol, the clamped beam, the ring);
-* runs -- :mod:`~rodsim.config`, :mod:`~rodsim.runner`, :mod:`~rodsim.steady_ring`,
-  :mod:`~rodsim.snap_onset`, :mod:`~rodsim.schema_table`, :mod:`~rodsim.example_configs`;
-* files and sweeps -- :mod:`~rodsim.outputs`, :mod:`~rodsim.jobs`, :mod:`~rodsim.campaign`,
-  :mod:`~rodsim.executors`, :mod:`~rodsim.worker`, :mod:`~rodsim.warmup`, :mod:`~rodsim.plots`,
-  :mod:`~rodsim.run_plots`, :mod:`~rodsim.sweep_plots`, :mod:`~rodsim.figures`;
-* front doors -- :mod:`~rodsim.api` and :mod:`~rodsim.drawing` (re-exported here) and the
+* runs -- :mod:`~rodsim.runs.config`, :mod:`~rodsim.runs.runner`,
+  :mod:`~rodsim.bifurcation.steady_ring`,
+  :mod:`~rodsim.runs.snap_onset`, :mod:`~rodsim.runs.schema_table`,
+  :mod:`~rodsim.runs.example_configs`;
+* files and sweeps -- :mod:`~rodsim.files.outputs`, :mod:`~rodsim.files.jobs`,
+  :mod:`~rodsim.sweeps.campaign`,
+  :mod:`~rodsim.sweeps.executors`, :mod:`~rodsim.sweeps.worker`, :mod:`~rodsim.sweeps.warmup`,
+  :mod:`~rodsim.plots.common`,
+  :mod:`~rodsim.plots.run_plots`, :mod:`~rodsim.plots.sweep_plots`, :mod:`~rodsim.plots.figures`;
+* front doors -- :mod:`~rodsim.api` and :mod:`~rodsim.api.drawing` (re-exported here) and the
   command line,
   :mod:`rodsim.cli`.
 """
 
-from rodsim.version import __version__
+from rodsim.core.version import __version__
 
 API = (
     *("run", "sweep", "steady", "onset", "load", "configure"),
@@ -58,7 +68,7 @@ DRAWING = (
     *("plot", "figure", "animate", "savefig", "FIGURES"),
     *("plot_timeseries", "plot_shape", "plot_wave", "plot_map", "plot_branches", "plot_vs"),
 )
-"""The names of :mod:`rodsim.drawing` (figures) this package offers, loaded on first use."""
+"""The names of :mod:`rodsim.api.drawing` (figures) this package offers, loaded on first use."""
 
 __all__ = ["__version__", *API, *DRAWING]
 
@@ -71,7 +81,7 @@ def __getattr__(name: str):
 
         return getattr(api, name)
     if name in DRAWING:
-        from rodsim import drawing  # deferred: see the docstring
+        from rodsim.api import drawing  # deferred: see the docstring
 
         return getattr(drawing, name)
     raise AttributeError(f"module 'rodsim' has no attribute {name!r}")

@@ -64,9 +64,9 @@ def ring(
     **scene,
 ):
     """Run the ring scene (see :func:`beam`)."""
-    from rodsim.ring_geometry import ring_problem
     from rodsim.scenes.base import TimeSettings, run_scene
     from rodsim.scenes.ring import RingScene
+    from rodsim.scenes.ring_contact import ring_problem
 
     sc = RingScene(ring_problem(n), light=light, program=program, **scene)
     settings = TimeSettings(t_end, dt, integrator, rtol, atol, tolerance, shape_every=shape_every)

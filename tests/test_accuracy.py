@@ -1,4 +1,4 @@
-"""Every headline carries an honest error estimate (rodsim.accuracy).
+"""Every headline carries an honest error estimate (rodsim.stepping.accuracy).
 
 Hard cases: fast rolling near the end of the steady branch (the ring at theta_I = 0.75, whose
 exponential-Euler velocity at dt = 0.01 is 24% off), coarse steps with each integrator,
@@ -12,9 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from rodsim import runner
-from rodsim.config import load_config
-from rodsim.runner import HEADLINES, run, simulate
+from rodsim.runs import runner
+from rodsim.runs.config import load_config
+from rodsim.runs.runner import HEADLINES, run, simulate
 
 
 @pytest.fixture(autouse=True)
@@ -119,7 +119,8 @@ def test_regime_that_depends_on_the_step_is_not_ok():
     assert s["status"] == "inaccurate" and "companion" in s["reason"], s
 
 
-# -- the beam's embedded estimate (rodsim.global_error) -------------------------------------
+# -- the beam's embedded estimate (rodsim.stepping.global_error)
+# -------------------------------------
 
 FLAPPING = ["configs/fig_beam.yaml", "rod.nodes=31", "time.t_end=10", "light.theta_I=pi/4"]
 TIGHT = ["time.integrator=rk23", "time.rtol=1e-7", "time.atol=1e-9"]

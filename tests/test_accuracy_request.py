@@ -1,5 +1,5 @@
-"""The mesh part of the error (rodsim.mesh_error), and accuracy on request (time.accuracy,
-rodsim.accuracy_plan): Richardson's estimate and extrapolant on series of known order, the
+"""The mesh part of the error (rodsim.stepping.mesh_error), and accuracy on request (time.accuracy,
+rodsim.runs.accuracy_plan): Richardson's estimate and extrapolant on series of known order, the
 hints a run gives, the settings a request chooses, and the errors it reaches against the
 kept references (tests/references/honesty.csv)."""
 
@@ -15,9 +15,9 @@ import pytest
 from click.testing import CliRunner
 
 import rodsim
-from rodsim import mesh_error
-from rodsim.config import ConfigError, load_config
-from rodsim.runner import run, simulate
+from rodsim.runs.config import ConfigError, load_config
+from rodsim.runs.runner import run, simulate
+from rodsim.stepping import mesh_error
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "references"))
 import honesty  # noqa: E402
@@ -91,7 +91,7 @@ def test_a_ring_request_refines_its_mesh():
 
 
 def test_the_static_beam_to_1e_8_against_the_elastica():
-    from rodsim.elastica import clamped_first_mode
+    from rodsim.mechanics.elastica import clamped_first_mode
 
     s = rodsim.run("configs/beam_static_elastica.yaml", accuracy=1e-8).summary
     exact = clamped_first_mode(0.95).mid_height

@@ -1,4 +1,5 @@
-"""The kernels compiled ahead of time (rodsim.aot): what a run loads, and that it is the same
+"""The kernels compiled ahead of time (rodsim.kernels.aot): what a run loads, and that it is the
+same
 code as numba's JIT kernels.
 
 ``make test`` runs with the built modules; ``make test-portable`` runs this file with
@@ -17,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rodsim import aot, kernel_signatures
-from rodsim.aot_build import _remove_stale, numba_type
+from rodsim.kernels import aot
+from rodsim.kernels import signatures as kernel_signatures
+from rodsim.kernels.build import _remove_stale, numba_type
 
 ROOT = Path(__file__).resolve().parents[1]
 BUILT = all(aot.module_path(g).is_file() for g in kernel_signatures.GROUPS)
@@ -27,9 +29,9 @@ needs_built = pytest.mark.skipif(not BUILT, reason="kernels not built (make kern
 # a short run of each scene on the compiled backend, its headline numbers printed as JSON
 PROBE = """
 import json, sys
-from rodsim.config import validate
-from rodsim.runner import simulate
-from rodsim import backend
+from rodsim.runs.config import validate
+from rodsim.runs.runner import simulate
+from rodsim.kernels import backend
 out = {}
 for name, raw in [
     ("beam", {"rod": {"nodes": 31}, "light": {"theta_I": 0.8, "intensity": 10.0},
@@ -62,7 +64,7 @@ def probe(kernels: str) -> dict:
 
 
 def test_every_entry_is_a_kernel_and_in_one_group():
-    from rodsim import kernels  # numba: the JIT kernels the signatures describe
+    from rodsim.kernels import jit as kernels  # numba: the JIT kernels the signatures describe
 
     grouped = [n for names in kernel_signatures.GROUPS.values() for n in names]
     assert sorted(grouped) == sorted(kernel_signatures.ENTRIES)

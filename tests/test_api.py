@@ -21,7 +21,7 @@ SMALL = {"rod.nodes": 31, "time.t_end": 12.0, "time.dt": 0.05, "output.shape_eve
 def test_the_package_offers_the_api_without_loading_the_library():
     code = (
         "import sys, rodsim; print(sorted(n for n in dir(rodsim) if not n.startswith('_')));"
-        "print('numpy' in sys.modules, 'rodsim.config' in sys.modules)"
+        "print('numpy' in sys.modules, 'rodsim.runs.config' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     names, loaded = out.stdout.splitlines()
@@ -29,7 +29,8 @@ def test_the_package_offers_the_api_without_loading_the_library():
         assert f"'{name}'" in names
     assert loaded == "False False"  # import rodsim costs nothing until the API is used
     assert callable(rodsim.sweep) and callable(rodsim.onset) and callable(rodsim.steady)
-    from rodsim import api, drawing
+    from rodsim import api
+    from rodsim.api import drawing
 
     assert sorted(rodsim.API) == sorted(api.__all__)
     assert sorted(rodsim.DRAWING) == sorted(drawing.__all__)
@@ -83,7 +84,7 @@ def test_bad_input_raises_one_config_error_with_the_cli_messages(config, overrid
 
 
 def test_a_raw_dict_given_to_the_runner_is_refused_with_a_config_error():
-    from rodsim.runner import run
+    from rodsim.runs.runner import run
 
     with pytest.raises(rodsim.ConfigError, match="not a resolved config"):
         run({"scene": "clamped"})

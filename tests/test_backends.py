@@ -14,23 +14,24 @@ import pytest
 from scipy.interpolate import CubicSpline
 from scipy.linalg import lapack
 
-from rodsim import backend, kernels
-from rodsim.config import load_config
-from rodsim.dynamics import light_target
-from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
-from rodsim.light import Light
-from rodsim.linalg import solve_kkt, sturm_count
-from rodsim.ring_geometry import (
+from rodsim.kernels import backend
+from rodsim.kernels import jit as kernels
+from rodsim.mechanics.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.mechanics.light import Light
+from rodsim.mechanics.linalg import solve_kkt, sturm_count
+from rodsim.mechanics.rod import Rod
+from rodsim.mechanics.stability import lowest_modes
+from rodsim.runs.config import load_config
+from rodsim.runs.runner import simulate
+from rodsim.scenes.clamped import buckled_state, clamped_problem
+from rodsim.scenes.ring_contact import (
     circle_angles,
     circle_reference,
     find_contact,
     lab_pose,
     ring_problem,
 )
-from rodsim.rod import Rod
-from rodsim.runner import simulate
-from rodsim.scenes.clamped import buckled_state, clamped_problem
-from rodsim.stability import lowest_modes
+from rodsim.stepping.dynamics import light_target
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "golden"))
 from cases import cases  # noqa: E402

@@ -9,10 +9,10 @@ import pytest
 from click.testing import CliRunner
 
 import rodsim
-from rodsim import lit_boundary as lb
-from rodsim import lit_state as ls
+from rodsim.bifurcation import lit_boundary as lb
+from rodsim.bifurcation import lit_state as ls
 from rodsim.cli.main import main
-from rodsim.equilibrium import solve_equilibrium
+from rodsim.mechanics.equilibrium import solve_equilibrium
 from rodsim.scenes.clamped import buckled_state, clamped_problem
 
 PI4 = np.pi / 4
@@ -54,7 +54,7 @@ def test_the_jacobian_and_the_dynamics_matrix_match_finite_differences():
         (ls.residual(lit, x, 4 + eps) - ls.residual(lit, x, 4 - eps)) / (2 * eps), fl
     )
     # D against the quasi-static rate -kappa0 + Lambda f(theta*(kappa0)), each theta* an
-    # independent equilibrium solve (rodsim.equilibrium), differenced in kappa0
+    # independent equilibrium solve (rodsim.mechanics.equilibrium), differenced in kappa0
     theta = lit.split(x)[0]
     k0 = ls.natural_curvature(lit, theta, 4.0)
 

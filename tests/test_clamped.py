@@ -5,9 +5,9 @@ import pytest
 from conftest import beam
 from scipy.integrate import quad
 
-from rodsim.elastica import clamped_first_mode
-from rodsim.light import Light
-from rodsim.prescribed import Patch
+from rodsim.mechanics.elastica import clamped_first_mode
+from rodsim.mechanics.light import Light
+from rodsim.mechanics.prescribed import Patch
 from rodsim.scenes.clamped import clamped_problem
 
 K2 = 2 * 4.493409457909064  # antisymmetric clamped mode: root of tan(k/2) = k/2
@@ -140,8 +140,8 @@ def test_light_regimes_at_paper_compression(lam):
 
 
 def _summary(cfg_path, *overrides):
-    from rodsim.config import load_config
-    from rodsim.runner import simulate
+    from rodsim.runs.config import load_config
+    from rodsim.runs.runner import simulate
 
     return simulate(load_config(cfg_path, list(overrides)))["summary"]
 

@@ -8,7 +8,7 @@ import pytest
 from click.testing import CliRunner
 
 from rodsim.cli.main import main
-from rodsim.elastica import clamped_first_mode
+from rodsim.mechanics.elastica import clamped_first_mode
 
 EXPECTED_FILES = {
     "summary.csv",

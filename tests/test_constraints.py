@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from conftest import fd_jacobian
 
-from rodsim import rod as R
-from rodsim.constraints import EndPosition, FixedAngle, closure, stack
-from rodsim.rod import Rod
+from rodsim.mechanics import rod as R
+from rodsim.mechanics.constraints import EndPosition, FixedAngle, closure, stack
+from rodsim.mechanics.rod import Rod
 
 CASES = {
     "end-2nd": lambda: (Rod.clamped(12), lambda r: EndPosition(r, (0.7, 0.1))),

@@ -1,4 +1,5 @@
-"""Pseudo-arclength continuation (rodsim.continuation) through a fold, on a problem with the
+"""Pseudo-arclength continuation (rodsim.bifurcation.continuation) through a fold, on a problem
+with the
 wave model's interface whose branch is known: the ring's branches have no fold to test it on.
 """
 
@@ -8,8 +9,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from rodsim.continuation import follow
-from rodsim.travelling import Wave
+from rodsim.bifurcation.continuation import follow
+from rodsim.bifurcation.travelling import Wave
 
 NO_EQ = SimpleNamespace(theta=None, multipliers=None)
 

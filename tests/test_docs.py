@@ -57,7 +57,7 @@ def test_each_committed_figure_is_drawn_from_its_table_and_captioned():
     redraws them from the configs and compares."""
     from PIL import Image
 
-    from rodsim.figures import table_stamp
+    from rodsim.plots.figures import table_stamp
 
     figures = ROOT / "docs" / "figures"
     makefile = (ROOT / "Makefile").read_text()

@@ -128,7 +128,7 @@ def test_cli_plot_takes_dpi_y_and_refuses_nonsense(tmp_path, beam):
 
 
 def test_no_two_curves_share_a_style():
-    from rodsim.plots import series_styles
+    from rodsim.plots.common import series_styles
 
     rows = pd.DataFrame(
         [(t, lam) for t in (0.1, 0.2, 0.3, 0.4) for lam in (-6, -3, 3, 6)],
@@ -140,7 +140,7 @@ def test_no_two_curves_share_a_style():
 
 
 def test_zeros_print_as_zero():
-    from rodsim.plots import tidy
+    from rodsim.plots.common import tidy
 
     assert tidy(2e-16, 1e-9) == "0"
     assert tidy(-3e-17) == "0"
@@ -279,7 +279,7 @@ def test_a_result_against_one_swept_key_with_its_error_bars(beam_sweep, tmp_path
 
 
 def test_each_figure_has_a_name_of_its_own(beam, wave, beam_sweep):
-    from rodsim.drawing import default_name
+    from rodsim.api.drawing import default_name
 
     assert default_name(beam) == "timeseries.png"
     assert default_name(beam, y="energy") == "timeseries-energy.png"
@@ -290,7 +290,7 @@ def test_each_figure_has_a_name_of_its_own(beam, wave, beam_sweep):
 
 
 def test_angles_print_as_multiples_of_pi_and_snaps_in_a_colour_blind_pair():
-    from rodsim.plots import SNAP_STYLES, angle_text, value_text
+    from rodsim.plots.common import SNAP_STYLES, angle_text, value_text
 
     assert [angle_text(v) for v in (np.pi / 4, -np.pi / 3, 2 * np.pi / 3, np.pi / 2)] == [
         "π/4",
@@ -342,6 +342,6 @@ def test_a_boundary_draws_its_curves_and_an_onset_its_probes(tmp_path):
         line.get_xdata()[0] for line in fig.axes[0].lines if line.get_label().startswith("onset")
     ]
     assert lines == [pytest.approx(found.headline["onset_intensity"])]
-    from rodsim.drawing import default_name
+    from rodsim.api.drawing import default_name
 
     assert default_name(curve) == "curves.png" and default_name(found) == "onset.png"

@@ -15,8 +15,8 @@ import pytest
 from click.testing import CliRunner
 from conftest import sweep_workers
 
-from rodsim import outputs
 from rodsim.cli.main import main
+from rodsim.files import outputs
 
 ROOT = Path(__file__).resolve().parents[1]
 STATIC = str(ROOT / "configs/beam_static_elastica.yaml")
@@ -41,7 +41,7 @@ def no_simulation(monkeypatch):
     def boom(*a, **k):
         raise AssertionError("simulated although the input is refused")
 
-    monkeypatch.setattr("rodsim.runner.simulate", boom)
+    monkeypatch.setattr("rodsim.runs.runner.simulate", boom)
 
 
 # -- 2. an answer that was not computed is not ok ------------------------------------------
@@ -150,15 +150,15 @@ def test_a_figure_never_overwrites_a_users_table_or_writes_png_into_svg(tmp_path
 def test_files_that_appear_while_a_run_computes_are_kept(tmp_path, monkeypatch):
     out = tmp_path / "run1"
     assert cli("run", STATIC, "rod.nodes=31", "-o", out).exit_code == 0
-    import rodsim.runner
+    import rodsim.runs.runner
 
-    real = rodsim.runner.simulate
+    real = rodsim.runs.runner.simulate
 
     def user_writes_notes(cfg, *a, **k):
         write(out / "notes.txt", "notes")  # the user, while the run computes
         return real(cfg, *a, **k)
 
-    monkeypatch.setattr(rodsim.runner, "simulate", user_writes_notes)
+    monkeypatch.setattr(rodsim.runs.runner, "simulate", user_writes_notes)
     r = cli("run", STATIC, "rod.nodes=41", "-o", out, "--force")
     assert r.exit_code == 0, r.output
     assert (out / "notes.txt").read_text() == "notes"
@@ -173,7 +173,7 @@ def test_a_run_of_another_config_is_replaced_only_with_force(tmp_path, monkeypat
     r = cli("run", STATIC, "rod.nodes=41", "-o", out)
     assert r.exit_code == 2 and "rod.nodes: 31 -> 41" in r.output and "--force" in r.output
     assert tree(out) == before
-    monkeypatch.setattr("rodsim.runner.simulate", lambda *a, **k: 1 / 0)
+    monkeypatch.setattr("rodsim.runs.runner.simulate", lambda *a, **k: 1 / 0)
     r = cli("run", STATIC, "rod.nodes=31", "-o", out)  # the same config: already computed
     assert r.exit_code == 0 and "already computed" in r.output and str(out) in r.output
     assert tree(out) == before
@@ -275,8 +275,8 @@ def test_node_shift_contact_at_a_coarse_step_is_not_ok():
     """Node-shift contact jumps at step ends: at dt = 0.05 the rolling locks onto the step
     grid (0.0500 L/tau against 0.0527), which neither the companion at 2 dt nor the windows'
     scatter sees; the jump-time resolution v^2 dt / h does."""
-    from rodsim.config import load_config
-    from rodsim.runner import run
+    from rodsim.runs.config import load_config
+    from rodsim.runs.runner import run
 
     over = ["time.t_end=20", "light.theta_I=0.3", "light.intensity=1"]
     over += ["ring.contact=node-shift", "time.integrator=exponential", "time.dt=0.05"]
@@ -301,7 +301,7 @@ def test_a_bisection_ends_at_the_resolution_of_time():
     """The snap bracket halves until no time lies inside it, whatever the tolerance."""
     from types import SimpleNamespace
 
-    from rodsim.timeloop import MAX_BISECTIONS, bracket
+    from rodsim.stepping.timeloop import MAX_BISECTIONS, bracket
 
     probes = []
 

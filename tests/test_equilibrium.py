@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from rodsim import rod as R
-from rodsim.constraints import EndPosition, FixedAngle
-from rodsim.elastica import clamped_first_mode
-from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
-from rodsim.ring_geometry import circle_angles, ring_problem
-from rodsim.rod import Rod
+from rodsim.mechanics import rod as R
+from rodsim.mechanics.constraints import EndPosition, FixedAngle
+from rodsim.mechanics.elastica import clamped_first_mode
+from rodsim.mechanics.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.mechanics.rod import Rod
 from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height
+from rodsim.scenes.ring_contact import circle_angles, ring_problem
 
 RATIOS = [0.99, 0.95, 0.8, 0.65, 0.5]
 

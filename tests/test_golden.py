@@ -19,14 +19,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "golden"))
 from cases import HERE, ROOT, cases, run_case  # noqa: E402
 from tolerance import Run, compare_tables  # noqa: E402
 
-from rodsim.config import load_config  # noqa: E402
+from rodsim.runs.config import load_config  # noqa: E402
 
 _DENSE = "rk23 steps are checked one by one and snaps bracketed on their dense output"
 _EXTRAPOLATE = "kappa0 past a snap is the scheme's own update (was exponential Euler's)"
 _GRID = "a breakpoint inside a step is a step's end (the old loop split the step)"
 _EMBEDDED = (
     "a beam's headline errors under exponential Euler are its own embedded estimate "
-    "(rodsim.global_error, 1.5 times the first-order shift of its snaps), not a companion "
+    "(rodsim.stepping.global_error, 1.5 times the first-order shift of its snaps), not a companion "
     "run's difference (test_accuracy.py: honest in every hard case, and the shift within a few "
     "per cent of the true error)"
 )
@@ -88,7 +88,7 @@ FINE = {  # the reference of each moved case
     "beam-raycast-schedule": ["time.dt=0.001"],
 }
 _MESH = (
-    "the headline errors have their mesh part (rodsim.mesh_error: the same run on coarser "
+    "the headline errors have their mesh part (rodsim.stepping.mesh_error: the same run on coarser "
     "meshes, Richardson) added to their time-step part; tests/test_honesty.py shows the sums "
     "honest over 30 configs against references finer in both N and time"
 )
@@ -161,7 +161,7 @@ SMALL_CHANGES = {
 @pytest.mark.parametrize("case", list(SMALL_CHANGES))
 def test_a_small_change_of_the_model_fails(case, tmp_path):
     """The tolerances are not so loose that a changed model passes."""
-    from rodsim.runner import run
+    from rodsim.runs.runner import run
 
     stem, overrides = cases()[case]
     cfg = _config(case, ["solver.backend=numpy", SMALL_CHANGES[case]])
@@ -170,7 +170,7 @@ def test_a_small_change_of_the_model_fails(case, tmp_path):
 
 @pytest.mark.parametrize("case", list(FINE))
 def test_moved_values_are_not_worse(case):
-    from rodsim.runner import simulate
+    from rodsim.runs.runner import simulate
 
     stem, overrides = cases()[case]
     ref = simulate(

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from conftest import beam, ring
 
-from rodsim.light import Light
-from rodsim.prescribed import Patch
+from rodsim.mechanics.light import Light
+from rodsim.mechanics.prescribed import Patch
 from rodsim.scenes.clamped import clamped_problem
 
 

@@ -4,7 +4,8 @@ tests/references/honesty.py lists 30 configs over N = 21 to 401, every integrato
 Euler, forward Euler, rk23), both scenes and both lit faces of the beam, and their references,
 the same physics solved much finer in both the mesh and the time step (computed once, kept in
 tests/references/honesty.csv).  Each run's stated error covers its time step and its mesh
-(rodsim.accuracy, rodsim.mesh_error).  Whenever a run says ``ok``, its true error is at most 3
+(rodsim.stepping.accuracy, rodsim.stepping.mesh_error).  Whenever a run says ``ok``, its true error
+is at most 3
 times its stated one; and the stated errors are not more than 30 times the true ones in the
 median (an estimate that always says "1%" would be honest and useless).  The static beam is
 checked the same way against the exact elastica.
@@ -20,8 +21,8 @@ from pathlib import Path
 import pytest
 
 from rodsim import configure
-from rodsim.elastica import clamped_first_mode
-from rodsim.runner import run
+from rodsim.mechanics.elastica import clamped_first_mode
+from rodsim.runs.runner import run
 
 sys.path.insert(0, str(Path(__file__).resolve().parent / "references"))
 import honesty  # noqa: E402

@@ -9,7 +9,7 @@ import yaml
 from click.testing import CliRunner
 
 from rodsim.cli.main import main
-from rodsim.config import ConfigError, load_config, validate
+from rodsim.runs.config import ConfigError, load_config, validate
 
 
 def invoke(*args, input=None):
@@ -179,7 +179,7 @@ def test_a_yaml_syntax_error_names_its_line_and_column(tmp_path):
 
 
 def test_a_value_within_its_error_of_zero_says_so():
-    from rodsim.accuracy import format_headline
+    from rodsim.stepping.accuracy import format_headline
 
     line = format_headline({"steady_velocity": 3e-6, "steady_velocity_error": 4.5e-6}, "ring")
     assert "zero within its error" in line and "relative" not in line

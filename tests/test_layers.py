@@ -1,4 +1,9 @@
-"""The house's import graph: a DAG whose imports run down the layers of docs/architecture.md.
+"""The house's import graph: a DAG whose imports run down the layers of rodsim's folders.
+
+Each folder of ``rodsim/`` is a layer, stated in its ``__init__.py`` docstring
+(``Layer 3: imports from ...``); a module imports only from its own folder or the folders of
+lower layers.  The tree is the rule: docs/architecture.md's table and pyproject.toml's packages
+are checked against the folders.
 
 The graph is built from the source (``ast``), over ``rodsim/`` and the command line
 (``cli/``, installed as ``rodsim.cli``), with every import counted wherever it stands: an
@@ -23,100 +28,40 @@ import ast
 import re
 import sys
 from dataclasses import dataclass, field
+from functools import cache
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-LAYERS: dict[str, tuple[str, ...]] = {
-    "foundations": (
-        "rodsim.conventions",
-        "rodsim.status",
-        "rodsim.registry",
-        "rodsim.records",
-        "rodsim.safeyaml",
-        "rodsim.version",
-        "rodsim.provenance",
-        "rodsim.roots",
-        "rodsim.table",
-    ),
-    "numerics": (
-        "rodsim.rod",
-        "rodsim.constraints",
-        "rodsim.linalg",
-        "rodsim.stability",
-        "rodsim.equilibrium",
-        "rodsim.light",
-        "rodsim.prescribed",
-        "rodsim.kernels",
-        "rodsim.kernel_signatures",
-        "rodsim.aot",
-        "rodsim.aot_build",
-        "rodsim.backend",
-        "rodsim.table_text",
-        "rodsim.elastica",
-        "rodsim.theory",
-    ),
-    "models": (
-        "rodsim.dynamics",
-        "rodsim.steppers",
-        "rodsim.timeloop",
-        "rodsim.global_error",
-        "rodsim.mesh_error",
-        "rodsim.accuracy",
-        "rodsim.ring_geometry",
-        "rodsim.travelling",
-        "rodsim.continuation",
-        "rodsim.lit_state",
-        "rodsim.lit_boundary",
-    ),
-    "scenes": (
-        "rodsim.scenes",
-        "rodsim.scenes.base",
-        "rodsim.scenes.snap",
-        "rodsim.scenes.clamped",
-        "rodsim.scenes.ring",
-    ),
-    "runs": (
-        "rodsim.config",
-        "rodsim.arguments",
-        "rodsim.grid",
-        "rodsim.schema_table",
-        "rodsim.example_configs",
-        "rodsim.runner",
-        "rodsim.accuracy_plan",
-        "rodsim.steady_ring",
-        "rodsim.snap_onset",
-        "rodsim.regime_boundary",
-        "rodsim.ring_boundary",
-    ),
-    "files and sweeps": (
-        "rodsim.outputs",
-        "rodsim.jobs",
-        "rodsim.campaign",
-        "rodsim.executors",
-        "rodsim.worker",
-        "rodsim.warmup",
-        "rodsim.plots",
-        "rodsim.run_plots",
-        "rodsim.sweep_plots",
-        "rodsim.figures",
-        "rodsim.notebook",
-    ),
-    "front doors": (
-        "rodsim.api",
-        "rodsim.drawing",
-        "rodsim",
-        "rodsim.__main__",
-        "rodsim.cli",
-        "rodsim.cli.*",
-    ),
-}
-"""The layers, from the bottom up; a module imports only from its own layer or below."""
+LAYER_LINE = re.compile(r"^Layer (\d+)\b", re.M)
+"""How a folder's ``__init__.py`` docstring states its layer (``Layer 3: imports from ...``)."""
+
+
+def folder_layers(root: Path | None = None) -> dict[str, int]:
+    """Each folder of ``rodsim/`` by its import name, and the layer its docstring states (-1:
+    none)."""
+    return dict(_folder_layers(root or ROOT))
+
+
+@cache
+def _folder_layers(root: Path) -> tuple[tuple[str, int], ...]:
+    out = {}
+    for init in sorted(root.joinpath("rodsim").glob("*/__init__.py")):
+        doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+        m = LAYER_LINE.search(doc)
+        out[f"rodsim.{init.parent.name}"] = int(m.group(1)) if m else -1
+    return tuple(out.items())
+
+
+FRONT_DOORS = ("rodsim", "rodsim.__main__", "rodsim.cli")
+"""Beside the folders' modules: the package's face, ``python -m rodsim`` and the command line,
+in the top layer with :mod:`rodsim.api`."""
+
 
 DEFERRABLE: dict[str, str] = {
-    "rodsim.kernels": "numba: loading the kernels costs a second, and a numpy run never does",
-    "numba": "only where the kernels are built ahead of time (rodsim.aot_build)",
-    "numba.pycc": "only where the kernels are built ahead of time (rodsim.aot_build)",
+    "rodsim.kernels.jit": "numba: loading the kernels costs a second, and a numpy run never does",
+    "numba": "only where the kernels are built ahead of time (rodsim.kernels.build)",
+    "numba.pycc": "only where the kernels are built ahead of time (rodsim.kernels.build)",
     "scipy.interpolate": "the numpy contact only; it imports scipy.optimize (0.7 s)",
     "scipy.linalg": "LAPACK for the numpy backend and the ring's wave; 0.2 to 0.4 s to import",
     "scipy.special": "the elastica's elliptic functions only; 0.1 to 0.4 s to import",
@@ -129,16 +74,16 @@ DEFERRABLE: dict[str, str] = {
     "tqdm": "a sweep's progress bar only; tqdm.auto imports asyncio (0.1 s)",
     "importlib.metadata": "a version where no wheel metadata lies beside the package (provenance)",
     "subprocess": "git rev-parse, only where .git's files do not say the commit (provenance)",
-    "pandas": "0.4 to 0.6 s to import: a run's tables are rodsim.table's, pandas only shows them",
+    "pandas": "0.4 to 0.6 s to import: a run's tables are rodsim.core.table's, pandas shows them",
     "rodsim.api": "the package's face loads the API on first use: import rodsim stays fast",
-    "rodsim.campaign": "a sweep's machinery (multiprocessing: 25 ms), which a single run skips",
-    "rodsim.executors": "the process pool and dask, likewise (rodsim.campaign)",
-    "rodsim.steady_ring": "ring.method steady only (the wave's continuation, 6 ms)",
-    "rodsim.snap_onset": "rodsim onset only",
-    "rodsim.regime_boundary": "rodsim boundary only",
-    "rodsim.ring_boundary": "rodsim boundary, and the end of a steady ring's branch, only",
-    "rodsim.example_configs": "rodsim init only",
-    "rodsim.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
+    "rodsim.sweeps.campaign": "a sweep's machinery (multiprocessing: 25 ms), which one run skips",
+    "rodsim.sweeps.executors": "the process pool and dask, likewise (rodsim.sweeps.campaign)",
+    "rodsim.bifurcation.steady_ring": "ring.method steady only (the wave's continuation, 6 ms)",
+    "rodsim.runs.snap_onset": "rodsim onset only",
+    "rodsim.bifurcation.regime_boundary": "rodsim boundary only",
+    "rodsim.bifurcation.ring_boundary": "rodsim boundary, and where a steady ring's branch ends",
+    "rodsim.runs.example_configs": "rodsim init only",
+    "rodsim.api.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
 }
 """What may be imported inside a function, and why."""
 
@@ -247,10 +192,13 @@ def build_graph() -> Graph:
 
 
 def layer_of(module: str) -> int | None:
-    for i, members in enumerate(LAYERS.values()):
-        for m in members:
-            if module == m or (m.endswith(".*") and module.startswith(m[:-1])):
-                return i
+    """The layer of ``module``: its folder's, or the top one for the front doors."""
+    layers = folder_layers(ROOT)
+    if module in FRONT_DOORS or module.startswith(FRONT):
+        return max(layers.values(), default=0)
+    for folder, n in layers.items():
+        if module == folder or module.startswith(folder + "."):
+            return n if n >= 0 else None
     return None
 
 
@@ -348,45 +296,84 @@ def test_imports_at_the_top_of_the_file():
     assert late == []
 
 
+def test_the_folders_are_one_chain_of_layers():
+    """Each folder states one layer, the layers are 0, 1, ... once each, and the API is the top."""
+    layers = folder_layers()
+    assert -1 not in layers.values(), [f for f, n in layers.items() if n < 0]
+    assert sorted(layers.values()) == list(range(len(layers)))
+    assert max(layers, key=layers.get) == "rodsim.api"
+
+
+def test_no_module_outside_the_folders():
+    """rodsim/ holds folders; only the package's face and ``python -m rodsim`` lie beside them."""
+    loose = sorted(p.name for p in (ROOT / "rodsim").glob("*.py"))
+    assert loose == ["__init__.py", "__main__.py"]
+
+
+def test_every_folder_is_installed():
+    """pyproject.toml lists every folder as a package (an install without one would fail)."""
+    text = (ROOT / "pyproject.toml").read_text()
+    listed = re.search(r"^packages = \[(.*?)\]", text, re.S | re.M)
+    assert listed
+    packages = re.findall(r'"([\w.]+)"', listed.group(1))
+    assert set(folder_layers()) <= set(packages)
+
+
 def test_the_architecture_document_shows_these_layers():
     text = (ROOT / "docs" / "architecture.md").read_text()
     block = re.search(r"<!-- layers -->\n(.*?)<!-- /layers -->", text, re.S)
     assert block, "docs/architecture.md: no <!-- layers --> block"
     documented = {}
     for line in block.group(1).splitlines():
-        m = re.match(r"^\| (\d) \| ([a-z ]+) \| (.*) \|$", line)
+        m = re.match(r"^\| (\d+) \| `([\w.]+)/` \| (.*) \|$", line)
         if m:
-            documented[m.group(2)] = tuple(re.findall(r"`([\w.*]+)`", m.group(3)))
-    assert list(documented) == list(LAYERS)
-    for name, members in LAYERS.items():
-        assert documented[name] == members, name
+            documented[f"rodsim.{m.group(2)}"] = (
+                int(m.group(1)),
+                set(re.findall(r"`(\w+)`", m.group(3))),
+            )
+    modules = build_graph().modules
+    for folder, n in folder_layers().items():
+        inside = {m.rsplit(".", 1)[1] for m in modules if m.startswith(folder + ".")}
+        assert documented.get(folder) == (n, inside), folder
+    assert len(documented) == len(folder_layers())
 
 
 def test_the_checks_catch_what_they_forbid(tmp_path, monkeypatch):
     """The graph's checks on a small house that breaks each rule once."""
     pkg = tmp_path / "rodsim"
-    (pkg / "scenes").mkdir(parents=True)
+    for folder, n in (("core", 0), ("kernels", 1), ("runs", 2), ("scenes", 3), ("api", 4)):
+        (pkg / folder).mkdir(parents=True)
+        (pkg / folder / "__init__.py").write_text(f'"""{folder}.\n\nLayer {n}: below.\n"""\n')
     (tmp_path / "cli").mkdir()
     files = {
         "__init__.py": "",
-        "rod.py": "import numpy\n\ndef f():\n    from rodsim import config\n",
-        "config.py": "from rodsim.rod import _hidden\nfrom rodsim import scenes\n",
-        "scenes/__init__.py": "from rodsim import config\n",
-        "kernels.py": "",
-        "backend.py": "def k():\n    from rodsim import kernels\n    import matplotlib\n",
-        "outputs.py": "from rodsim import rod\nrod._secret()\n",
+        "core/rod.py": "import numpy\n\ndef f():\n    from rodsim.runs import config\n",
+        "runs/config.py": "from rodsim.core.rod import _hidden\nfrom rodsim.scenes import ring\n",
+        "scenes/ring.py": "from rodsim.runs import config\n",
+        "kernels/jit.py": "",
+        "kernels/backend.py": (
+            "def k():\n    from rodsim.kernels import jit\n    import matplotlib\n"
+        ),
+        "api/outputs.py": "from rodsim.core import rod\nrod._secret()\n",
     }
     for rel, text in files.items():
         (pkg / rel).write_text(text)
     monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
     graph = build_graph()
     edges = graph.edges()
-    assert circles(edges) == [["rodsim.config", "rodsim.rod", "rodsim.scenes"]]
-    assert sorted(p[1] for p in graph.private) == ["rodsim.rod._hidden", "rodsim.rod._secret"]
+    assert circles(edges) == [["rodsim.core.rod", "rodsim.runs.config", "rodsim.scenes.ring"]]
+    assert sorted(p[1] for p in graph.private) == [
+        "rodsim.core.rod._hidden",
+        "rodsim.core.rod._secret",
+    ]
     late = {i.target for i in graph.imports if i.deferred and not _deferrable(i.target)}
-    assert late == {"rodsim.config"}  # the kernels and matplotlib may wait
+    assert late == {"rodsim.runs.config"}  # the kernels and matplotlib may wait
     up = [i for i in graph.imports if i.target in graph.modules]
     assert any(layer_of(i.target) > layer_of(i.source) for i in up)  # rod -> config
+    assert layer_of("rodsim.cli.main") == 4 and layer_of("rodsim.scenes.ring") == 3
+    (pkg / "scenes" / "__init__.py").write_text('"""No layer stated."""\n')
+    _folder_layers.cache_clear()
+    assert layer_of("rodsim.scenes.ring") is None
 
 
 def _deferrable(target: str) -> bool:
@@ -394,7 +381,8 @@ def _deferrable(target: str) -> bool:
 
 
 def _layer_name(module: str) -> str:
-    return list(LAYERS)[layer_of(module)]
+    n = layer_of(module)
+    return next((f for f, k in folder_layers().items() if k == n), f"layer {n}")
 
 
 def report(show_edges: bool = False) -> str:
@@ -407,9 +395,9 @@ def report(show_edges: bool = False) -> str:
     ]
     for c in circles(edges):
         lines.append("circle: " + ", ".join(c))
-    for i, name in enumerate(LAYERS):
+    for name, i in sorted(folder_layers().items(), key=lambda kv: kv[1]):
         mods = [m for m in graph.modules if layer_of(m) == i]
-        lines.append(f"{name}: {len(mods)} modules")
+        lines.append(f"{i} {name}: {len(mods)} modules")
     if show_edges:
         for src in sorted(edges):
             for dst in sorted(edges[src]):

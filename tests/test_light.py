@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from rodsim import rod as R
-from rodsim.light import Light, lit_cosine, raycast_visible, target
-from rodsim.ring_geometry import circle_angles
-from rodsim.rod import Rod
+from rodsim.mechanics import rod as R
+from rodsim.mechanics.light import Light, lit_cosine, raycast_visible, target
+from rodsim.mechanics.rod import Rod
+from rodsim.scenes.ring_contact import circle_angles
 
 PI = np.pi
 

@@ -6,9 +6,9 @@ import pandas as pd
 import pytest
 from click.testing import CliRunner
 
-from rodsim.config import load_config
-from rodsim.runner import simulate
-from rodsim.snap_onset import find_onset
+from rodsim.runs.config import load_config
+from rodsim.runs.runner import simulate
+from rodsim.runs.snap_onset import find_onset
 
 BEAM = load_config("configs/default.yaml")
 

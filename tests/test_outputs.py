@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from rodsim import outputs
 from rodsim.cli.main import main
+from rodsim.files import outputs
 
 STATIC = "configs/beam_static_elastica.yaml"
 QUICK = ["rod.nodes=31"]
@@ -26,7 +26,7 @@ def no_simulation(monkeypatch):
     def boom(*a, **k):
         raise AssertionError("simulated although the output path is unusable")
 
-    monkeypatch.setattr("rodsim.runner.simulate", boom)
+    monkeypatch.setattr("rodsim.runs.runner.simulate", boom)
 
 
 def tree(path: Path) -> dict:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from rodsim.prescribed import Patch, Table, TableError, Travelling
+from rodsim.mechanics.prescribed import Patch, Table, TableError, Travelling
 
 
 def test_patch_ramp_and_shapes():

@@ -1,6 +1,6 @@
 """What a run and a sweep say on stderr: each headline with its error, in its units
-(rodsim.accuracy.format_headline), one line per finished run and a tally at the end
-(rodsim.campaign.describe_row, tally_text), shared by the command line and Python."""
+(rodsim.stepping.accuracy.format_headline), one line per finished run and a tally at the end
+(rodsim.sweeps.campaign.describe_row, tally_text), shared by the command line and Python."""
 
 import math
 import re
@@ -10,16 +10,16 @@ import pytest
 from click.testing import CliRunner
 
 import rodsim
-from rodsim.accuracy import (
+from rodsim.cli import main as cli_main
+from rodsim.cli.main import main
+from rodsim.stepping.accuracy import (
     NO_HEADLINE_REGIMES,
     format_error,
     format_headline,
     format_value,
     status_note,
 )
-from rodsim.campaign import Finished, Reporter, describe_row, run_status, tally_text
-from rodsim.cli import main as cli_main
-from rodsim.cli.main import main
+from rodsim.sweeps.campaign import Finished, Reporter, describe_row, run_status, tally_text
 
 BEAM = "configs/beam_static.yaml"
 FAST = ["rod.nodes=31", "time.t_end=12", "time.dt=0.05"]

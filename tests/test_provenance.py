@@ -1,4 +1,4 @@
-"""meta.json's provenance read from files (rodsim.provenance): the commit as git tells it, the
+"""meta.json's provenance read from files (rodsim.core.provenance): the commit as git tells it, the
 versions as importlib.metadata tells them; and a command's quick exit (rodsim.cli.entry)."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from rodsim import provenance
+from rodsim.core import provenance
 
 ROOT = Path(__file__).resolve().parents[1]
 SHA = "0123456789abcdef0123456789abcdef01234567"

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from conftest import ring
 
-from rodsim.light import Light
-from rodsim.prescribed import Travelling
-from rodsim.theory import linear_theory_velocity
+from rodsim.mechanics.light import Light
+from rodsim.mechanics.prescribed import Travelling
+from rodsim.mechanics.theory import linear_theory_velocity
 
 
 def test_no_rolling_under_vertical_light():

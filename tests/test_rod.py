@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from conftest import fd_gradient, fd_jacobian
 
-from rodsim import rod as R
-from rodsim.rod import End, Rod
+from rodsim.mechanics import rod as R
+from rodsim.mechanics.rod import End, Rod
 
 RODS = {
     "clamped-2nd": lambda: Rod.clamped(12, scheme="second-order"),
@@ -92,7 +92,7 @@ def test_node_tangents(rng):
     assert t[0] == 0.0 and t[-1] == 0.0
     np.testing.assert_allclose(t[1:-1], 0.5 * (theta[:-1] + theta[1:]))
     ring = Rod.ring(11)
-    from rodsim.ring_geometry import circle_angles
+    from rodsim.scenes.ring_contact import circle_angles
 
     tr = R.node_tangents(ring, circle_angles(ring))
     # a circle: node n sits at arc length n h, its tangent is (n h - h/2)/R... averaged = n h / R

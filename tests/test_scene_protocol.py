@@ -4,8 +4,8 @@ Scene protocol and the one time loop, bends into the exact circular arc."""
 import numpy as np
 import pytest
 
-from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
-from rodsim.rod import Rod, positions
+from rodsim.mechanics.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.mechanics.rod import Rod, positions
 from rodsim.scenes.base import Scene, TimeSettings, run_scene
 
 

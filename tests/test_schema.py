@@ -10,7 +10,8 @@ import yaml
 from click.testing import CliRunner
 
 from rodsim.cli.main import main
-from rodsim.config import (
+from rodsim.core.registry import SCENES
+from rodsim.runs.config import (
     DEFAULTS,
     config_key,
     flatten,
@@ -21,9 +22,8 @@ from rodsim.config import (
     used_keys,
     validate,
 )
-from rodsim.example_configs import description, example_name, examples, write_example
-from rodsim.registry import SCENES
-from rodsim.schema_table import config_reference, schema, schema_json, schema_text
+from rodsim.runs.example_configs import description, example_name, examples, write_example
+from rodsim.runs.schema_table import config_reference, schema, schema_json, schema_text
 
 ROOT = Path(__file__).resolve().parents[1]
 RING = ROOT / "configs" / "ring_rolling.yaml"

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from rodsim.equilibrium import solve_equilibrium
+from rodsim.mechanics.equilibrium import solve_equilibrium
+from rodsim.mechanics.stability import lowest_modes, projected_eigenvalues_dense, reduced_count
 from rodsim.scenes.clamped import buckled_state, clamped_problem, mid_height
-from rodsim.stability import lowest_modes, projected_eigenvalues_dense, reduced_count
 
 
 def straight_beam_lowest(n, p):
@@ -79,7 +79,7 @@ def test_first_buckled_mode_stable_second_unstable():
 
 
 def test_sturm_count_equals_the_dense_eigenvalue_count(rng):
-    from rodsim.linalg import sturm_count
+    from rodsim.mechanics.linalg import sturm_count
 
     for _ in range(200):
         n = int(rng.integers(1, 60))

@@ -4,12 +4,8 @@ time stepping, the linear theory, its own identities and symmetries."""
 import numpy as np
 import pytest
 
-from rodsim.config import resolve
-from rodsim.continuation import follow, start_wave
-from rodsim.ring_geometry import ring_problem
-from rodsim.runner import run, simulate
-from rodsim.theory import linear_theory_velocity
-from rodsim.travelling import (
+from rodsim.bifurcation.continuation import follow, start_wave
+from rodsim.bifurcation.travelling import (
     DENSE_STABILITY_MAX,
     WaveModel,
     fourier_basis,
@@ -18,6 +14,10 @@ from rodsim.travelling import (
     solve_wave,
     stability,
 )
+from rodsim.mechanics.theory import linear_theory_velocity
+from rodsim.runs.config import resolve
+from rodsim.runs.runner import run, simulate
+from rodsim.scenes.ring_contact import ring_problem
 
 
 def cfg_of(method, n, theta_I, intensity, **time):
@@ -132,7 +132,7 @@ def test_dense_linearisation_is_the_jacobian_products():
 def test_dense_jacobian_is_the_products_and_both_solvers_agree(monkeypatch):
     """Small meshes solve Newton and continuation with the dense Jacobian, fine ones by GMRES
     on products: the Jacobian's columns are the products, and both give the same branch."""
-    from rodsim import travelling
+    from rodsim.bifurcation import travelling
 
     m = WaveModel(ring_problem(41), backend_name="compiled")
     assert m.dense()
@@ -351,7 +351,7 @@ def test_a_mesh_too_coarse_for_the_tolerance_is_inaccurate_and_says_how_fine():
 def test_a_coarser_mesh_without_the_wave_leaves_the_error_unknown(monkeypatch):
     """When a coarser mesh finds no wave from the run's own (near the end of a branch), its
     mesh error is not known: not ok, and it says which mesh."""
-    from rodsim import travelling
+    from rodsim.bifurcation import travelling
 
     real = travelling.solve_wave
 

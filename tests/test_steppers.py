@@ -4,14 +4,14 @@ on the dense output, breakpoints, dense outputs."""
 import numpy as np
 import pytest
 
-from rodsim.dynamics import QuasiStatic, light_target
-from rodsim.equilibrium import EquilibriumProblem, solve_equilibrium
-from rodsim.light import Light
-from rodsim.rod import Rod
+from rodsim.core.status import RunStatus
+from rodsim.mechanics.equilibrium import EquilibriumProblem, solve_equilibrium
+from rodsim.mechanics.light import Light
+from rodsim.mechanics.rod import Rod
 from rodsim.scenes.clamped import buckled_state, clamped_problem
-from rodsim.status import RunStatus
-from rodsim.steppers import STEPPERS, make_stepper
-from rodsim.timeloop import Event, Hooks, integrate
+from rodsim.stepping.dynamics import QuasiStatic, light_target
+from rodsim.stepping.steppers import STEPPERS, make_stepper
+from rodsim.stepping.timeloop import Event, Hooks, integrate
 
 
 def cantilever(light, n=41, predictor=True):

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from conftest import sweep_workers
 
 from rodsim.cli.main import main
-from rodsim.grid import SweepError, expand, parse_axis
+from rodsim.sweeps.grid import SweepError, expand, parse_axis
 
 BASE = "configs/beam_static.yaml"
 FAST = ["rod.nodes=31", "time.t_end=10", "time.dt=0.05"]

@@ -1,4 +1,4 @@
-"""A run's tables without pandas (rodsim.table): the CSV text is pandas' to the byte, on
+"""A run's tables without pandas (rodsim.core.table): the CSV text is pandas' to the byte, on
 every shipped config's run and on tables of awkward values, and a run from the command
 line never imports pandas."""
 
@@ -11,9 +11,9 @@ import pandas as pd
 import pytest
 
 import rodsim
-from rodsim.config import flatten
-from rodsim.runner import TABLES, run
-from rodsim.table import Table
+from rodsim.core.table import Table
+from rodsim.runs.config import flatten
+from rodsim.runs.runner import TABLES, run
 
 SHORT = {"time.t_end": 0.3, "rod.nodes": 21}
 

@@ -1,5 +1,6 @@
-"""A table's CSV text by the compiled kernel (rodsim.table_text, rodsim.kernels.csv_rows) is
-byte for byte Python's (rodsim.table.Table.to_csv: repr of each double), on every class of
+"""A table's CSV text by the compiled kernel (rodsim.files.table_text, rodsim.kernels.jit.csv_rows)
+is
+byte for byte Python's (rodsim.core.table.Table.to_csv: repr of each double), on every class of
 double, and a table the kernel cannot take is written by Python."""
 
 from __future__ import annotations
@@ -7,8 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rodsim import aot, table_text
-from rodsim.table import Table
+from rodsim.core.table import Table
+from rodsim.files import table_text
+from rodsim.kernels import aot
 
 pytestmark = pytest.mark.skipif(
     aot.load() is None, reason="the kernels are not built ahead of time"
@@ -105,8 +107,9 @@ def test_a_table_the_kernel_cannot_take_is_written_by_python(data):
 
 
 def test_a_run_writes_the_same_files_with_and_without_the_kernel(tmp_path, monkeypatch):
-    from rodsim import outputs, runner
-    from rodsim.config import validate
+    from rodsim.files import outputs
+    from rodsim.runs import runner
+    from rodsim.runs.config import validate
 
     cfg = validate({"rod": {"nodes": 21}, "time": {"t_end": 1.5, "dt": 0.02}})
     result = runner.run(cfg, frames=False)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import rodsim
-from rodsim import outputs
+from rodsim.files import outputs
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "configs" / "default.yaml"
@@ -252,7 +252,7 @@ def test_a_fine_ring_rolls_as_the_coarse_one_does():
 def test_a_long_animation_shows_every_kth_frame(tmp_path, monkeypatch):
     from PIL import Image
 
-    from rodsim import run_plots
+    from rodsim.plots import run_plots
 
     run = rodsim.run(
         DEFAULT,

@@ -1,4 +1,4 @@
-"""Units (rodsim.conventions): every length is in the unit rod.length is given in, and the
+"""Units (rodsim.core.conventions): every length is in the unit rod.length is given in, and the
 physics depends only on the dimensionless Lambda L and l_f / L.
 
 Scaling every length by c and Lambda by 1/c is an exact symmetry of the model (the bending
@@ -14,8 +14,8 @@ import math
 import pytest
 
 import rodsim
-from rodsim.accuracy import format_headline, length_unit
-from rodsim.conventions import dimensionless
+from rodsim.core.conventions import dimensionless
+from rodsim.stepping.accuracy import format_headline, length_unit
 
 C = 2.5  # the scale: a strip 2.5 units long
 

@@ -4,7 +4,8 @@ A scene (:class:`Scene`) says what is simulated: its equilibrium problem, its in
 what drives ``kappa0`` (light, or a prescribed program), what it checks and records at each
 accepted step, what it does when its equilibrium branch ends, its summary and its table
 columns.  Everything else is the same for every scene and lives here: the model and the
-stepper, the time loop (:func:`rodsim.timeloop.integrate`), the shape cadence, ``kappa0`` at the
+stepper, the time loop (:func:`rodsim.stepping.timeloop.integrate`), the shape cadence, ``kappa0``
+at the
 nodes, progress, the error estimate of ``kappa0`` and its verdict, the work counters and the
 tables.  A new scene is one file: subclass :class:`Scene`, fill in the hooks.
 """
@@ -18,17 +19,17 @@ from typing import Any
 
 import numpy as np
 
-from rodsim.accuracy import kappa_verdict
-from rodsim.backend import choose
-from rodsim.dynamics import QuasiStatic
-from rodsim.light import Light
-from rodsim.prescribed import program_from_config
-from rodsim.records import RowLog, shape_block, shape_log
-from rodsim.rod import node_tangents, positions
-from rodsim.status import RunStatus
-from rodsim.steppers import STEPPERS, State, make_stepper
-from rodsim.table import Table
-from rodsim.timeloop import ErrorLog, Hooks, LoopResult, integrate
+from rodsim.core.records import RowLog, shape_block, shape_log
+from rodsim.core.status import RunStatus
+from rodsim.core.table import Table
+from rodsim.kernels.backend import choose
+from rodsim.mechanics.light import Light
+from rodsim.mechanics.prescribed import program_from_config
+from rodsim.mechanics.rod import node_tangents, positions
+from rodsim.stepping.accuracy import kappa_verdict
+from rodsim.stepping.dynamics import QuasiStatic
+from rodsim.stepping.steppers import STEPPERS, State, make_stepper
+from rodsim.stepping.timeloop import ErrorLog, Hooks, LoopResult, integrate
 
 __all__ = ["Records", "Scene", "SceneRun", "TimeSettings", "run_scene"]
 
@@ -67,7 +68,7 @@ class TimeSettings:
 
 
 class Records:
-    """What a run records: time-series rows and shapes (:class:`rodsim.records.RowLog`),
+    """What a run records: time-series rows and shapes (:class:`rodsim.core.records.RowLog`),
     events (dicts: a few per run).
 
     Parameters
@@ -96,7 +97,7 @@ class Records:
 
 @dataclass
 class SceneRun:
-    """The result of :func:`run_scene`: summary and tables (:class:`rodsim.table.Table`)."""
+    """The result of :func:`run_scene`: summary and tables (:class:`rodsim.core.table.Table`)."""
 
     summary: dict
     timeseries: Table
@@ -121,7 +122,7 @@ class Scene(Hooks):
     light : Light or None
     program : callable ``program(t) -> kappa0`` (prescribed drive) or None
     backend : {"compiled", "numpy"}
-        Where the hot path runs (:mod:`rodsim.backend`; ``$RODSIM_BACKEND`` overrides).
+        Where the hot path runs (:mod:`rodsim.kernels.backend`; ``$RODSIM_BACKEND`` overrides).
     """
 
     name = "scene"
@@ -155,7 +156,7 @@ class Scene(Hooks):
         return None
 
     def model_options(self, eq) -> dict[str, Any]:
-        """Options of :class:`rodsim.dynamics.QuasiStatic` (branch guard, solver mode)."""
+        """Options of :class:`rodsim.stepping.dynamics.QuasiStatic` (branch guard, solver mode)."""
         return {}
 
     def kappa_bound(self) -> float:
@@ -164,12 +165,13 @@ class Scene(Hooks):
 
     HEADLINES: tuple[str, ...] = ()
     MESH_PROBES: tuple[int, ...] = (0,)
-    """The coarser meshes of the mesh error, ``(N + 1) // 2 + j`` (:mod:`rodsim.mesh_error`)."""
+    """The coarser meshes of the mesh error, ``(N + 1) // 2 + j``
+    (:mod:`rodsim.stepping.mesh_error`)."""
     MESH_REFINEMENT = 2.0
     """The ratio ``h' / h`` of the coarser meshes (about)."""
     MESH_EXTRAPOLATES = False
     """Whether the headlines' mesh error is a clean power series of ``h``, so that they may be
-    extrapolated in the mesh (:func:`rodsim.mesh_error.extrapolate`)."""
+    extrapolated in the mesh (:func:`rodsim.stepping.mesh_error.extrapolate`)."""
 
     @classmethod
     def headline_names(cls, summary: dict) -> tuple[str, ...]:

@@ -1,7 +1,8 @@
 """Scene: the doubly clamped buckled beam (supplement, section A.2).
 
 Constraints: both ends clamped horizontally and ``x_N - x_1 = l_f e1`` with ``l_f < L``.  The
-clamps are the second-order ones of :mod:`rodsim.rod` by default (``scheme="seed"`` gives the
+clamps are the second-order ones of :mod:`rodsim.mechanics.rod` by default (``scheme="seed"`` gives
+the
 supplement's frozen end segments).
 
 The initial buckled state comes from continuation (supplement A.2: "decreasing l_f from 1 to
@@ -22,28 +23,29 @@ from typing import Any
 
 import numpy as np
 
-from rodsim import backend, registry
-from rodsim.constraints import EndPosition
-from rodsim.dynamics import light_target
-from rodsim.elastica import clamped_first_mode
-from rodsim.equilibrium import (
+from rodsim.core import registry
+from rodsim.core.records import EVENT_COLUMNS, SHAPE_COLUMNS
+from rodsim.core.registry import POSITIVE, Section, rule
+from rodsim.core.status import RunStatus
+from rodsim.core.table import Table
+from rodsim.kernels import backend
+from rodsim.mechanics.constraints import EndPosition
+from rodsim.mechanics.elastica import clamped_first_mode
+from rodsim.mechanics.equilibrium import (
     FLOOR_FACTOR,
     STAGNATION_WINDOW,
     EquilibriumProblem,
     EquilibriumResult,
 )
-from rodsim.global_error import ErrorCarrier
-from rodsim.prescribed import discretize
-from rodsim.records import EVENT_COLUMNS, SHAPE_COLUMNS
-from rodsim.registry import POSITIVE, Section, rule
-from rodsim.rod import Rod, moments, node_tangents, positions
+from rodsim.mechanics.prescribed import discretize
+from rodsim.mechanics.rod import Rod, moments, node_tangents, positions
 from rodsim.scenes import snap
 from rodsim.scenes.base import Scene, TimeSettings
 from rodsim.scenes.snap import ModeCheck, mid_height
-from rodsim.status import RunStatus
-from rodsim.steppers import State
-from rodsim.table import Table
-from rodsim.timeloop import Block, BranchEnd, ErrorLog, LoopResult, Resolution
+from rodsim.stepping.dynamics import light_target
+from rodsim.stepping.global_error import ErrorCarrier
+from rodsim.stepping.steppers import State
+from rodsim.stepping.timeloop import Block, BranchEnd, ErrorLog, LoopResult, Resolution
 
 __all__ = [
     "SECTION",
@@ -178,9 +180,9 @@ class ClampedScene(Scene):
     ----------
     problem : EquilibriumProblem
         From :func:`clamped_problem`.
-    light : rodsim.light.Light, optional
+    light : rodsim.mechanics.light.Light, optional
     program : callable ``kappa0(s, t)``, optional
-        A prescribed program (:mod:`rodsim.prescribed`).
+        A prescribed program (:mod:`rodsim.mechanics.prescribed`).
     direction : +1 or -1
         Initial arch up or down.
     continuation_steps : int
@@ -307,7 +309,7 @@ class ClampedScene(Scene):
 
     def _carrier(self) -> ErrorCarrier | None:
         """The embedded error estimate's carrier, where the run has one
-        (:mod:`rodsim.global_error`): exponential Euler under uniform, locally shadowed
+        (:mod:`rodsim.stepping.global_error`): exponential Euler under uniform, locally shadowed
         light; None otherwise (the headline errors then come from a companion run)."""
         light = self.light
         if light is None or self.program is not None:
@@ -502,7 +504,8 @@ class ClampedScene(Scene):
 
     def headline_estimate(self, summary: dict) -> dict[str, float] | None:
         """The headlines at the exact solution's snap times (the embedded estimate,
-        :mod:`rodsim.global_error`), or None when the run has none, or when it grazed a fold
+        :mod:`rodsim.stepping.global_error`), or None when the run has none, or when it grazed a
+        fold
         (:func:`rodsim.scenes.snap.near_miss`: whether it snaps there is what a companion
         run at another step tells)."""
         events = self.records.events

@@ -1,17 +1,18 @@
 """Scene: the closed ring rolling on the ground under light (supplement, section A.1).
 
 The ring of ``N - 1`` distinct segments freezes segment 1 at angle 0 and imposes closure
-``x_N = x_1`` (:meth:`rodsim.rod.Rod.ring`, :func:`rodsim.constraints.closure`).  It is
+``x_N = x_1`` (:meth:`rodsim.mechanics.rod.Rod.ring`, :func:`rodsim.mechanics.constraints.closure`).
+ It is
 initialised as a circle: ``theta^i = (i - 1) h / R`` with ``R = L / (2 pi)``, which closes
 exactly.
 
 The ring's geometry (its circle, its centre of mass, the contact with the ground and rolling
-without slip) is :mod:`rodsim.ring_geometry`, shared with the travelling wave.
+without slip) is :mod:`rodsim.scenes.ring_contact`, shared with the travelling wave.
 
-The :class:`~rodsim.ring_geometry.ContactTracker` follows the contact and the distance rolled
+The :class:`~rodsim.scenes.ring_contact.ContactTracker` follows the contact and the distance rolled
 from step to step; :class:`RingScene` records the rolling, detects contact jumps (a finite roll
 in no time: the ring tumbles) and measures the steady velocity.  The small-``Lambda`` linear
-theory is in :mod:`rodsim.theory`.
+theory is in :mod:`rodsim.mechanics.theory`.
 """
 
 from __future__ import annotations
@@ -21,13 +22,14 @@ from typing import Any
 
 import numpy as np
 
-from rodsim import registry
-from rodsim.backend import solve as backend_solve
-from rodsim.dynamics import light_target
-from rodsim.prescribed import discretize
-from rodsim.records import EVENT_COLUMNS
-from rodsim.registry import POSITIVE, Section, rule
-from rodsim.ring_geometry import (
+from rodsim.core import registry
+from rodsim.core.records import EVENT_COLUMNS
+from rodsim.core.registry import POSITIVE, Section, rule
+from rodsim.core.status import RingRegime, RunStatus
+from rodsim.kernels.backend import solve as backend_solve
+from rodsim.mechanics.prescribed import discretize
+from rodsim.scenes.base import Scene
+from rodsim.scenes.ring_contact import (
     CONTACTS,
     ContactTracker,
     centre_of_mass,
@@ -35,23 +37,23 @@ from rodsim.ring_geometry import (
     find_contact,
     ring_problem,
 )
-from rodsim.scenes.base import Scene
-from rodsim.status import RingRegime, RunStatus
-from rodsim.timeloop import LoopResult
+from rodsim.stepping.dynamics import light_target
+from rodsim.stepping.timeloop import LoopResult
 
 __all__ = ["RING_METHODS", "SECTION", "RingScene", "is_steady"]
 
 
 RING_METHODS = registry.RING_METHODS
 """How the steady velocity is found (a config's ``ring.method``): time stepping, or the
-travelling wave directly (:mod:`rodsim.steady_ring`)."""
+travelling wave directly (:mod:`rodsim.bifurcation.steady_ring`)."""
 RING_METHODS.register("time", doc="step the rolling in time")
 RING_METHODS.register("steady", doc="solve for the steady rolling wave directly")
 
 
 def is_steady(cfg: dict[str, Any]) -> bool:
     """Whether ``cfg`` asks for the ring's steady rolling wave, solved directly
-    (``ring.method: steady``, :mod:`rodsim.steady_ring`), rather than stepped in time."""
+    (``ring.method: steady``, :mod:`rodsim.bifurcation.steady_ring`), rather than stepped in
+    time."""
     return cfg.get("scene") == "ring" and cfg["ring"]["method"] == "steady"
 
 
@@ -109,7 +111,7 @@ class RingScene(Scene):
     ----------
     problem : EquilibriumProblem
         From :func:`ring_problem`.
-    light : rodsim.light.Light, optional
+    light : rodsim.mechanics.light.Light, optional
     program : callable ``kappa0(s, t)``, optional
     contact : {"continuous", "node-shift"}
     window, steady_rtol : float

@@ -1,13 +1,14 @@
 """Snap-through of the clamped beam: what happens when the branch it follows ends.
 
 Every accepted step checks that the new equilibrium is on the branch (the solve stays within
-the branch guard of :class:`rodsim.dynamics.QuasiStatic`) and stable (the lowest reduced
-eigenvalue ``mu1 > 0``, :func:`rodsim.stability.lowest_modes`).  When a step fails either test,
+the branch guard of :class:`rodsim.stepping.dynamics.QuasiStatic`) and stable (the lowest reduced
+eigenvalue ``mu1 > 0``, :func:`rodsim.mechanics.stability.lowest_modes`).  When a step fails either
+test,
 the branch has ended (a fold: ``mu1 -> 0`` and the branch disappears) or lost stability (a
 bifurcation: ``mu1`` crosses zero).  The stages, in order (:func:`resolve`):
 
 1. **bracket** the end of the branch on the step's dense output, by bisection to
-   ``snap_xtol`` (:func:`rodsim.timeloop.bracket`);
+   ``snap_xtol`` (:func:`rodsim.stepping.timeloop.bracket`);
 2. **the step was too large** for the branch guard if ``mu1`` did not go to zero: continue
    from the last state on the branch (near a fold ``mu1 ~ sqrt(t* - t)``, near a bifurcation
    ``~ (t* - t)``: both go to 0);
@@ -27,12 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rodsim import backend
-from rodsim.constraints import stack
-from rodsim.rod import energy, positions
-from rodsim.status import BeamRegime, RunStatus
-from rodsim.steppers import State
-from rodsim.timeloop import BranchEnd, Resolution, bracket
+from rodsim.core.status import BeamRegime, RunStatus
+from rodsim.kernels import backend
+from rodsim.mechanics.constraints import stack
+from rodsim.mechanics.rod import energy, positions
+from rodsim.stepping.steppers import State
+from rodsim.stepping.timeloop import BranchEnd, Resolution, bracket
 
 __all__ = ["ModeCheck", "classify", "event_row", "mid_height", "new_state", "resolve"]
 

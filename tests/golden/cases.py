@@ -75,8 +75,8 @@ def cases() -> dict[str, tuple[str, list[str]]]:
 
 def run_case(name: str, backend: str = "numpy"):
     """Run a case on a backend (the golden tables are the numpy reference's)."""
-    from rodsim.config import load_config
-    from rodsim.runner import run
+    from rodsim.runs.config import load_config
+    from rodsim.runs.runner import run
 
     stem, overrides = cases()[name]
     return run(

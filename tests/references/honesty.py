@@ -84,7 +84,7 @@ CASES: list[tuple[str, str, list[str]]] = [
 def reference(physics: str) -> dict[str, float]:
     """The reference headlines of ``physics`` (see the module), with their stated errors."""
     from rodsim import configure
-    from rodsim.runner import run
+    from rodsim.runs.runner import run
 
     path, over = PHYSICS[physics]
     if path == BEAM:
