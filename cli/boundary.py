@@ -80,7 +80,7 @@ def boundary(
     and why it stopped, on stderr.
     """
     from rodsim.api import boundary as api_boundary
-    from rodsim.api import boundary_options, parse_along
+    from rodsim.api.boundaries import boundary_options, parse_along
     from rodsim.runs.config import ConfigError
 
     cfg, stem = load(config, with_accuracy(list(overrides), accuracy))

@@ -71,8 +71,8 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force, accu
     Writes onset.csv (the probes), summary.csv (onset_intensity, onset_error, the bracket),
     config.yaml and meta.json, prints the directory on stdout and the onset on stderr.
     """
-    from rodsim.api import check_onset
     from rodsim.api import onset as api_onset
+    from rodsim.api.onsets import check_onset
     from rodsim.runs.config import ConfigError
 
     cfg, stem = load(config, with_accuracy(list(overrides), accuracy))

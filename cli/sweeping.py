@@ -24,8 +24,8 @@ CONTEXT = {"help_option_names": ["-h", "--help"]}
 
 def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outdir):
     """Tasks (resolved configs with keys), the swept keys and the sweep directory (checked);
-    exits 2 on any problem (:func:`rodsim.api.plan_sweep`)."""
-    from rodsim.api import plan_sweep
+    exits 2 on any problem (:func:`rodsim.api.sweeps.plan_sweep`)."""
+    from rodsim.api.sweeps import plan_sweep
     from rodsim.files.outputs import OutputError
     from rodsim.runs.config import ConfigError
     from rodsim.sweeps.grid import SweepError, parse_axis
@@ -42,7 +42,7 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outd
 
 
 def _workers(requested: int | None) -> int:
-    from rodsim.api import local_workers
+    from rodsim.api.sweeps import local_workers
     from rodsim.sweeps.grid import SweepError
 
     try:
