@@ -19,8 +19,8 @@ import warnings
 import numpy as np
 from common import timed, write
 
-from rodsim.runs.config import validate
 from rodsim.runs.runner import run
+from rodsim.runs.validation import validate
 
 warnings.simplefilter("ignore")
 

@@ -29,8 +29,9 @@ import pandas as pd
 from common import timed, write
 
 from rodsim.mechanics.elastica import clamped_first_mode
-from rodsim.runs.config import load_config, validate
+from rodsim.runs.config import load_config
 from rodsim.runs.runner import run, simulate
+from rodsim.runs.validation import validate
 
 warnings.simplefilter("ignore")
 RING = {

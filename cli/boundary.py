@@ -81,7 +81,7 @@ def boundary(
     """
     from rodsim.api import boundary as api_boundary
     from rodsim.api.boundaries import boundary_options, parse_along
-    from rodsim.runs.config import ConfigError
+    from rodsim.runs.config_rules import ConfigError
 
     cfg, stem = load(config, with_accuracy(list(overrides), accuracy))
     rtol = float(cfg["time"]["accuracy"]) or rtol  # as rodsim.boundary takes it

@@ -47,7 +47,8 @@ def note(text: str) -> None:
 def load(config: str, overrides: list[str]) -> tuple[dict, str]:
     """Resolved config from a file or ``-`` (stdin), and a name for default outputs."""
     from rodsim.api import configure
-    from rodsim.runs.config import ConfigError, parse_config_bytes, read_bounded, resolve
+    from rodsim.runs.config import parse_config_bytes, read_bounded, resolve
+    from rodsim.runs.config_rules import ConfigError
 
     try:
         if config == "-":
@@ -133,7 +134,7 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     exits 2 with its problems; a write error or any other failure exits 1 with the reason,
     never a traceback.  ``before_exit``: called first (to close a progress bar)."""
     from rodsim.files.outputs import OutputError
-    from rodsim.runs.config import ConfigError
+    from rodsim.runs.config_rules import ConfigError
 
     def leave() -> None:
         if before_exit is not None:

@@ -73,7 +73,7 @@ def onset(config, overrides, sign, max_intensity, tol, scan, outdir, force, accu
     """
     from rodsim.api import onset as api_onset
     from rodsim.api.onsets import check_onset
-    from rodsim.runs.config import ConfigError
+    from rodsim.runs.config_rules import ConfigError
 
     cfg, stem = load(config, with_accuracy(list(overrides), accuracy))
     try:

@@ -27,7 +27,7 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outd
     exits 2 on any problem (:func:`rodsim.api.sweeps.plan_sweep`)."""
     from rodsim.api.sweeps import plan_sweep
     from rodsim.files.outputs import OutputError
-    from rodsim.runs.config import ConfigError
+    from rodsim.runs.config_rules import ConfigError
     from rodsim.sweeps.grid import SweepError, parse_axis
 
     try:

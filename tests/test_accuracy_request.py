@@ -15,7 +15,8 @@ import pytest
 from click.testing import CliRunner
 
 import rodsim
-from rodsim.runs.config import ConfigError, load_config
+from rodsim.runs.config import load_config
+from rodsim.runs.config_rules import ConfigError
 from rodsim.runs.runner import run, simulate
 from rodsim.stepping import mesh_error
 

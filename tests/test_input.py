@@ -9,7 +9,9 @@ import yaml
 from click.testing import CliRunner
 
 from rodsim.cli.main import main
-from rodsim.runs.config import ConfigError, load_config, validate
+from rodsim.runs.config import load_config
+from rodsim.runs.config_rules import ConfigError
+from rodsim.runs.validation import validate
 
 
 def invoke(*args, input=None):

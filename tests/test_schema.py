@@ -11,19 +11,11 @@ from click.testing import CliRunner
 
 from rodsim.cli.main import main
 from rodsim.core.registry import SCENES
-from rodsim.runs.config import (
-    DEFAULTS,
-    config_key,
-    flatten,
-    json_schema,
-    load_config,
-    resolve,
-    scene_view,
-    used_keys,
-    validate,
-)
+from rodsim.runs.config import config_key, json_schema, load_config, resolve, scene_view, used_keys
+from rodsim.runs.config_rules import DEFAULTS
 from rodsim.runs.example_configs import description, example_name, examples, write_example
 from rodsim.runs.schema_table import config_reference, schema, schema_json, schema_text
+from rodsim.runs.validation import flatten, validate
 
 ROOT = Path(__file__).resolve().parents[1]
 RING = ROOT / "configs" / "ring_rolling.yaml"

@@ -12,8 +12,8 @@ import pytest
 
 import rodsim
 from rodsim.core.table import Table
-from rodsim.runs.config import flatten
 from rodsim.runs.runner import TABLES, run
+from rodsim.runs.validation import flatten
 
 SHORT = {"time.t_end": 0.3, "rod.nodes": 21}
 

@@ -109,7 +109,7 @@ def test_a_table_the_kernel_cannot_take_is_written_by_python(data):
 def test_a_run_writes_the_same_files_with_and_without_the_kernel(tmp_path, monkeypatch):
     from rodsim.files import outputs
     from rodsim.runs import runner
-    from rodsim.runs.config import validate
+    from rodsim.runs.validation import validate
 
     cfg = validate({"rod": {"nodes": 21}, "time": {"t_end": 1.5, "dt": 0.02}})
     result = runner.run(cfg, frames=False)

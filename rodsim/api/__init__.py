@@ -32,7 +32,7 @@ from rodsim.api.onsets import onset
 from rodsim.api.runs import Run, run
 from rodsim.api.sweeps import Sweep, sweep
 from rodsim.files.outputs import OutputError
-from rodsim.runs.config import ConfigError
+from rodsim.runs.config_rules import ConfigError
 from rodsim.sweeps.grid import SweepError
 
 __all__ = [

@@ -23,10 +23,16 @@ from rodsim.runs.arguments import (
     check_number,
     check_path,
 )
-from rodsim.runs.config import (
-    ConfigError,
-)
+from rodsim.runs.config_rules import ConfigError
 from rodsim.sweeps.grid import SweepError
+
+__all__ = [
+    "MAX_BOUNDARY_NODES",
+    "MAX_BOUNDARY_POINTS",
+    "boundary",
+    "boundary_options",
+    "parse_along",
+]
 
 
 def parse_along(along: Any) -> tuple[str, list[float]]:

@@ -15,10 +15,13 @@ from rodsim.api.onsets import as_list
 from rodsim.api.runs import Run, as_number
 from rodsim.core.table import pd
 from rodsim.plots.notebook import branch_html
-from rodsim.runs.config import (
-    ConfigError,
-    parse_overrides,
-)
+from rodsim.runs.config import parse_overrides
+from rodsim.runs.config_rules import ConfigError
+
+__all__ = [
+    "SteadyBranch",
+    "steady",
+]
 
 
 @dataclass(repr=False)

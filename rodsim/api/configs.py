@@ -15,13 +15,21 @@ from rodsim.runs.arguments import (
     check_path,
     check_plain,
 )
-from rodsim.runs.config import (
-    ConfigError,
-    config_yaml,
-    parse_config_bytes,
-    read_raw,
-    resolve,
-)
+from rodsim.runs.config import config_yaml, parse_config_bytes, read_raw, resolve
+from rodsim.runs.config_rules import ConfigError
+
+__all__ = [
+    "config_source",
+    "configure",
+    "examples",
+    "init",
+    "looks_like_yaml",
+    "schema",
+    "show",
+    "split_overrides",
+    "with_accuracy",
+    "working_dir",
+]
 
 
 def split_overrides(overrides: Any) -> tuple[list[str], dict[str, Any]]:

@@ -35,7 +35,7 @@ from rodsim.plots.run_plots import (
 )
 from rodsim.plots.sweep_plots import check_vs_key, plot_branches, plot_map, plot_vs, vs_column
 from rodsim.runs.arguments import check_count, check_path
-from rodsim.runs.config import ConfigError
+from rodsim.runs.config_rules import ConfigError
 
 __all__ = [
     "FIGURES",

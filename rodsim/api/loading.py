@@ -16,6 +16,10 @@ from rodsim.runs.arguments import (
     check_path,
 )
 
+__all__ = [
+    "load",
+]
+
 
 def load(directory: str | Path) -> Run | Sweep:
     """Read a run directory (-> :class:`Run`) or a sweep directory (-> :class:`Sweep`) back.

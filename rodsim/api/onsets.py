@@ -22,10 +22,15 @@ from rodsim.runs.arguments import (
     check_number,
     check_path,
 )
-from rodsim.runs.config import (
-    ConfigError,
-)
+from rodsim.runs.config_rules import ConfigError
 from rodsim.stepping.accuracy import judged_by
+
+__all__ = [
+    "ONSET_RESOLUTION",
+    "as_list",
+    "check_onset",
+    "onset",
+]
 
 
 def as_list(x: Any) -> list[float]:

@@ -37,6 +37,16 @@ from rodsim.runs.runner import TABLES
 from rodsim.runs.runner import run as run_config
 from rodsim.stepping.accuracy import HEADLINE_LABELS, length_unit, unit_text
 
+__all__ = [
+    "Run",
+    "as_number",
+    "finished_run",
+    "headline_text",
+    "load_run",
+    "read_table",
+    "run",
+]
+
 
 def headline_text(name: str, value: Any, error: Any, length: str = "L") -> str:
     """``period = 3.039 +- 0.013 tau``, the unit in the run's unit of length."""

@@ -34,6 +34,16 @@ from rodsim.sweeps.grid import MAX_RUNS, SweepError
 if TYPE_CHECKING:
     from rodsim.sweeps.campaign import Reporter
 
+__all__ = [
+    "LOCAL_WORKER_LIMIT",
+    "Sweep",
+    "local_workers",
+    "plan_sweep",
+    "reporter_of",
+    "sweep",
+    "warn",
+]
+
 
 LOCAL_WORKER_LIMIT = 2
 """The local pool runs at most this many workers (and at most one per core)."""

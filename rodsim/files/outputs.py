@@ -55,7 +55,8 @@ from rodsim.core.provenance import git_commit, process_umask, version_of
 from rodsim.core.table import Table
 from rodsim.core.version import __version__
 from rodsim.files.table_text import csv_chunks, to_csv
-from rodsim.runs.config import config_key, flatten
+from rodsim.runs.config import config_key
+from rodsim.runs.validation import flatten
 
 __all__ = [
     "OutputError",

@@ -9,6 +9,12 @@ from numba import njit
 from rodsim.kernels.geometry import beam_observables, light_target, node_tangents, positions
 from rodsim.kernels.newton import lowest_mode, predictor, solve_from
 
+__all__ = [
+    "BLOCK_COLUMNS",
+    "EPS",
+    "beam_block",
+]
+
 EPS = np.finfo(np.float64).eps
 
 # --------------------------------------------------------------------------- a block of steps

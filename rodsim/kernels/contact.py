@@ -9,6 +9,13 @@ from numba import njit
 from rodsim.kernels.geometry import node_tangents, positions
 from rodsim.kernels.tridiagonal import gtsv
 
+__all__ = [
+    "EPS",
+    "periodic_spline",
+    "ring_frame",
+    "spline_at",
+]
+
 EPS = np.finfo(np.float64).eps
 
 # --------------------------------------------------------------------------- the ring's contact

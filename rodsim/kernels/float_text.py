@@ -6,6 +6,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+__all__ = [
+    "EPS",
+    "csv_rows",
+    "put_repr",
+]
+
 EPS = np.finfo(np.float64).eps
 
 # --------------------------------------------------------------------------- a table's text

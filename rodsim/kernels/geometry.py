@@ -6,6 +6,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+__all__ = [
+    "EPS",
+    "beam_observables",
+    "light_target",
+    "node_tangents",
+    "positions",
+    "segment_angles",
+]
+
 EPS = np.finfo(np.float64).eps
 
 # --------------------------------------------------------------------------- geometry, light

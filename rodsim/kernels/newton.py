@@ -17,6 +17,20 @@ from rodsim.kernels.tridiagonal import (
     tridiag_matvec,
 )
 
+__all__ = [
+    "EPS",
+    "divergence",
+    "end_position",
+    "energy_gradient",
+    "extended",
+    "lowest_mode",
+    "newton",
+    "newton_step",
+    "predictor",
+    "residual_floor",
+    "solve_from",
+]
+
 EPS = np.finfo(np.float64).eps
 
 # --------------------------------------------------------------------------- the rod

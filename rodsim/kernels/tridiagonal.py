@@ -6,6 +6,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+__all__ = [
+    "EPS",
+    "combine",
+    "gtsv",
+    "kkt_solve",
+    "lowest_eigenvalue",
+    "reduced_count",
+    "row_basis",
+    "rows_dot",
+    "small_solve",
+    "sturm_count",
+    "tridiag_matvec",
+]
+
 EPS = np.finfo(np.float64).eps
 
 # --------------------------------------------------------------------------- linear algebra

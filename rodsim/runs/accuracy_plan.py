@@ -37,7 +37,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from rodsim.runs.config import ACCURACY_FLOOR
+from rodsim.runs.config_rules import ACCURACY_FLOOR
 from rodsim.stepping.mesh_error import nodes_for
 from rodsim.stepping.steppers import STEPPERS
 

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from rodsim.core.safeyaml import MAX_DEPTH, MAX_NODES
-from rodsim.runs.config import ConfigError
+from rodsim.runs.config_rules import ConfigError
 
 __all__ = [
     "check_callable",

@@ -22,7 +22,7 @@ from rodsim.core.records import EVENT_COLUMNS
 from rodsim.core.registry import SCENES
 from rodsim.core.table import Table, as_frame
 from rodsim.runs import accuracy_plan
-from rodsim.runs.config import DEFAULTS, ConfigError
+from rodsim.runs.config_rules import DEFAULTS, ConfigError
 from rodsim.scenes.base import TimeSettings, run_scene
 from rodsim.scenes.ring import is_steady
 from rodsim.stepping import accuracy, mesh_error
@@ -45,13 +45,13 @@ HEADLINES = {name: cls.HEADLINES for name, cls in SCENES.items()}
 
 
 def _check_resolved(cfg: Any) -> None:
-    """A config the runner can take: resolved (:func:`rodsim.runs.config.validate`), not raw."""
+    """A config the runner can take: resolved (:func:`rodsim.runs.validation.validate`), not raw."""
     missing = [k for k in DEFAULTS if not isinstance(cfg, dict) or k not in cfg]
     if missing:
         raise ConfigError(
             [
                 f"not a resolved config (no {', '.join(missing[:3])}): pass it through "
-                "rodsim.configure or rodsim.runs.config.validate first, or call rodsim.run"
+                "rodsim.configure or rodsim.runs.validation.validate first, or call rodsim.run"
             ]
         )
 

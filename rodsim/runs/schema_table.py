@@ -1,6 +1,6 @@
 """The keys of a config as a table: ``rodsim schema`` and ``docs/config.md`` (no click here).
 
-One row per config key (:data:`rodsim.runs.config.RULES`), in the order of the sections: its
+One row per config key (:data:`rodsim.runs.config_rules.RULES`), in the order of the sections: its
 type, default, unit, the values it accepts and what it means.  :func:`schema` gives the rows
 as a DataFrame (all of them, or those a filter selects), :func:`schema_text` a table for a
 terminal, :func:`schema_markdown` the markdown tables and :func:`config_reference` the whole
@@ -19,7 +19,9 @@ from typing import Any
 
 from rodsim.core.registry import Rule
 from rodsim.core.table import pd
-from rodsim.runs.config import DEFAULTS, DRIVES, RULES, SECTIONS, describe, flatten, json_schema
+from rodsim.runs.config import describe, json_schema
+from rodsim.runs.config_rules import DEFAULTS, DRIVES, RULES, SECTIONS
+from rodsim.runs.validation import flatten
 
 __all__ = [
     "COLUMNS",
@@ -142,7 +144,7 @@ def schema(filter: str | None = None) -> pd.DataFrame:
     pandas.DataFrame
         Columns :data:`COLUMNS`: ``key`` (dotted), ``section`` (``""`` at the top level),
         ``type`` (``int``, ``float``, ``choice``, ``str`` or ``bool``), ``default`` (the value of
-        :data:`rodsim.runs.config.DEFAULTS`; ``None`` where the scene sets it), ``unit`` (of
+        :data:`rodsim.runs.config_rules.DEFAULTS`; ``None`` where the scene sets it), ``unit`` (of
         lengths ``L``, of times ``tau``; ``""`` if none), ``allowed`` (the values accepted) and
         ``description``.
 

@@ -38,7 +38,9 @@ from rodsim.files.outputs import (
     remove_stale_temporaries,
     write_file_atomically,
 )
-from rodsim.runs.config import ConfigError, flatten, resolve
+from rodsim.runs.config import resolve
+from rodsim.runs.config_rules import ConfigError
+from rodsim.runs.validation import flatten
 from rodsim.stepping.accuracy import NO_HEADLINE_REGIMES, format_headline
 from rodsim.sweeps.executors import Task, cached_status, execute, execute_dask, run_key
 from rodsim.sweeps.grid import MAX_RUNS, SweepError, expand_axes, parse_axis

@@ -45,7 +45,8 @@ from rodsim.files.outputs import (
     run_marker,
     write_file_atomically,
 )
-from rodsim.runs.config import MODEL_VERSION, config_key
+from rodsim.runs.config import config_key
+from rodsim.runs.config_rules import MODEL_VERSION
 from rodsim.sweeps.grid import SweepError
 
 __all__ = [

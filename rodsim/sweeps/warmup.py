@@ -9,8 +9,8 @@ either.  The kernels themselves load on first use (:func:`rodsim.kernels.backend
 
 from __future__ import annotations
 
-from rodsim.runs.config import validate
 from rodsim.runs.runner import simulate
+from rodsim.runs.validation import validate
 
 __all__ = ["warm"]
 
