@@ -133,7 +133,7 @@ def computing(out: Path, what: str, before_exit=None) -> Iterator[None]:
     inside compiled code, says "nothing written" and exits with its code; invalid input
     exits 2 with its problems; a write error or any other failure exits 1 with the reason,
     never a traceback.  ``before_exit``: called first (to close a progress bar)."""
-    from rodsim.files.outputs import OutputError
+    from rodsim.files.markers import OutputError
     from rodsim.runs.config_rules import ConfigError
 
     def leave() -> None:
@@ -235,7 +235,8 @@ def run_target(path: Path, cfg: dict, force: bool, options: dict | None = None) 
     """The checked output directory of a run (exit 2 if it may not be written).  A run of the
     same config already there is not computed again: its path is printed, and the command
     exits with its status (0 ok, 1 otherwise), unless ``force``."""
-    from rodsim.files.outputs import OutputError, check_run_dir
+    from rodsim.files.markers import OutputError
+    from rodsim.files.outputs import check_run_dir
 
     try:
         target = check_run_dir(path, cfg, force, options)

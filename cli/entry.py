@@ -42,7 +42,7 @@ def _watched() -> bool:
 def exit_now(code: object) -> None:
     """Exit with ``code`` at once: the ``atexit`` functions run, stdout and stderr are
     flushed, then :func:`os._exit` skips the interpreter's teardown (the files of a run are
-    written, fsynced and closed by then, :func:`rodsim.files.outputs.write_atomically`).
+    written, fsynced and closed by then, :func:`rodsim.files.writing.write_atomically`).
 
     Returns without exiting, for the ordinary exit, where a teardown could matter: a thread
     other than this one runs, :mod:`multiprocessing` is loaded (a sweep: its workers and

@@ -29,7 +29,8 @@ DPI_HELP = "Resolution of a PNG or GIF, in dots per inch (default 150; a PDF or 
 def _target(out: Path | None, default: Path, animation: bool = False, table: bool = False) -> Path:
     """The file to write: a default name inside a rodsim directory, or a checked ``-o``
     (its suffix says the format; ``table``: a tidy CSV of the same name goes beside it)."""
-    from rodsim.files.outputs import OutputError, check_file_target
+    from rodsim.files.markers import OutputError
+    from rodsim.files.outputs import check_file_target
     from rodsim.plots.common import figure_format, is_rodsim_figure
 
     target = default if out is None else out

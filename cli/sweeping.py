@@ -26,7 +26,7 @@ def _plan(config: str, axes: list[str], zip_keys: list[str], max_runs: int, outd
     """Tasks (resolved configs with keys), the swept keys and the sweep directory (checked);
     exits 2 on any problem (:func:`rodsim.api.sweeps.plan_sweep`)."""
     from rodsim.api.sweeps import plan_sweep
-    from rodsim.files.outputs import OutputError
+    from rodsim.files.markers import OutputError
     from rodsim.runs.config_rules import ConfigError
     from rodsim.sweeps.grid import SweepError, parse_axis
 
@@ -166,7 +166,7 @@ def sweep(
     headline with its error; reused runs marked cached) and a tally of the statuses and
     regimes; stdout only the sweep directory.
     """
-    from rodsim.files.outputs import OutputError
+    from rodsim.files.markers import OutputError
     from rodsim.sweeps.campaign import run_planned, split_cached
     from rodsim.sweeps.grid import MAX_RUNS, SweepError
 

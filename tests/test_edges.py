@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from conftest import sweep_workers
 
 from rodsim.cli.main import main
-from rodsim.files import outputs
+from rodsim.files import writing
 
 ROOT = Path(__file__).resolve().parents[1]
 STATIC = str(ROOT / "configs/beam_static_elastica.yaml")
@@ -200,7 +200,7 @@ def test_temporaries_of_a_dead_process_are_removed_and_a_live_ones_kept(tmp_path
     for d in (stale, live, other, users):
         d.mkdir()
         if d != users:
-            (d / outputs.TEMP_MARKER).touch()
+            (d / writing.TEMP_MARKER).touch()
     write(users / "keep.txt", "mine")
     assert cli("run", STATIC, "rod.nodes=31", "-o", tmp_path / "r").exit_code == 0
     assert not stale.exists() and live.exists() and other.exists()
@@ -212,7 +212,7 @@ def test_a_failed_write_leaves_no_new_parent_directories(tmp_path, monkeypatch):
     def full(*a, **k):
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(outputs.os, "fsync", full)
+    monkeypatch.setattr(writing.os, "fsync", full)
     r = cli("run", STATIC, "rod.nodes=31", "-o", tmp_path / "a" / "b" / "run")
     assert r.exit_code == 1 and "No space left" in r.output
     assert list(tmp_path.iterdir()) == []

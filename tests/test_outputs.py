@@ -9,7 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from rodsim.cli.main import main
-from rodsim.files import outputs
+from rodsim.files import writing
 
 STATIC = "configs/beam_static_elastica.yaml"
 QUICK = ["rod.nodes=31"]
@@ -97,13 +97,13 @@ def test_rerun_replaces_the_run_atomically(tmp_path):
 def test_outputs_get_the_usual_permissions(tmp_path):
     """Run directories, tables and figures are as readable as the user's other files (the
     umask), not private like the temporaries they start as."""
-    mask = outputs._UMASK
+    mask = writing._UMASK
     out = tmp_path / "run"
     assert run(STATIC, *QUICK, "-o", str(out)).exit_code == 0
     assert out.stat().st_mode & 0o777 == 0o777 & ~mask
     assert (out / "summary.csv").stat().st_mode & 0o777 == 0o666 & ~mask
     table = tmp_path / "t.csv"
-    outputs.write_file_atomically(table, lambda p: p.write_text("a\n"))
+    writing.write_file_atomically(table, lambda p: p.write_text("a\n"))
     assert table.stat().st_mode & 0o777 == 0o666 & ~mask
 
 
@@ -120,7 +120,7 @@ def test_a_full_disk_mid_write_leaves_the_old_run_intact(tmp_path, monkeypatch):
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real_fsync(fd)
 
-    monkeypatch.setattr(outputs.os, "fsync", fsync)
+    monkeypatch.setattr(writing.os, "fsync", fsync)
     r = run(STATIC, "rod.nodes=41", "-o", str(out), "--force")
     assert r.exit_code == 1 and "No space left on device" in r.output
     assert "Traceback" not in r.output

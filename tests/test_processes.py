@@ -250,7 +250,7 @@ def test_ctrl_c_while_starting_exits_130(tmp_path):
 
 
 def test_concurrent_runs_into_one_directory_leave_one_complete_run(tmp_path):
-    from rodsim.files.outputs import is_run_dir
+    from rodsim.files.markers import is_run_dir
 
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "rodsim", "run", "configs/beam_static_elastica.yaml"]

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import rodsim
-from rodsim.files import outputs
+from rodsim.files import markers, writing
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT = ROOT / "configs" / "default.yaml"
@@ -78,13 +78,13 @@ def test_two_threads_into_one_directory_keep_one_and_refuse_the_other(tmp_path):
 
 def test_a_write_refused_at_its_swap_leaves_what_was_there(tmp_path):
     out = tmp_path / "r"
-    outputs.write_atomically(out, {"a.txt": "first\n"})
+    writing.write_atomically(out, {"a.txt": "first\n"})
 
     def refuse(path):
         raise rodsim.OutputError(f"{path}: not yours")
 
-    with pytest.raises(outputs.TargetTaken, match="not yours"):
-        outputs.write_atomically(out, {"a.txt": "second\n"}, refuse)
+    with pytest.raises(writing.TargetTaken, match="not yours"):
+        writing.write_atomically(out, {"a.txt": "second\n"}, refuse)
     assert (out / "a.txt").read_text() == "first\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
 
@@ -95,19 +95,19 @@ def test_an_interrupt_at_the_commit_finishes_the_write_and_leaves_nothing_hidden
     """A SIGINT that lands once the new run is in place: the call returns (with a
     warning), the new run is there and the old one is gone, no .NAME.new-* is left."""
     out = tmp_path / "r"
-    marker = {outputs.RUN_MARKER: '{"rodsim_run": 2}'}
-    outputs.write_atomically(out, {"a.txt": "old\n", **marker})
-    swap = outputs._swap_in
+    marker = {markers.RUN_MARKER: '{"rodsim_run": 2}'}
+    writing.write_atomically(out, {"a.txt": "old\n", **marker})
+    swap = writing._swap_in
 
     def swap_then_interrupt(new, target):
         result = swap(new, target)
         os.kill(os.getpid(), signal.SIGINT)  # lands after the swap, before the clean-up
         return result
 
-    monkeypatch.setattr(outputs, "_swap_in", swap_then_interrupt)
+    monkeypatch.setattr(writing, "_swap_in", swap_then_interrupt)
     with warnings.catch_warnings(record=True) as said:
         warnings.simplefilter("always")
-        outputs.write_atomically(out, {"a.txt": "new\n", **marker})
+        writing.write_atomically(out, {"a.txt": "new\n", **marker})
     assert (out / "a.txt").read_text() == "new\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
     assert any("the run is complete and kept" in str(w.message) for w in said)
@@ -121,7 +121,7 @@ def test_a_killed_writers_temporary_file_is_removed_by_the_next_write(tmp_path):
     left.write_bytes(b"")  # what a SIGKILL mid-write leaves
     mine = tmp_path / f".fig.png.tmp-{os.getpid()}-abcd1234.png"
     mine.write_bytes(b"")  # a live writer's (this process): kept
-    outputs.write_file_atomically(target, lambda p: p.write_bytes(b"png"))
+    writing.write_file_atomically(target, lambda p: p.write_bytes(b"png"))
     assert target.read_bytes() == b"png" and not left.exists() and mine.exists()
 
 

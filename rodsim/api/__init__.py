@@ -31,7 +31,7 @@ from rodsim.api.loading import load
 from rodsim.api.onsets import onset
 from rodsim.api.runs import Run, run
 from rodsim.api.sweeps import Sweep, sweep
-from rodsim.files.outputs import OutputError
+from rodsim.files.markers import OutputError
 from rodsim.runs.config_rules import ConfigError
 from rodsim.sweeps.grid import SweepError
 

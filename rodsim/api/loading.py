@@ -8,10 +8,7 @@ from pathlib import Path
 
 from rodsim.api.runs import Run, load_run
 from rodsim.api.sweeps import Sweep
-from rodsim.files.outputs import (
-    is_run_dir,
-    is_sweep_dir,
-)
+from rodsim.files.markers import is_run_dir, is_sweep_dir
 from rodsim.runs.arguments import (
     check_path,
 )

@@ -17,16 +17,16 @@ from rodsim.api.configs import configure, with_accuracy
 from rodsim.core.registry import SCENES
 from rodsim.core.table import as_frame, pd
 from rodsim.files.jobs import run_and_write
+from rodsim.files.markers import read_json
 from rodsim.files.outputs import (
     EXTRA_TABLES,
     check_run_dir,
     missing_files,
     read_config_file,
-    read_json,
     replaceable,
     run_files,
-    write_atomically,
 )
+from rodsim.files.writing import write_atomically
 from rodsim.plots.notebook import run_html
 from rodsim.runs.arguments import (
     check_callable,

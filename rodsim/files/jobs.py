@@ -13,7 +13,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from rodsim.files.outputs import run_files, write_atomically
+from rodsim.files.outputs import run_files
+from rodsim.files.writing import write_atomically
 from rodsim.runs.runner import run
 
 __all__ = ["run_and_write", "steady_runs_and_write"]

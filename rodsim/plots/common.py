@@ -32,7 +32,8 @@ import numpy as np
 import yaml
 
 from rodsim.core.table import pd, swept_keys
-from rodsim.files.outputs import read_config_file, write_file_atomically
+from rodsim.files.outputs import read_config_file
+from rodsim.files.writing import write_file_atomically
 from rodsim.plots.notebook import show_once
 
 __all__ = [

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from rodsim.core.table import pd
-from rodsim.files.outputs import write_file_atomically
+from rodsim.files.writing import write_file_atomically
 from rodsim.mechanics.theory import linear_theory_velocity, steady_profile
 from rodsim.plots.common import (
     SNAP_CAPTION,

@@ -31,13 +31,9 @@ import yaml
 from rodsim.core.records import EVENT_COLUMNS
 from rodsim.core.status import RunStatus
 from rodsim.core.table import pandas_module, pd
-from rodsim.files.outputs import (
-    is_run_dir,
-    open_sweep_dir,
-    read_config_file,
-    remove_stale_temporaries,
-    write_file_atomically,
-)
+from rodsim.files.markers import is_run_dir
+from rodsim.files.outputs import open_sweep_dir, read_config_file
+from rodsim.files.writing import remove_stale_temporaries, write_file_atomically
 from rodsim.runs.config import resolve
 from rodsim.runs.config_rules import ConfigError
 from rodsim.runs.validation import flatten

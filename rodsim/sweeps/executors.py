@@ -38,13 +38,9 @@ from typing import Any
 
 from rodsim.bifurcation.steady_ring import branch_key
 from rodsim.files.jobs import run_and_write, steady_runs_and_write
-from rodsim.files.outputs import (
-    missing_files,
-    pid_alive,
-    read_json,
-    run_marker,
-    write_file_atomically,
-)
+from rodsim.files.markers import read_json, run_marker
+from rodsim.files.outputs import missing_files
+from rodsim.files.writing import pid_alive, write_file_atomically
 from rodsim.runs.config import config_key
 from rodsim.runs.config_rules import MODEL_VERSION
 from rodsim.sweeps.grid import SweepError
