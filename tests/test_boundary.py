@@ -11,6 +11,7 @@ from click.testing import CliRunner
 import rodsim
 from rodsim.bifurcation import lit_boundary as lb
 from rodsim.bifurcation import lit_state as ls
+from rodsim.bifurcation import lit_systems as lsys
 from rodsim.cli.main import main
 from rodsim.mechanics.equilibrium import solve_equilibrium
 from rodsim.scenes.clamped import buckled_state, clamped_problem
@@ -32,8 +33,8 @@ def first_boundary(lit, arch=+1, sign=+1):
     path = lb.follow(lit, unlit(lit, arch), sign)
     a, b = path.bracket
     if path.kind in ("elastic", "fold"):
-        return lb.locate(lit, path.kind, b.x, b.intensity, lb.null_guess(lit, path.kind, b))
-    return lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity)
+        return lsys.locate(lit, path.kind, b.x, b.intensity, lsys.null_guess(lit, path.kind, b))
+    return lsys.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity)
 
 
 def test_the_jacobian_and_the_dynamics_matrix_match_finite_differences():
@@ -90,13 +91,13 @@ def test_the_dynamics_derivative_and_the_augmented_hopf_point():
     back = lit_rod(21, 1.0)  # the return curve (the down arch at Lambda > 0) is a Hopf one
     bracketed = first_boundary(back, arch=-1)
     assert bracketed.kind == "hopf" and bracketed.converged
-    pt = lb.with_mode(back, bracketed)  # the augmented system, from the bracketed point
+    pt = lsys.with_mode(back, bracketed)  # the augmented system, from the bracketed point
     assert pt.converged and pt.mode is not None and pt.step < 1e-9
     assert pt.intensity == pytest.approx(bracketed.intensity, rel=1e-9)
     vals = np.linalg.eigvals(ls.dynamics_matrix(back, pt.x, pt.intensity))
     k = np.argmax(vals.real)
     assert abs(vals[k].real) < 1e-9 and abs(abs(vals[k].imag) - pt.omega) < 1e-8 * pt.omega
-    near = lb.locate_hopf(lit_rod(21, 1.05), pt.x, pt.intensity, pt.omega, pt.mode)
+    near = lsys.locate_hopf(lit_rod(21, 1.05), pt.x, pt.intensity, pt.omega, pt.mode)
     assert near.converged and near.iterations <= 8  # the next curve point: one Newton solve
     alone = first_boundary(lit_rod(21, 1.05), arch=-1)
     assert near.intensity == pytest.approx(alone.intensity, rel=1e-9)

@@ -41,6 +41,7 @@ import numpy as np
 
 from rodsim.bifurcation import lit_boundary as lb
 from rodsim.bifurcation import lit_state as ls
+from rodsim.bifurcation import lit_systems as lsys
 from rodsim.core.status import BEAM_CURVES
 from rodsim.core.table import pd
 from rodsim.mechanics import rod as rodmod
@@ -120,9 +121,9 @@ class Curve:
     """One boundary curve: its points, why it stopped (empty: it reached the last value)."""
 
     name: str
-    points: list[lb.BoundaryPoint] = field(default_factory=list)
+    points: list[lsys.BoundaryPoint] = field(default_factory=list)
     reason: str = ""
-    work: lb.Work = field(default_factory=lb.Work)
+    work: lsys.Work = field(default_factory=lsys.Work)
 
 
 def _lit(cfg: dict, nodes: int, along: str, value: float) -> ls.LitRod:
@@ -147,7 +148,7 @@ def _first_point(cfg, nodes, along, value, arch: int, sign: int, max_intensity: 
     lit = _lit(cfg, nodes, along, value)
     eq = buckled_state(lit.problem, direction=arch, steps=int(cfg["clamped"]["continuation_steps"]))
     if not eq.success:
-        return None, "", f"the unlit arch: {eq.message}", lb.Work()
+        return None, "", f"the unlit arch: {eq.message}", lsys.Work()
     x0 = np.concatenate((eq.theta, eq.multipliers))
     path = lb.follow(lit, x0, sign, max_intensity)
     if path.bracket is None:
@@ -163,13 +164,13 @@ START = 0.98
 """A restart's continuation begins at this fraction of the last point's Lambda."""
 
 
-def _restart_near(cfg, nodes, along, value, last: lb.BoundaryPoint, sign, max_intensity):
+def _restart_near(cfg, nodes, along, value, last: lsys.BoundaryPoint, sign, max_intensity):
     """``(point or None, work)``: the first loss of stability at ``value`` by a continuation
     from a stable state near the last point (at :data:`START` of its Lambda), not from the unlit
     state; None when that state is not stable or the path finds nothing."""
     lit = _lit(cfg, nodes, along, value)
     got = ls.solve(lit, last.x, START * last.intensity)
-    work = lb.Work(got.iterations, got.iterations)
+    work = lsys.Work(got.iterations, got.iterations)
     if not got.converged:
         return None, work
     path = lb.follow(lit, got.x, sign, max_intensity, start=START * last.intensity, ds=0.1)
@@ -181,12 +182,16 @@ def _restart_near(cfg, nodes, along, value, last: lb.BoundaryPoint, sign, max_in
     return (pt if pt.converged else None), work
 
 
-def _locate_first(lit: ls.LitRod, path: lb.Followed, value: float) -> lb.BoundaryPoint:
+def _locate_first(lit: ls.LitRod, path: lb.Followed, value: float) -> lsys.BoundaryPoint:
     """The event that ended ``path``, located."""
     a, b = path.bracket
     if path.kind in ("elastic", "fold"):
-        return lb.locate(lit, path.kind, b.x, b.intensity, lb.null_guess(lit, path.kind, b), value)
-    return lb.with_mode(lit, lb.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value))
+        return lsys.locate(
+            lit, path.kind, b.x, b.intensity, lsys.null_guess(lit, path.kind, b), value
+        )
+    return lsys.with_mode(
+        lit, lsys.locate_growth(lit, path.kind, a.x, a.intensity, b.intensity, value)
+    )
 
 
 def restrict(fine: ls.LitRod, coarse: ls.LitRod, x: np.ndarray) -> np.ndarray:
@@ -208,7 +213,9 @@ def restrict_mode(fine: ls.LitRod, coarse: ls.LitRod, mode: np.ndarray | None):
     return np.interp(cs, fs, mode.real) + 1j * np.interp(cs, fs, mode.imag)
 
 
-def _coarse_point(cfg, nodes, along, q: lb.BoundaryPoint, fine_nodes: int, shift: float, prev=None):
+def _coarse_point(
+    cfg, nodes, along, q: lsys.BoundaryPoint, fine_nodes: int, shift: float, prev=None
+):
     """``(point or None, work)``: the fine point ``q`` solved again on ``nodes``, from its
     state carried over (:func:`restrict`) and its ``Lambda`` times ``shift`` (the last
     coarse point's ratio to its fine one: a ``hopf`` point's rate is steep, and the fine
@@ -219,17 +226,17 @@ def _coarse_point(cfg, nodes, along, q: lb.BoundaryPoint, fine_nodes: int, shift
     x0 = restrict(fine, lit, q.x)
     if q.kind in ("elastic", "fold"):
         null = restrict(fine, lit, q.null)
-        got = lb.locate(lit, q.kind, x0, q.intensity, null, q.param)
+        got = lsys.locate(lit, q.kind, x0, q.intensity, null, q.param)
     elif q.kind == "hopf":
         if prev is not None and prev.kind == "hopf" and prev.mode is not None:
             near = prev
         else:
             near = replace(q, mode=restrict_mode(fine, lit, q.mode))
-        got = lb.hopf_point(lit, x0, q.intensity * shift, near, q.param)
+        got = lsys.hopf_point(lit, x0, q.intensity * shift, near, q.param)
     else:
-        got = lb.bracket_growth(lit, q.kind, x0, q.intensity * shift, q.param, q.slope)
+        got = lsys.bracket_growth(lit, q.kind, x0, q.intensity * shift, q.param, q.slope)
     work = got.work
-    if not got.converged or not lb.is_first(lit, got, work):
+    if not got.converged or not lsys.is_first(lit, got, work):
         return None, work
     return got, work
 
@@ -258,7 +265,7 @@ def _curve(cfg, nodes, along, values, arch, sign, max_intensity, name) -> Curve:
         out.reason = f"{name} at {along} = {values[0]:.6g}: {why}"
         return out
 
-    def restart(p: float) -> lb.BoundaryPoint | None:
+    def restart(p: float) -> lsys.BoundaryPoint | None:
         got, w = _restart_near(cfg, nodes, along, p, pts_so_far[-1], sign, max_intensity)
         out.work.add(w)
         if got is None:
@@ -276,7 +283,7 @@ def _curve(cfg, nodes, along, values, arch, sign, max_intensity, name) -> Curve:
     return out
 
 
-def _elastic_is_first(cfg, nodes, along, q: lb.BoundaryPoint) -> bool:
+def _elastic_is_first(cfg, nodes, along, q: lsys.BoundaryPoint) -> bool:
     """At an ``elastic`` point the critical mode is the lowest and the only one at zero."""
     if q.kind != "elastic":
         return True
@@ -387,7 +394,7 @@ def boundary_result(
     """The beam's curves in the form of :func:`rodsim.runs.runner.run`'s result
     (:func:`curve_result`)."""
     rows = [r for fine, *rough in curves for r in _rows(cfg, along, fine, *rough, rtol=rtol)]
-    work = lb.Work()
+    work = lsys.Work()
     for f, *rough in curves:
         work.add(f.work)
         for r in rough:
