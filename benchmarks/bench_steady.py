@@ -1,7 +1,7 @@
 """Benchmark: answering directly -- the ring's steady wave, and beams that stop when converged.
 
 * ``steady.csv`` -- the ring's steady velocity by Newton on the travelling wave
-  (:func:`rodsim.bifurcation.travelling.solve_wave`, from the linear theory), CPU time (median of 5,
+  (:func:`rodsim.bifurcation.wave_solve.solve_wave`, from the linear theory), CPU time (median of 5,
   this
   process) and its error against the same wave solved to 1e-13; a whole ``ring.method:
   steady`` run (continuation from theta_I = 0 to where steady rolling ends, stability at every
@@ -12,7 +12,7 @@
   (``meta.json``), and the largest estimated headline error.
 * ``steady-solvers.csv`` -- one branch (Lambda = 1, to its end) with the Newton systems solved
   by the dense Jacobian and by GMRES on Jacobian products, against N: where
-  :data:`rodsim.bifurcation.travelling.DENSE_JACOBIAN_MAX` sits.
+  :data:`rodsim.bifurcation.wave_solve.DENSE_JACOBIAN_MAX` sits.
 * ``beam-stop.csv`` -- the default config with and without ``clamped.stop_when_converged``:
   equilibrium solves, the period and its change.
 
@@ -37,7 +37,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from common import ROOT, timed, write  # noqa: E402
 
-from rodsim.bifurcation.travelling import WaveModel, linear_guess, solve_wave  # noqa: E402
+from rodsim.bifurcation.travelling import WaveModel  # noqa: E402
+from rodsim.bifurcation.wave_solve import linear_guess, solve_wave  # noqa: E402
 from rodsim.runs.config import load_config, resolve  # noqa: E402
 from rodsim.runs.runner import run, simulate  # noqa: E402
 from rodsim.scenes.ring_contact import ring_problem  # noqa: E402

@@ -9,11 +9,10 @@ from rodsim.bifurcation.travelling import (
     DENSE_STABILITY_MAX,
     WaveModel,
     fourier_basis,
-    linear_guess,
     linearisation,
-    solve_wave,
     stability,
 )
+from rodsim.bifurcation.wave_solve import linear_guess, solve_wave
 from rodsim.mechanics.theory import linear_theory_velocity
 from rodsim.runs.config import resolve
 from rodsim.runs.runner import run, simulate
@@ -351,9 +350,9 @@ def test_a_mesh_too_coarse_for_the_tolerance_is_inaccurate_and_says_how_fine():
 def test_a_coarser_mesh_without_the_wave_leaves_the_error_unknown(monkeypatch):
     """When a coarser mesh finds no wave from the run's own (near the end of a branch), its
     mesh error is not known: not ok, and it says which mesh."""
-    from rodsim.bifurcation import travelling
+    from rodsim.bifurcation import wave_solve
 
-    real = travelling.solve_wave
+    real = wave_solve.solve_wave
 
     def lost_on_24(model, *args, **kw):
         w = real(model, *args, **kw)
@@ -361,7 +360,7 @@ def test_a_coarser_mesh_without_the_wave_leaves_the_error_unknown(monkeypatch):
             w.success = False
         return w
 
-    monkeypatch.setattr(travelling, "solve_wave", lost_on_24)
+    monkeypatch.setattr(wave_solve, "solve_wave", lost_on_24)
     s = steady(51, 0.3, 1.0)
     assert s["status"] == "inaccurate" and s["steady_velocity_mesh_error"] == np.inf
     assert "mesh error of v is unknown" in s["reason"] and "rod.nodes 24" in s["reason"]

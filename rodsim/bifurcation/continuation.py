@@ -41,16 +41,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from rodsim.bifurcation.travelling import (
-    NEWTON_TOL,
-    Wave,
-    WaveModel,
-    gmres,
-    linear_guess,
-    residual_norm,
-    solve_wave,
-    stability,
-)
+from rodsim.bifurcation.travelling import NEWTON_TOL, Wave, WaveModel, stability
+from rodsim.bifurcation.wave_solve import gmres, linear_guess, residual_norm, solve_wave
 
 __all__ = ["EVENT_TOL", "V_MAX", "Branch", "BranchPoint", "Event", "follow", "start_wave"]
 

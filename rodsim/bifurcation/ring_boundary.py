@@ -19,7 +19,7 @@ otherwise, or when the secant fails, a branch at that value finds the end afresh
 Errors of ``theta_H``: the secant's last step, plus the eigenvalue's own error converted by
 the slope of its real part, plus the mesh's (``MESH_SAFETY`` times the largest difference to
 the curve on three meshes about twice as coarse, over ``2^p - 1``,
-:data:`rodsim.bifurcation.travelling.MESH_ORDER`).
+:data:`rodsim.bifurcation.wave_solve.MESH_ORDER`).
 """
 
 from __future__ import annotations
@@ -34,14 +34,8 @@ import numpy as np
 
 from rodsim.bifurcation.continuation import follow, start_wave
 from rodsim.bifurcation.regime_boundary import curve_result
-from rodsim.bifurcation.travelling import (
-    MESH_ORDER,
-    MESH_SAFETY,
-    Wave,
-    WaveModel,
-    solve_wave,
-    stability,
-)
+from rodsim.bifurcation.travelling import Wave, WaveModel, stability
+from rodsim.bifurcation.wave_solve import MESH_ORDER, MESH_SAFETY, solve_wave
 from rodsim.kernels.backend import choose
 from rodsim.scenes.ring_contact import ring_problem
 

@@ -13,9 +13,9 @@ solves the runs that differ only in ``theta_I`` along one branch (:func:`branch_
 Each result has the form of :func:`rodsim.runs.runner.simulate`'s.  Its headline error,
 ``steady_velocity_error``, is the error of ``v`` against the continuum: the Newton correction
 that remains on ``v`` plus the mesh error, ``steady_velocity_mesh_error``
-(:func:`rodsim.bifurcation.travelling.mesh_error`: the same wave solved on nine meshes about twice
+(:func:`rodsim.bifurcation.wave_solve.mesh_error`: the same wave solved on nine meshes about twice
 as
-coarse, :func:`rodsim.bifurcation.travelling.probe_nodes`); ``error_companion`` says ``newton,
+coarse, :func:`rodsim.bifurcation.wave_solve.probe_nodes`); ``error_companion`` says ``newton,
 rod.nodes 22..30`` at N = 51.  The run is ``inaccurate`` when that error exceeds
 ``time.tolerance`` of ``|v|``, as the time method's when its time-step error does.
 """
@@ -31,7 +31,8 @@ from typing import Any
 import numpy as np
 
 from rodsim.bifurcation.continuation import Branch, BranchPoint, follow, start_wave
-from rodsim.bifurcation.travelling import MESH_ORDER, Wave, WaveModel, mesh_error, probe_nodes
+from rodsim.bifurcation.travelling import Wave, WaveModel
+from rodsim.bifurcation.wave_solve import MESH_ORDER, mesh_error, probe_nodes
 from rodsim.core.records import EVENT_COLUMNS, SHAPE_COLUMNS, shape_block, shape_log
 from rodsim.core.status import RingRegime
 from rodsim.core.table import pd
@@ -175,7 +176,7 @@ def _result(
 ):
     """One run's result from its branch point (None: no wave there); ``table``: the branch's
     :func:`branch_table`, if already built; ``probes``: the coarser models of its mesh error
-    (:func:`rodsim.bifurcation.travelling.probe_nodes`)."""
+    (:func:`rodsim.bifurcation.wave_solve.probe_nodes`)."""
     s = _base(cfg, branch, model)
     shapes = None
     if bp is None and msg == "no light":

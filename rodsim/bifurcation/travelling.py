@@ -46,30 +46,31 @@ import numpy as np
 from rodsim.kernels import backend
 from rodsim.mechanics import rod as rodmod
 from rodsim.mechanics.linalg import scipy_linalg
-from rodsim.mechanics.theory import light_modes, linear_theory_velocity
 from rodsim.scenes.ring_contact import centre_of_mass, circle_angles, rest_angle
 
 __all__ = [
-    "MESH_ORDER",
-    "MESH_PROBES",
-    "MESH_SAFETY",
+    "DENSE_JACOBIAN_MAX",
+    "DENSE_STABILITY_MAX",
     "NEWTON_TOL",
-    "MeshError",
+    "PROJECTED_MODES",
     "Wave",
     "WaveModel",
-    "gmres",
-    "mesh_error",
-    "probe_nodes",
-    "residual_norm",
-    "resample",
-    "linear_guess",
+    "WavePoint",
+    "fourier_basis",
     "linearisation",
-    "solve_wave",
     "stability",
 ]
 
+
 NEWTON_TOL = 1e-10
 """Newton's tolerance on ``max(|F|_inf / max(1, |Lambda|), |G|)``."""
+
+
+DENSE_JACOBIAN_MAX = 200
+"""Largest ``N - 1`` whose Newton and continuation systems are solved with the dense
+Jacobian (one KKT solve with ``N - 1`` right-hand sides and an LU): below it that costs less
+than the few tens of Jacobian products, each a Python-level KKT solve, of GMRES (measured by
+``benchmarks/bench_steady.py``); above it GMRES's ``O(N)`` products win."""
 
 
 @dataclass
@@ -98,7 +99,7 @@ class Wave:
 
 
 @dataclass
-class _Point:
+class WavePoint:
     """The residual at ``(K, v, theta_I, Lambda)`` and what its Jacobian products need."""
 
     F: np.ndarray
@@ -160,7 +161,7 @@ class WaveModel:
             lit = c < 0
         return intensity * np.where(lit, c, 0.0), lit
 
-    def evaluate(self, K, v, theta_I, intensity, guess) -> _Point | None:
+    def evaluate(self, K, v, theta_I, intensity, guess) -> WavePoint | None:
         """The residual at ``(K, v)``; ``guess = (theta, lam)`` warm-starts the equilibrium.
         None if there is no equilibrium."""
         self.solves += 1
@@ -190,9 +191,9 @@ class WaveModel:
         t0 = np.array([np.cos(tangents[0]), np.sin(tangents[0])])
         G = float(t0 @ (c - x[0])) / rod.length**2
         blocks = self.problem.lagrangian_hessian(eq.theta, eq.multipliers, eq)
-        return _Point(K - v * DK - T, G, eq, th_all, x, c, phi, lit, DK, tangents[0], blocks)
+        return WavePoint(K - v * DK - T, G, eq, th_all, x, c, phi, lit, DK, tangents[0], blocks)
 
-    def pose(self, p: _Point) -> tuple[np.ndarray, np.ndarray]:
+    def pose(self, p: WavePoint) -> tuple[np.ndarray, np.ndarray]:
         """Lab positions ``(N, 2)`` and tangent angles ``(N,)`` of the ring resting on its
         contact at the origin (node 0), the centre of mass straight above it."""
         alpha = rest_angle(p.c, p.x[0])
@@ -201,7 +202,7 @@ class WaveModel:
         lab = np.column_stack([ca * rel[:, 0] - sa * rel[:, 1], sa * rel[:, 0] + ca * rel[:, 1]])
         return lab, rodmod.node_tangents(self.rod, p.eq.theta) + alpha
 
-    def margin(self, p: _Point) -> float:
+    def margin(self, p: WavePoint) -> float:
         """``1 - kappa_c |c - x_c|``: positive when the contact is a minimum of the height of
         the centre of mass over the ground (``kappa_c`` the curvature at the contact node).
 
@@ -215,7 +216,7 @@ class WaveModel:
         return float(1.0 - kappa * np.linalg.norm(p.c - p.x[0]))
 
     # ----------------------------------------------------------------- the linearisation
-    def _dtheta(self, p: _Point, dK: np.ndarray) -> np.ndarray:
+    def _dtheta(self, p: WavePoint, dK: np.ndarray) -> np.ndarray:
         """The equilibrium's response to ``dK``: all segment angles (one O(N) KKT solve)."""
         wd, off, a = p.blocks
         sol = backend.predict(self.problem, wd, off, a, dK, self.backend)
@@ -225,7 +226,7 @@ class WaveModel:
         out[lo:] = dth  # the ring's frozen segments come first
         return out
 
-    def _dgeometry(self, p: _Point, dth_all: np.ndarray):
+    def _dgeometry(self, p: WavePoint, dth_all: np.ndarray):
         """``(d phi at the joints, d phi at node 0, d c)`` for a change of the angles."""
         h, n = self.h, self.n
         dx = np.zeros((n + 1, 2))
@@ -241,7 +242,7 @@ class WaveModel:
         dnt[n] = dnt[0]
         return dnt[self.nodes] + dalpha, dnt[0], dc
 
-    def jvp(self, p: _Point, v, theta_I, intensity, dK, dv, dtheta_I=0.0, dintensity=0.0):
+    def jvp(self, p: WavePoint, v, theta_I, intensity, dK, dv, dtheta_I=0.0, dintensity=0.0):
         """``(dF, dG)``: the Jacobian of ``(F, G)`` applied to a change of the unknowns
         ``(dK, dv)`` and of the parameters ``(dtheta_I, dintensity)``."""
         self.jvps += 1
@@ -262,7 +263,7 @@ class WaveModel:
         (:data:`DENSE_JACOBIAN_MAX`) rather than by GMRES on Jacobian products."""
         return self.n <= DENSE_JACOBIAN_MAX
 
-    def jacobian(self, p: _Point, v, theta_I, intensity) -> np.ndarray:
+    def jacobian(self, p: WavePoint, v, theta_I, intensity) -> np.ndarray:
         """The Jacobian of ``(F, G)`` at ``p``, dense, ``(N, N + 2)``: rows ``F`` (``N - 1``)
         and ``G``; columns ``K`` (``N - 1``), ``v``, ``theta_I``, ``Lambda``.
 
@@ -295,235 +296,11 @@ class WaveModel:
         return circle_angles(self.rod), np.zeros(self.problem.n_multipliers)
 
 
-# ----------------------------------------------------------------------------- Newton
-
-DENSE_JACOBIAN_MAX = 200
-"""Largest ``N - 1`` whose Newton and continuation systems are solved with the dense
-Jacobian (one KKT solve with ``N - 1`` right-hand sides and an LU): below it that costs less
-than the few tens of Jacobian products, each a Python-level KKT solve, of GMRES (measured by
-``benchmarks/bench_steady.py``); above it GMRES's ``O(N)`` products win."""
-
-
-def gmres(n: int, matvec, rhs, precond, rtol: float, maxiter: int = 100):
-    """GMRES on ``matvec x = rhs``, right-preconditioned by ``precond``; ``(x, converged)``.
-
-    Arnoldi with classical Gram-Schmidt applied twice (CGS2), Givens rotations on the
-    Hessenberg matrix, no restart: converged when the true residual ``|rhs - A x|_2`` is at
-    most ``rtol |rhs|_2`` (Saad, *Iterative methods for sparse linear systems*, 2nd ed.,
-    algorithm 9.5).  The systems here take a few tens of iterations.
-    """
-    beta = float(np.linalg.norm(rhs))
-    if beta == 0.0 or not np.isfinite(beta):
-        return np.zeros(n), beta == 0.0
-    V = np.empty((maxiter + 1, n))
-    Z = np.empty((maxiter, n))
-    R = np.zeros((maxiter + 1, maxiter))
-    cs, sn = np.zeros(maxiter), np.zeros(maxiter)
-    g = np.zeros(maxiter + 1)
-    g[0] = beta
-    V[0] = rhs / beta
-    k, ok = 0, False
-    for j in range(maxiter):
-        Z[j] = precond(V[j])
-        w = matvec(Z[j])
-        h = V[: j + 1] @ w
-        w = w - h @ V[: j + 1]
-        h2 = V[: j + 1] @ w
-        w = w - h2 @ V[: j + 1]
-        col = np.zeros(j + 2)
-        col[: j + 1] = h + h2
-        col[j + 1] = np.linalg.norm(w)
-        for i in range(j):  # the earlier rotations
-            col[i], col[i + 1] = (
-                cs[i] * col[i] + sn[i] * col[i + 1],
-                -sn[i] * col[i] + cs[i] * col[i + 1],
-            )
-        rho = np.hypot(col[j], col[j + 1])
-        cs[j], sn[j] = (1.0, 0.0) if rho == 0.0 else (col[j] / rho, col[j + 1] / rho)
-        breakdown = col[j + 1] <= 1e-14 * rho
-        col[j], col[j + 1] = rho, 0.0
-        R[: j + 2, j] = col
-        g[j], g[j + 1] = cs[j] * g[j], -sn[j] * g[j]
-        k = j + 1
-        if abs(g[k]) <= rtol * beta or breakdown or not np.isfinite(g[k]):
-            ok = bool(np.isfinite(g[k])) and (abs(g[k]) <= rtol * beta or breakdown)
-            break
-        V[k] = w / col_norm(w)
-    y = _back_substitute(R[:k, :k], g[:k])
-    return y @ Z[:k], ok
-
-
-def col_norm(w: np.ndarray) -> float:
-    return float(np.linalg.norm(w))
-
-
-def _back_substitute(R: np.ndarray, g: np.ndarray) -> np.ndarray:
-    return scipy_linalg().solve_triangular(R, g)
-
-
-def _forcing(res: float, tol: float) -> float:
-    """GMRES's relative tolerance for a Newton step from residual ``res`` (inexact Newton:
-    loose far from the root, never tighter than needed to reach ``tol``)."""
-    return float(min(1e-3, max(res, 1e-2 * tol / max(res, 1e-300))))
-
-
-def newton_correction(model: WaveModel, p: _Point, v, theta_I, intensity, rtol):
-    """The Newton correction ``(dK, dv)`` at ``p`` and whether it reached ``rtol``: by LU of
-    the dense Jacobian up to :data:`DENSE_JACOBIAN_MAX` joints, else by GMRES on Jacobian
-    products."""
-    n = model.n
-    if model.dense():
-        try:
-            J = model.jacobian(p, v, theta_I, intensity)
-            return np.linalg.solve(J[:, : n + 1], -p.vector), True
-        except np.linalg.LinAlgError:
-            return np.full(n + 1, np.nan), False
-
-    def matvec(u):
-        dF, dG = model.jvp(p, v, theta_I, intensity, u[:n], u[n])
-        return np.r_[dF, dG]
-
-    return gmres(n + 1, matvec, -p.vector, lambda u: model.precondition(v, u), rtol)
-
-
-def residual_norm(p: _Point, intensity: float) -> float:
-    """Newton's measure of a residual: ``max(|F|_inf / max(1, |Lambda|), |G|)`` (the norm
-    :data:`NEWTON_TOL` bounds)."""
-    return max(float(np.max(np.abs(p.F))) / max(1.0, abs(intensity)), abs(p.G))
-
-
-def solve_wave(
-    model: WaveModel,
-    theta_I: float,
-    intensity: float,
-    K0,
-    v0: float,
-    guess=None,
-    tol: float = NEWTON_TOL,
-    maxiter: int = 30,
-    damped: bool = True,
-) -> Wave:
-    """Newton-GMRES on ``(F, G) = 0`` from ``(K0, v0)`` (see the module docstring).
-
-    Converged when ``max(|F|_inf / max(1, |Lambda|), |G|) <= tol``; the correction that would
-    follow is computed (not applied) and its ``v`` part reported as ``v_error``.  A line search
-    on ``|(F, G)|_2`` globalises the steps.
-
-    Parameters
-    ----------
-    model : WaveModel
-    theta_I, intensity : float
-        The light's angle (rad) and ``Lambda`` (1/L).
-    K0, v0 : array, float
-        The first guess (e.g. :func:`linear_guess`, or a neighbour on a branch).
-    guess : (theta, lam), optional
-        A first guess of the equilibrium for ``K0`` (the circle if omitted).
-    damped : bool
-        Globalise by the line search; False takes full Newton steps and gives up as soon as
-        the residual does not halve (for a first guess known to be close).
-    """
-    jvps0 = model.jvps
-    K, v = np.array(K0, dtype=float), float(v0)
-    p = model.evaluate(K, v, theta_I, intensity, guess or model.start())
-    if p is None:
-        return Wave(K, v, theta_I, intensity, message="no equilibrium for the first guess")
-    res = residual_norm(p, intensity)
-    for it in range(maxiter + 1):
-        du, _ = newton_correction(model, p, v, theta_I, intensity, _forcing(res, tol))
-        if res <= tol:
-            return _converged(model, K, v, theta_I, intensity, p, res, it, du, jvps0)
-        if damped:
-            step = _line_search(model, K, v, p, du, theta_I, intensity)
-        else:
-            step = _full_step(model, K, v, p, du, theta_I, intensity, res)
-        if step is None:
-            return _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, "line")
-        K, v, p = step
-        res = residual_norm(p, intensity)
-    return _failed(model, K, v, theta_I, intensity, p, res, maxiter, jvps0, "maxiter")
-
-
-def _converged(model, K, v, theta_I, intensity, p, res, it, du, jvps0) -> Wave:
-    w = _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, "")
-    w.success, w.message = True, "converged"
-    w.v_error, w.margin = float(abs(du[-1])), model.margin(p)
-    w.point = p
-    return w
-
-
-def _failed(model, K, v, theta_I, intensity, p, res, it, jvps0, why) -> Wave:
-    msg = {
-        "": "",
-        "line": "the line search found no decrease of the residual",
-        "maxiter": f"no convergence in {it} Newton iterations",
-    }[why]
-    return Wave(
-        K,
-        v,
-        theta_I,
-        intensity,
-        p.eq,
-        res,
-        it,
-        message=f"{msg} (residual {res:.2e})",
-        n_products=model.jvps - jvps0,
-    )
-
-
-def _full_step(model, K, v, p, du, theta_I, intensity, res):
-    """The full Newton step, or None if it does not halve the residual."""
-    n = model.n
-    Kt, vt = K + du[:n], v + du[n]
-    pt = model.evaluate(Kt, vt, theta_I, intensity, (p.eq.theta, p.eq.multipliers))
-    if pt is None or not residual_norm(pt, intensity) <= 0.5 * res:
-        return None
-    return Kt, vt, pt
-
-
-def _line_search(model, K, v, p, du, theta_I, intensity):
-    """Backtracking (Armijo) on ``|(F, G)|_2``; None if twelve halvings do not decrease it."""
-    n = model.n
-    norm0 = float(np.linalg.norm(p.vector))
-    alpha = 1.0
-    for _ in range(12):
-        Kt, vt = K + alpha * du[:n], v + alpha * du[n]
-        pt = model.evaluate(Kt, vt, theta_I, intensity, (p.eq.theta, p.eq.multipliers))
-        if pt is not None and np.linalg.norm(pt.vector) < (1 - 1e-4 * alpha) * norm0:
-            return Kt, vt, pt
-        alpha *= 0.5
-    return None
-
-
-def linear_guess(model: WaveModel, theta_I: float, intensity: float, modes: int = 400):
-    """``(K, v)`` of the small-``Lambda`` linear theory (:mod:`rodsim.mechanics.theory`), or None
-    where
-    it has no steady rolling.
-
-    ``K`` is the theory's steady profile (:func:`rodsim.mechanics.theory.steady_profile`) at the
-    joints,
-    summed by one inverse FFT over the ring's ``N - 1`` joints (``min(modes, (N - 2) / 2)``
-    Fourier modes): O(N log N), whatever ``N``.
-    """
-    rod, n = model.rod, model.n
-    v = linear_theory_velocity(theta_I, rod.length)
-    if not np.isfinite(v):
-        return None
-    f0 = light_modes()
-    m = np.arange(-min(modes, (n - 1) // 2), min(modes, (n - 1) // 2) + 1)
-    omega = 2 * np.pi * v / rod.length
-    coeffs = np.zeros(n, dtype=complex)
-    coeffs[m % n] = f0[m % f0.size] * np.exp(-1j * m * theta_I) / (1 - 1j * m * omega)
-    values = np.real(np.fft.ifft(coeffs)) * n  # at psi = 2 pi j / n, j = 0 .. n - 1
-    sign = 1.0 if model.faces != "both" else 0.0
-    return sign * intensity * np.roll(values, -1), v  # joint j sits at psi = 2 pi (j + 1) / n
-
-
-# ----------------------------------------------------------------------------- stability
-
 DENSE_STABILITY_MAX = 400
 """Largest ``N - 1`` whose wave's whole spectrum is computed (densely: ``N - 1`` products and
 one eigenvalue decomposition; measured in ``make bench``).  Above it, the linearisation is
 projected on the lowest :data:`PROJECTED_MODES` Fourier modes (:func:`fourier_basis`)."""
+
 
 PROJECTED_MODES = 301
 """Fourier modes of the projected linearisation above :data:`DENSE_STABILITY_MAX` joints.  The
@@ -558,7 +335,7 @@ def _kkt_columns(wd, off, a, R: np.ndarray) -> np.ndarray:
     return X0 - XA @ np.linalg.solve(a @ XA, a @ X0)
 
 
-def _responses(model: WaveModel, p: _Point, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _responses(model: WaveModel, p: WavePoint, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The response of the equilibrium to the curvature changes ``Y`` ``(N-1, m)``: the
     light's angles at the joints ``(N-1, m)`` (as :meth:`WaveModel._dgeometry`, for every
     column by one KKT solve with ``m`` right-hand sides) and ``G_K Y`` ``(m,)``, unscaled."""
@@ -584,7 +361,7 @@ def _responses(model: WaveModel, p: _Point, Y: np.ndarray) -> tuple[np.ndarray, 
     return dnt[model.nodes] + dalpha, gG + np.cos(t0) * dc[0] + np.sin(t0) * dc[1]
 
 
-def _block_products(model: WaveModel, p: _Point, v, theta_I, intensity, Y: np.ndarray):
+def _block_products(model: WaveModel, p: WavePoint, v, theta_I, intensity, Y: np.ndarray):
     """``(F_K Y, G_K Y)`` for the columns of ``Y`` ``(N-1, m)``, ``G_K`` unscaled by
     ``L^2``: ``F_K = I - v D + Lambda sin(phi - theta_I) dphi/dK`` on the lit joints."""
     s = np.where(p.lit, np.sin(p.phi - theta_I), 0.0)
@@ -594,7 +371,7 @@ def _block_products(model: WaveModel, p: _Point, v, theta_I, intensity, Y: np.nd
 
 
 def linearisation(
-    model: WaveModel, wave: Wave, basis: np.ndarray | None = None, point: _Point | None = None
+    model: WaveModel, wave: Wave, basis: np.ndarray | None = None, point: WavePoint | None = None
 ) -> np.ndarray:
     """The rolling dynamics linearised at ``wave``, as an ``(N-1, N-1)`` matrix (1/tau), or
     projected on the orthonormal columns of ``basis`` ``(N-1, m)``: ``Q^T L Q``.
@@ -638,7 +415,7 @@ def _rightmost(mat: np.ndarray) -> complex:
 
 
 def stability(
-    model: WaveModel, wave: Wave, point: _Point | None = None
+    model: WaveModel, wave: Wave, point: WavePoint | None = None
 ) -> tuple[bool, complex, float]:
     """``(stable, rightmost eigenvalue, its error estimate)`` of the rolling dynamics at a
     converged ``wave`` (:func:`linearisation`; 1/tau): stable when every eigenvalue has a
@@ -655,91 +432,3 @@ def stability(
     top = _rightmost(LQ)
     half = _rightmost(LQ[: m // 2 + 1, : m // 2 + 1])
     return bool(top.real < 0), top, abs(top - half)
-
-
-# ----------------------------------------------------------------------------- the mesh error
-
-MESH_ORDER = 2
-"""``p`` of the wave's mesh error ``v_N - v = C h^p``.  Measured (``theta_I = 0.3, 0.2``,
-``Lambda = 1``, N from 11 to 801 against N = 3201): ``|v_N - v| (N - 1)^2`` stays below
-0.34 L/tau, second order, but ``C`` is not a constant: it swings, with a period of a few
-nodes in N, between -0.29 and 0.34 as the two edges of the lit face fall between other
-joints (``T`` has a kink there), so that two meshes alone can agree by chance
-(:func:`mesh_error`)."""
-
-MESH_PROBES = (-4, -3, -2, -1, 0, 1, 2, 3, 4)
-"""The coarser meshes the mesh error is measured against: ``N' = (N + 1) // 2 + j`` for
-these ``j``, nine meshes about twice as coarse, on which the lit edges fall at nine
-different places between the joints."""
-
-MESH_SAFETY = 1.25
-"""``F_s``: the safety factor of Roache's grid convergence index for studies of three or more
-meshes (P. J. Roache, *Verification and Validation in Computational Science and
-Engineering*, 1998, chapter 5)."""
-
-MIN_PROBE_NODES = 9
-"""The coarsest mesh of a probe: on fewer nodes the wave is far from converged (``v`` off by
-tens of percent at 7 nodes), and against it a ring of 21 nodes would read an error of 5 to
-9% of ``v`` where its error is 0.2 to 0.8% (measured as for :func:`mesh_error`); from 9
-nodes the estimate at N = 21 is 1.7 to 4%."""
-
-
-def probe_nodes(nodes: int) -> list[int]:
-    """The node counts of the coarser meshes of :func:`mesh_error` for a ring of ``nodes``
-    (:data:`MESH_PROBES`; at least :data:`MIN_PROBE_NODES`, fewer than ``nodes``)."""
-    mid = (nodes + 1) // 2
-    return sorted({mid + j for j in MESH_PROBES if MIN_PROBE_NODES <= mid + j < nodes})
-
-
-def resample(K: np.ndarray, model: WaveModel, coarse: WaveModel) -> np.ndarray:
-    """``K`` at the joints of ``model`` (``sigma_j = (j + 1) h``, from the contact)
-    interpolated onto those of ``coarse`` (periodic, linear: a Newton guess)."""
-    sigma = (np.arange(model.n) + 1) * model.h
-    to = (np.arange(coarse.n) + 1) * coarse.h
-    return np.interp(to, sigma, K, period=model.rod.length)
-
-
-@dataclass(frozen=True)
-class MeshError:
-    """The mesh error of a wave's ``v`` (:func:`mesh_error`)."""
-
-    error: float  # L/tau; inf when a coarser mesh has no wave near this one
-    nodes: tuple[int, ...]  # the coarser meshes (rod.nodes)
-    velocities: tuple[float, ...]  # their v (NaN where none was found)
-    n_products: int = 0  # Jacobian products of their solves
-
-
-def mesh_error(model: WaveModel, coarse: list[WaveModel], wave: Wave) -> MeshError:
-    """The mesh error of a converged ``wave``'s velocity, against coarser meshes.
-
-    Each coarser model ``k`` (spacing ``h_k``) solves the same wave from ``wave``'s pattern
-    (:func:`resample`, Newton); with ``r_k = h_k / h`` and ``p`` = :data:`MESH_ORDER`,
-    Richardson's ``|v - v_k| / (r_k^p - 1)`` estimates ``|v - v_exact|`` when the error is
-    ``C h^p`` with the same ``C`` on both meshes.  Here ``C`` swings with where the lit edges
-    fall between the joints (:data:`MESH_ORDER`), so that one pair may agree by chance and
-    under-read the error a hundredfold; the largest of the estimates over the meshes of
-    :data:`MESH_PROBES`, whose lit edges fall at different places, reads the envelope of
-    ``C h^p``, and :data:`MESH_SAFETY` covers the part of the swing they miss.  Measured at
-    every N from 11 to 230 (``theta_I, Lambda L = 0.3, 1; 0.2, 1; 0.5, 3``, 396 meshes,
-    against N = 3201) the estimate bounds the error, by a factor of 1.16 at least, median
-    5.9 (4 to 11 by case): it is the envelope, and the error of one N may be near zero by
-    chance (a factor of 100 or more then).
-
-    Returns
-    -------
-    MeshError
-        ``error = F_s max_k |v - v_k| / (r_k^p - 1)`` (L/tau); ``inf`` when a coarser mesh
-        finds no wave from this one (near the end of the branch): the error is not known.
-    """
-    found, error, products = [], 0.0, 0
-    for cm in coarse:
-        jvps = cm.jvps
-        K0 = resample(wave.K, model, cm)
-        w = solve_wave(cm, wave.theta_I, wave.intensity, K0, wave.v)
-        products += cm.jvps - jvps
-        found.append(w.v if w.success else np.nan)
-        ratio = cm.h / model.h
-        error = max(error, abs(wave.v - w.v) / (ratio**MESH_ORDER - 1.0) if w.success else np.inf)
-    nodes = tuple(cm.rod.n_nodes for cm in coarse)
-    total = MESH_SAFETY * float(error) if coarse else np.inf
-    return MeshError(total, nodes, tuple(found), products)
