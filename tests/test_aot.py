@@ -204,3 +204,51 @@ def test_ahead_of_time_and_jit_kernels_agree():
         np.testing.assert_allclose(a[name]["last"], j[name]["last"], rtol=1e-9, atol=1e-11)
         for key, value in a[name]["summary"].items():
             np.testing.assert_allclose(value, j[name]["summary"][key], rtol=1e-9, atol=1e-11)
+
+
+NO_PYCC = """
+import importlib.abc, sys
+
+
+class NoPycc(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name == "numba.pycc":
+            raise ImportError("No module named 'numba.pycc' (a numba without it)")
+
+
+sys.meta_path.insert(0, NoPycc())
+"""
+
+
+def test_a_numba_without_pycc_builds_nothing_and_says_so(tmp_path):
+    """numba has deprecated pycc: where it is gone, the build fails in every group, says so
+    and leaves no module; the runs then use the JIT kernels (the next test)."""
+    (tmp_path / "site").mkdir()
+    (tmp_path / "site" / "sitecustomize.py").write_text(NO_PYCC)
+    env = {**os.environ, "PYTHONPATH": str(tmp_path / "site"), aot.DIR_ENV: str(tmp_path / "b")}
+    res = subprocess.run(
+        [sys.executable, "-m", "rodsim.kernels.build", "--quiet"],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert res.returncode == 1
+    assert "building the kernels failed for: " in res.stderr and "numba.pycc" in res.stderr
+    assert list((tmp_path / "b").glob("_kernels_*")) == []
+
+
+@pytest.mark.skipif(
+    os.environ.get(aot.ENV) != "jit",
+    reason="make test-portable runs it (RODSIM_KERNELS=jit), where numba compiles the JIT "
+    "kernels anyway",
+)
+def test_without_the_built_kernels_a_run_uses_the_jit_and_says_so(tmp_path):
+    """No module built (a numba without pycc, no C compiler): the default choice falls back to
+    the JIT kernels, with a note, and the run's answer is the built kernels' (the golden
+    tables hold for both)."""
+    env = {**os.environ, aot.ENV: "auto", aot.DIR_ENV: str(tmp_path / "none")}
+    res = subprocess.run(
+        [sys.executable, "-m", "rodsim", "run", "configs/default.yaml", "-o", str(tmp_path / "r")],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert "the compiled kernels are not built for this source" in res.stderr
+    assert "status ok, regime periodic" in res.stderr

@@ -73,7 +73,7 @@ DEFERRABLE: dict[str, str] = {
     "fcntl": "POSIX only",
     "tqdm": "a sweep's progress bar only; tqdm.auto imports asyncio (0.1 s)",
     "importlib.metadata": "a version where no wheel metadata lies beside the package (provenance)",
-    "subprocess": "git rev-parse, only where .git's files do not say the commit (provenance)",
+    "subprocess": "git rev-parse HEAD, once per process, for meta.json (provenance)",
     "pandas": "0.4 to 0.6 s to import: a run's tables are rodsim.core.table's, pandas shows them",
     "rodsim.api": "the package's face loads the API on first use: import rodsim stays fast",
     "rodsim.sweeps.campaign": "a sweep's machinery (multiprocessing: 25 ms), which one run skips",

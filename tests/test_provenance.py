@@ -1,5 +1,5 @@
-"""meta.json's provenance read from files (rodsim.core.provenance): the commit as git tells it, the
-versions as importlib.metadata tells them; and a command's quick exit (rodsim.cli.entry)."""
+"""meta.json's provenance (rodsim.core.provenance): the commit as git tells it, the versions as
+importlib.metadata tells them; and a command's quick exit (rodsim.cli.entry)."""
 
 from __future__ import annotations
 
@@ -14,8 +14,6 @@ import pytest
 from rodsim.core import provenance
 
 ROOT = Path(__file__).resolve().parents[1]
-SHA = "0123456789abcdef0123456789abcdef01234567"
-OTHER = "89abcdef0123456789abcdef0123456789abcdef"
 
 
 @pytest.mark.parametrize("package", ["numpy", "scipy", "pandas", "click", "tqdm"])
@@ -36,44 +34,14 @@ def test_the_commit_is_the_one_git_gives():
     assert provenance.git_commit() == asked.stdout.strip()
 
 
-def make_git(path: Path, head: str, loose: dict | None = None, packed: str = "") -> Path:
-    (path / "refs" / "heads").mkdir(parents=True)
-    (path / "HEAD").write_text(head + "\n")
-    for ref, sha in (loose or {}).items():
-        (path / ref).write_text(sha + "\n")
-    if packed:
-        (path / "packed-refs").write_text("# pack-refs with: peeled fully-peeled sorted\n" + packed)
-    return path
-
-
-def test_head_from_a_loose_ref_a_packed_ref_and_a_detached_head(tmp_path):
-    loose = make_git(tmp_path / "a", "ref: refs/heads/main", {"refs/heads/main": SHA})
-    assert provenance.read_head(loose) == SHA
-    packed = make_git(
-        tmp_path / "b",
-        "ref: refs/heads/main",
-        packed=f"{OTHER} refs/heads/dev\n{SHA} refs/heads/main\n",
-    )
-    assert provenance.read_head(packed) == SHA
-    assert provenance.read_head(make_git(tmp_path / "c", OTHER)) == OTHER
-    # a branch with no commit yet, or a ref store git keeps elsewhere (reftable): unknown
-    assert provenance.read_head(make_git(tmp_path / "d", "ref: refs/heads/none")) is None
-    assert provenance.read_head(make_git(tmp_path / "e", "ref: refs/heads/.invalid")) is None
-
-
-def test_a_worktree_reads_its_refs_from_the_common_directory(tmp_path):
-    common = make_git(tmp_path / "repo" / ".git", SHA, {"refs/heads/feature": OTHER})
-    own = tmp_path / "repo" / ".git" / "worktrees" / "wt"
-    own.mkdir(parents=True)
-    (own / "HEAD").write_text("ref: refs/heads/feature\n")
-    (own / "commondir").write_text("../..\n")
-    checkout = tmp_path / "wt"
-    (checkout / "src").mkdir(parents=True)
-    (checkout / ".git").write_text(f"gitdir: {own}\n")
-    git = provenance._git_dir(checkout / "src")
-    assert git == own.resolve()
-    assert provenance.read_head(git) == OTHER
-    assert provenance._common_dir(git) == common.resolve()
+def test_no_commit_outside_a_checkout_or_without_git(tmp_path, monkeypatch):
+    """A copy of the package outside any checkout, or a PATH without git: no commit, no error."""
+    monkeypatch.setenv("PATH", str(tmp_path))  # no git on it
+    provenance.git_commit.cache_clear()
+    try:
+        assert provenance.git_commit() is None
+    finally:
+        provenance.git_commit.cache_clear()
 
 
 def command(*args: str, **kw) -> subprocess.CompletedProcess:

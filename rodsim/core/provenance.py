@@ -1,15 +1,13 @@
 """Where a run's code came from, for its ``meta.json``: the git commit of the loaded code and
-the versions of the libraries, read from files.
+the versions of the libraries.
 
-A run on the compiled kernels imports neither scipy nor pandas, and a ``git rev-parse`` or
-:mod:`importlib.metadata` would cost it more than its tables do (a process and 4 ms for git;
-15 to 30 ms for the metadata machinery, ``docs/bench/startup.csv``).  So:
-
-* :func:`git_commit` reads ``.git`` as git lays it out (``HEAD``, a loose ref, then
-  ``packed-refs``; a ``.git`` file of a worktree or a submodule is followed, with its
-  ``commondir``); anything else (a reftable, a file it cannot read) asks ``git rev-parse HEAD``.
+* :func:`git_commit` asks git (``git rev-parse HEAD`` in the package's folder): 2 ms once per
+  process, which a user never feels, so rodsim does not read ``.git`` itself
+  (``docs/bench/libraries.csv``).  No git, or no checkout: None.
 * :func:`version_of` reads the ``Version:`` of the package's ``*.dist-info/METADATA`` beside
-  it (the wheel layout, PEP 427 and 566); anything else asks :mod:`importlib.metadata`.
+  it (the wheel layout, PEP 427 and 566); anything else asks :mod:`importlib.metadata`, whose
+  import costs a fresh process some 70 ms (``docs/bench/libraries.csv``): a run imports
+  neither scipy nor pandas, and should not pay that to name their versions.
 
 Both are asked once per process (a sweep's worker server asks before it forks the runs).
 """
@@ -24,81 +22,24 @@ from pathlib import Path
 
 __all__ = ["git_commit", "process_umask", "version_of"]
 
-_SHA = re.compile(r"^[0-9a-f]{40}([0-9a-f]{24})?$")
-
-
-def _git_dir(start: Path) -> Path | None:
-    """The git directory of the checkout holding ``start`` (a ``.git`` file followed)."""
-    for folder in (start, *start.parents):
-        dot = folder / ".git"
-        if dot.is_dir():
-            return dot
-        if dot.is_file():
-            text = dot.read_text().strip()
-            if not text.startswith("gitdir:"):
-                return None
-            return (folder / text.removeprefix("gitdir:").strip()).resolve()
-    return None
-
-
-def _common_dir(git: Path) -> Path:
-    """Where the refs of ``git`` live (a worktree's ``commondir``, else itself)."""
-    common = git / "commondir"
-    return (git / common.read_text().strip()).resolve() if common.is_file() else git
-
-
-def _packed(common: Path, ref: str) -> str | None:
-    packed = common / "packed-refs"
-    if not packed.is_file():
-        return None
-    for line in packed.read_text().splitlines():
-        sha, _, name = line.partition(" ")
-        if name == ref:
-            return sha
-    return None
-
-
-def read_head(git: Path) -> str | None:
-    """The commit ``HEAD`` of the git directory ``git`` names, from its files; None where
-    they do not say (no such ref, a ref store other than files)."""
-    head = (git / "HEAD").read_text().strip()
-    if not head.startswith("ref:"):
-        return head if _SHA.match(head) else None
-    ref = head.removeprefix("ref:").strip()
-    common = _common_dir(git)
-    for base in (git, common):
-        loose = base / ref
-        if loose.is_file():
-            sha = loose.read_text().strip()
-            return sha if _SHA.match(sha) else None
-    sha = _packed(common, ref)
-    return sha if sha and _SHA.match(sha) else None
-
-
-def _rev_parse(where: Path) -> str | None:
-    import subprocess  # deferred: a checkout whose files do not say (see the module)
-
-    try:
-        res = subprocess.run(
-            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=where, timeout=5
-        )
-        return res.stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        return None
-
 
 @functools.cache
 def git_commit() -> str | None:
-    """The commit of the code this process loaded (rodsim's checkout), or None outside one."""
+    """The commit of the code this process loaded (rodsim's checkout), as ``git rev-parse HEAD``
+    in its folder says; None outside a checkout or without git."""
+    import subprocess  # deferred: once per process, for meta.json
+
     here = Path(__file__).resolve().parent
+    cmd = ["git", "-c", f"safe.directory={here.parents[1]}", "rev-parse", "HEAD"]
     try:
-        git = _git_dir(here)
-        if git is None:
-            return None
-        sha = read_head(git)
-    except (OSError, UnicodeDecodeError):
-        sha = None
-    return sha or _rev_parse(here)
+        res = subprocess.run(cmd, capture_output=True, text=True, cwd=here, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    sha = res.stdout.strip()
+    return sha if res.returncode == 0 and _SHA.match(sha) else None
+
+
+_SHA = re.compile(r"^[0-9a-f]{40}([0-9a-f]{24})?$")
 
 
 def _metadata_version(folder: Path, package: str) -> str | None:
