@@ -2,8 +2,7 @@
 
 * ``steady.csv`` -- the ring's steady velocity by Newton on the travelling wave
   (:func:`rodsim.bifurcation.wave_solve.solve_wave`, from the linear theory), CPU time (median of 5,
-  this
-  process) and its error against the same wave solved to 1e-13; a whole ``ring.method:
+  this process) and its error against the same wave solved to 1e-13; a whole ``ring.method:
   steady`` run (continuation from theta_I = 0 to where steady rolling ends, stability at every
   point); and the time stepping of the same ring (``ring_rolling.yaml``) for scale.
 * ``ring-map.csv`` -- the ring map of ``make figures`` (theta_I = linspace(0.05, 0.6, 12) x

@@ -20,38 +20,24 @@ From Python (the command line is a thin layer over these; see ``docs/tutorial.md
 * :func:`plot`, :func:`figure`, :func:`animate`, :func:`savefig` -- figures of runs and
   sweeps that return the matplotlib figure (:mod:`rodsim.api.drawing`).
 
-The library is built in layers, each importing only from those below it
-(``docs/architecture.md``; ``tests/test_layers.py`` keeps them):
+The library is its folders, each a layer that imports only from those below it
+(``docs/architecture.md``; ``tests/test_layers.py`` reads the layers from the folders):
 
-* foundations -- :mod:`~rodsim.core.conventions` (units, signs), :mod:`~rodsim.core.status`
-  (statuses, regimes), :mod:`~rodsim.core.registry` (what a config can name),
-  :mod:`~rodsim.core.records`, :mod:`~rodsim.core.safeyaml`, :mod:`~rodsim.core.version`;
-* numerics -- :mod:`~rodsim.mechanics.rod`, :mod:`~rodsim.mechanics.constraints`,
-  :mod:`~rodsim.mechanics.linalg`,
-  :mod:`~rodsim.mechanics.stability`, :mod:`~rodsim.mechanics.equilibrium`,
-  :mod:`~rodsim.mechanics.light`,
-  :mod:`~rodsim.mechanics.prescribed`, :mod:`~rodsim.kernels.jit` and
-  :mod:`~rodsim.kernels.backend`,
-  :mod:`~rodsim.mechanics.elastica` and :mod:`~rodsim.mechanics.theory` (exact and analytic
-  references);
-* models -- :mod:`~rodsim.stepping.dynamics`, :mod:`~rodsim.stepping.steppers`,
-  :mod:`~rodsim.stepping.timeloop`,
-  :mod:`~rodsim.stepping.accuracy`, :mod:`~rodsim.scenes.ring_contact`,
-  :mod:`~rodsim.bifurcation.travelling`,
-  :mod:`~rodsim.bifurcation.continuation`;
-* scenes -- :mod:`rodsim.scenes` (the protocol, the clamped beam, the ring);
-* runs -- :mod:`~rodsim.runs.config`, :mod:`~rodsim.runs.runner`,
-  :mod:`~rodsim.bifurcation.steady_ring`,
-  :mod:`~rodsim.runs.snap_onset`, :mod:`~rodsim.runs.schema_table`,
-  :mod:`~rodsim.runs.example_configs`;
-* files and sweeps -- :mod:`~rodsim.files.outputs`, :mod:`~rodsim.files.jobs`,
-  :mod:`~rodsim.sweeps.campaign`,
-  :mod:`~rodsim.sweeps.executors`, :mod:`~rodsim.sweeps.worker`, :mod:`~rodsim.sweeps.warmup`,
-  :mod:`~rodsim.plots.common`,
-  :mod:`~rodsim.plots.run_plots`, :mod:`~rodsim.plots.sweep_plots`, :mod:`~rodsim.plots.figures`;
-* front doors -- :mod:`~rodsim.api` and :mod:`~rodsim.api.drawing` (re-exported here) and the
-  command line,
-  :mod:`rodsim.cli`.
+* :mod:`rodsim.core` -- conventions (units, signs), statuses, registries, records, tables;
+* :mod:`rodsim.mechanics` -- the rod and its light, equilibrium, stability, exact references;
+* :mod:`rodsim.kernels` -- the compiled kernels (numba) and the backend that chooses them;
+* :mod:`rodsim.stepping` -- the quasi-static model, the schemes, the one time loop, the
+  error estimates;
+* :mod:`rodsim.scenes` -- the Scene protocol, the clamped beam and its snaps, the ring and its
+  contact;
+* :mod:`rodsim.bifurcation` -- steady states, their branches and the boundaries where they
+  end;
+* :mod:`rodsim.runs` -- a run from its config (rules, validation, resolution, the runner);
+* :mod:`rodsim.files` -- what rodsim writes, and how (markers, atomic writes, CSV text);
+* :mod:`rodsim.sweeps` -- a sweep: the grid, the campaign, the process pool and dask;
+* :mod:`rodsim.plots` -- figures (matplotlib, optional) and a notebook's view;
+* :mod:`rodsim.api` -- the functions above, one verb a module (re-exported here), beside the
+  command line, :mod:`rodsim.cli`.
 """
 
 from rodsim.core.version import __version__

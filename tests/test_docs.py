@@ -101,3 +101,33 @@ def test_the_figures_check_finds_a_stale_table(tmp_path):
     assert "column distance" in differences(fresh, committed)[0]
     (fresh / "g.png").write_bytes(b"")
     assert any("g.png" in p for p in differences(fresh, committed))
+
+
+def test_the_code_the_docs_name_exists():
+    """Every ``rodsim/...py`` path and every ``rodsim.a.b`` module the docs name is in the
+    tree (an attribute after the module, ``rodsim.core.table.Table``, is looked up in it), so
+    that a move of the code cannot leave the docs pointing at nothing."""
+    import importlib
+
+    missing = []
+    for path in DOCS:
+        text = path.read_text()
+        for rel in set(re.findall(r"\b(rodsim/[\w/]+\.py|cli/\w+\.py)\b", text)):
+            if not (ROOT / rel).is_file():
+                missing.append(f"{path.name}: {rel}")
+        for dotted in set(re.findall(r"\brodsim(?:\.[a-z_]\w*)+", text)):
+            parts = dotted.split(".")
+            for i in range(len(parts), 0, -1):
+                try:
+                    obj = importlib.import_module(".".join(parts[:i]))
+                except ImportError:
+                    continue
+                try:
+                    for attr in parts[i:]:
+                        obj = getattr(obj, attr)
+                except AttributeError:
+                    missing.append(f"{path.name}: {dotted}")
+                break
+            else:
+                missing.append(f"{path.name}: {dotted}")
+    assert missing == []

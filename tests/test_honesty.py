@@ -5,9 +5,8 @@ Euler, forward Euler, rk23), both scenes and both lit faces of the beam, and the
 the same physics solved much finer in both the mesh and the time step (computed once, kept in
 tests/references/honesty.csv).  Each run's stated error covers its time step and its mesh
 (rodsim.stepping.accuracy, rodsim.stepping.mesh_error).  Whenever a run says ``ok``, its true error
-is at most 3
-times its stated one; and the stated errors are not more than 30 times the true ones in the
-median (an estimate that always says "1%" would be honest and useless).  The static beam is
+is at most 3 times its stated one; and the stated errors are not more than 30 times the true ones in
+the median (an estimate that always says "1%" would be honest and useless).  The static beam is
 checked the same way against the exact elastica.
 """
 

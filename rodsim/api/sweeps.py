@@ -226,8 +226,7 @@ def reporter_of(progress: bool | Callable | Reporter, total: int):
     ``progress`` is True (a tqdm bar, a notebook's or a terminal's, whose postfix is the line
     of the last run finished, :func:`rodsim.sweeps.campaign.describe_row`, then the tally,
     :func:`rodsim.sweeps.campaign.tally_text`), False, a :class:`rodsim.sweeps.campaign.Reporter`
-    (its
-    ``on_run`` is given each run's ``results.csv`` row and line as a
+    (its ``on_run`` is given each run's ``results.csv`` row and line as a
     :class:`~rodsim.sweeps.campaign.Finished`, the cached runs' first) or a callable
     ``on_done(task, status, error)``.
     """

@@ -11,8 +11,7 @@ the weighted inner product ``<a, b>_W = sum w^2 a b``: ``w_K = 1 / (sqrt(N - 1) 
 |Lambda|))``, ``w_v = 1 / max(0.1, |v|)`` (a step changes ``v`` by a bounded fraction),
 ``w_p = 1`` per rad, or ``1 / max(1, |Lambda|)``.  The bordered Newton systems are solved by
 GMRES on the matrix-free products of :meth:`rodsim.bifurcation.travelling.WaveModel.jvp`,
-preconditioned
-by ``(I - v D)^{-1}``.
+preconditioned by ``(I - v D)^{-1}``.
 
 Along the path three events end steady rolling, each located by the secant method on its
 indicator to :data:`EVENT_TOL`:
@@ -21,8 +20,7 @@ indicator to :data:`EVENT_TOL`:
   meets an unstable one);
 * ``hopf`` -- the rightmost eigenvalue of the linearised rolling dynamics
   (:func:`rodsim.bifurcation.travelling.stability`) crosses the imaginary axis (complex pair: the
-  rolling
-  starts to oscillate; a real one is called ``unstable``);
+  rolling starts to oscillate; a real one is called ``unstable``);
 * ``tumbling`` -- the rest margin ``1 - kappa_c |c - x_c|`` of the contact changes sign: the
   contact stops being a minimum of the centre of mass's height.
 

@@ -219,9 +219,8 @@ def dynamics_derivative(
     ``G = d(K(x) u)/dx``: ``K`` depends on ``x`` only through the constraints' Jacobian ``A``
     and Hessian diagonal ``h``, whose entry (column) ``i`` depends on ``theta_i`` alone (sums
     over segments, as :class:`rodsim.mechanics.constraints.EndPosition`), and ``h`` is linear in
-    ``lam``.
-    So one forward difference with every angle moved at once gives all the angle columns, and
-    one evaluation per multiplier the rest.  ``f'' = -cos(phi - theta_I)`` where the face is
+    ``lam``. So one forward difference with every angle moved at once gives all the angle columns,
+    and one evaluation per multiplier the rest.  ``f'' = -cos(phi - theta_I)`` where the face is
     lit.  One KKT solve for all columns: ``O(N^3)``, where differencing ``D`` itself would
     be ``O(N^4)``."""
     theta, lam = lit.split(x)

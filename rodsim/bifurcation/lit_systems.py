@@ -236,8 +236,7 @@ def hopf_point(
 def with_mode(lit: ls.LitRod, pt: BoundaryPoint) -> BoundaryPoint:
     """A ``hopf`` point found by its rate's root, given its frequency and critical mode (the
     eigenpair of :func:`rodsim.bifurcation.lit_state.dynamics_matrix` nearest the imaginary axis,
-    with
-    ``omega > 0``) and solved again by the augmented system (:func:`locate_hopf`) from them;
+    with ``omega > 0``) and solved again by the augmented system (:func:`locate_hopf`) from them;
     the point as it was where that does not converge."""
     if pt.kind != "hopf" or not pt.converged:
         return pt
@@ -303,8 +302,7 @@ def locate_hopf(
         F(x; Lambda) = 0,   D p + omega q = 0,   D q - omega p = 0,   c'p = 1,   c'q = 0
 
     ``D`` the dynamics matrix (:func:`rodsim.bifurcation.lit_state.dynamics_matrix`), ``p + i q``
-    its
-    eigenvector for ``i omega``, normalised against the real part ``c`` of the first guess
+    its eigenvector for ``i omega``, normalised against the real part ``c`` of the first guess
     ``mode``.  Converged when ``F`` is solved to :func:`rodsim.bifurcation.lit_state.tolerance`, the
     eigen-residual to ``1e-10`` (scaled) and the last correction of ``Lambda`` is below
     ``1e-11`` of it; that correction is the point's ``step`` (its error)."""

@@ -2,11 +2,9 @@
 ring config).
 
 Along a branch of steady waves in ``theta_I`` (:func:`rodsim.bifurcation.continuation.follow`)
-rolling
-ends at an event: today a Hopf point (the rightmost eigenvalue of the rolling dynamics,
+rolling ends at an event: today a Hopf point (the rightmost eigenvalue of the rolling dynamics,
 :func:`rodsim.bifurcation.travelling.stability`, a complex pair, crosses the imaginary axis); a
-fold, a
-real instability or the contact's rest margin changing sign where one appears.  The curve
+fold, a real instability or the contact's rest margin changing sign where one appears.  The curve
 (:func:`end_of_rolling`) finds it once by a branch at the first value of
 ``light.intensity``, then at each further value solves the wave and its critical eigenvalue
 together: the secant method in ``theta_I`` on the real part of the
@@ -126,8 +124,7 @@ def _from_branch(model: WaveModel, cfg: dict, along: str, value: float) -> RingP
 def point_from_branch(branch, value: float) -> RingPoint:
     """The end of rolling of a branch in ``theta_I`` followed to its end
     (:func:`rodsim.bifurcation.continuation.follow`, ``to_end``), as the point at ``value`` of the
-    varied
-    key; unconverged when the branch has no end."""
+    varied key; unconverged when the branch has no end."""
     end = branch.end
     if end is None:
         return RingPoint(value, math.nan, "", None, False, math.inf, from_branch=True)

@@ -4,8 +4,7 @@
 A run follows the branch of steady waves (:mod:`rodsim.bifurcation.travelling`) at its ``Lambda`` in
 ``theta_I``, from the symmetric resting ring at ``theta_I = 0``
 (:func:`rodsim.bifurcation.continuation.start_wave`) through its own ``theta_I`` and on to where
-steady
-rolling ends (:func:`rodsim.bifurcation.continuation.follow` with ``to_end``): a fold, a Hopf
+steady rolling ends (:func:`rodsim.bifurcation.continuation.follow` with ``to_end``): a fold, a Hopf
 bifurcation, a real instability, or the contact ceasing to be a resting minimum.  So a run's
 answer, its ``end_theta_I`` included, does not depend on the other runs of a sweep; a sweep
 solves the runs that differ only in ``theta_I`` along one branch (:func:`branch_key`).
@@ -14,8 +13,7 @@ Each result has the form of :func:`rodsim.runs.runner.simulate`'s.  Its headline
 ``steady_velocity_error``, is the error of ``v`` against the continuum: the Newton correction
 that remains on ``v`` plus the mesh error, ``steady_velocity_mesh_error``
 (:func:`rodsim.bifurcation.wave_solve.mesh_error`: the same wave solved on nine meshes about twice
-as
-coarse, :func:`rodsim.bifurcation.wave_solve.probe_nodes`); ``error_companion`` says ``newton,
+as coarse, :func:`rodsim.bifurcation.wave_solve.probe_nodes`); ``error_companion`` says ``newton,
 rod.nodes 22..30`` at N = 51.  The run is ``inaccurate`` when that error exceeds
 ``time.tolerance`` of ``|v|``, as the time method's when its time-step error does.
 """
@@ -93,8 +91,7 @@ def solve_branch(cfgs: list[dict[str, Any]]) -> list[dict[str, Any]]:
 def end_errors(cfg: dict[str, Any], branch: Branch) -> dict[str, float]:
     """The error of where steady rolling ends, ``end_theta_I`` (rad): the branch's end as
     the boundary takes it (:func:`rodsim.bifurcation.ring_boundary.point_from_branch`), its
-    eigenvalue's
-    error, and its mesh error on three coarser meshes
+    eigenvalue's error, and its mesh error on three coarser meshes
     (:func:`rodsim.bifurcation.ring_boundary.mesh_errors`); NaN where the branch has no end of these
     kinds."""
     from rodsim.bifurcation import ring_boundary  # deferred: see tests/test_layers.py DEFERRABLE

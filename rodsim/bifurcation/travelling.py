@@ -12,17 +12,14 @@ at the joints (``sigma_j = (j + 1) h``, the last joint at the contact),
 
 ``D`` is the derivative along the ring (spectral: exact on the trigonometric interpolant of
 ``K``), ``T[K]`` the light's target (:func:`rodsim.mechanics.light.target`, local shadowing) in the
-lab
-frame of the ring at rest on its contact (node 0 under the centre of mass ``c``) with the
+lab frame of the ring at rest on its contact (node 0 under the centre of mass ``c``) with the
 closed ring's equilibrium ``theta(K)`` (:mod:`rodsim.mechanics.equilibrium`), and ``t_0`` the
-tangent at
-the contact.  ``N - 1`` joint values and ``v``: as many unknowns as equations.
+tangent at the contact.  ``N - 1`` joint values and ``v``: as many unknowns as equations.
 
 Newton on ``(F, G)`` is built on Jacobian products: a product ``J (dK, dv)`` is one O(N) KKT
 solve of the equilibrium's linearisation (the tangent predictor of
 :class:`rodsim.stepping.dynamics.QuasiStatic`) and O(N) arithmetic.  On fine meshes the Newton
-systems
-are solved matrix-free by GMRES, preconditioned by the circulant ``I - v D`` (inverted by
+systems are solved matrix-free by GMRES, preconditioned by the circulant ``I - v D`` (inverted by
 FFT); up to :data:`DENSE_JACOBIAN_MAX` joints the Jacobian is formed, all its columns in one
 KKT solve with ``N - 1`` right-hand sides, and factorised, which costs less than GMRES's
 products there.  The stability of a wave (:func:`stability`) is the sign of the rightmost

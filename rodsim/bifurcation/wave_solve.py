@@ -234,8 +234,7 @@ def linear_guess(model: WaveModel, theta_I: float, intensity: float, modes: int 
     it has no steady rolling.
 
     ``K`` is the theory's steady profile (:func:`rodsim.mechanics.theory.steady_profile`) at the
-    joints,
-    summed by one inverse FFT over the ring's ``N - 1`` joints (``min(modes, (N - 2) / 2)``
+    joints, summed by one inverse FFT over the ring's ``N - 1`` joints (``min(modes, (N - 2) / 2)``
     Fourier modes): O(N log N), whatever ``N``.
     """
     rod, n = model.rod, model.n

@@ -1,9 +1,8 @@
 """A job: run a config and write its run directory (runs -> files).
 
 The runner computes (:mod:`rodsim.runs.runner`, :mod:`rodsim.bifurcation.steady_ring`) and
-:mod:`rodsim.files.outputs`
-writes; a job does one and then the other, so that neither layer does both.  ``rodsim run``
-and each run of a sweep are jobs.
+:mod:`rodsim.files.outputs` writes; a job does one and then the other, so that neither layer does
+both.  ``rodsim run`` and each run of a sweep are jobs.
 """
 
 from __future__ import annotations

@@ -404,8 +404,7 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
 EXTRA_TABLES = ("branch", "onset", "boundary")
 """Tables some results add to a run directory, as ``<name>.csv``: a steady ring's branch
 (:mod:`rodsim.bifurcation.steady_ring`), a flapping onset's probes (:mod:`rodsim.runs.snap_onset`),
-a
-regime boundary's curve points (:mod:`rodsim.bifurcation.regime_boundary`)."""
+a regime boundary's curve points (:mod:`rodsim.bifurcation.regime_boundary`)."""
 
 
 def run_files(

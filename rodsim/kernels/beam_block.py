@@ -111,8 +111,7 @@ def beam_block(
     """Accept ordinary steps of the beam until something needs the Python loop: the same
     kernel calls, in the same order, as one :func:`rodsim.stepping.timeloop.integrate` step each of
     :class:`rodsim.stepping.steppers.ExponentialEuler` (or forward Euler), the quasi-static solve,
-    the
-    light target, the stability check and the time-series row.
+    the light target, the stability check and the time-series row.
 
     ``stops = (next_stop, next_shape)``; ``state = (y, rate, theta, lam, (wd, off, a), v, w)``,
     ``w`` the global error's part the block carries when ``carry`` (exponential Euler:

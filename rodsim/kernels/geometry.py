@@ -65,8 +65,7 @@ def node_tangents(theta, ends, frozen, closed):
 def light_target(tangents, points, intensity, theta_i, faces, gaussian, center, width):
     """``Lambda cos(phi - theta_I) [lit face active] I(x)`` at the given nodes
     (:func:`rodsim.mechanics.light.target` with local shadowing); ``faces``: 0 top, 1 bottom or
-    outer,
-    2 both."""
+    outer, 2 both."""
     n = tangents.size
     out = np.empty(n)
     tan_i = np.tan(theta_i)

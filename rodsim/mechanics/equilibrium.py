@@ -11,8 +11,7 @@ Newton step: with ``W = Hess E + sum lam_i Hess c_i`` (tridiagonal, see
 ``[W A^T; A 0] [d; dlam] = [-(grad E + A^T lam); -c]``,  ``lam+ = lam + dlam``
 
 by the ``O(N)`` Schur-complement solver of :mod:`rodsim.mechanics.linalg` (in increment form, so
-that
-the elimination does not cancel when ``W`` is ill-conditioned).
+that the elimination does not cancel when ``W`` is ill-conditioned).
 
 Globalisation (``mode="minimize"``, the default)
 -------------------------------------------------
@@ -23,8 +22,7 @@ Globalisation (``mode="minimize"``, the default)
   ``rho > |lam+|_inf`` (Nocedal & Wright, Numerical Optimization, Alg. 18.3); a full step that
   halves the KKT residual is accepted (avoids the Maratos effect near the solution).
 * At convergence the exact inertia is computed (:func:`rodsim.mechanics.stability.reduced_count`).
-  If the
-  point is a saddle, the solver steps along the unstable mode and continues (``max_escapes``
+  If the point is a saddle, the solver steps along the unstable mode and continues (``max_escapes``
   times); if it still ends on a saddle it says so (``status=3``), it never reports a saddle as a
   minimum.
 

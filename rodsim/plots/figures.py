@@ -11,8 +11,7 @@ tidy table of exactly what it plots; :func:`make_figure` writes both (``NAME.png
 * ``ring-profile`` -- the final natural curvature ``kappa0 / Lambda`` vs the angle around the
   ring from the contact, one curve per Lambda, with the analytic steady profile
   (:func:`rodsim.mechanics.theory.steady_profile`); below, each run's departure from that profile at
-  its
-  own velocity, which tells the (nearly coincident) curves apart.
+  its own velocity, which tells the (nearly coincident) curves apart.
 * ``beam-midheight`` -- mid-height vs time with snap marks for every run of a beam sweep, one
   panel per run on one height scale, each labelled by every swept key (Movie S2).
 * ``beam-regime`` -- regime map (and periods) over theta_I x Lambda.

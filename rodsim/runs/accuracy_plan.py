@@ -8,12 +8,11 @@ is the margin of the estimates themselves.  A plan is a set of overrides of the 
 
 1. **A priori** (:func:`first_plan`).  The time scheme: below ``eps = 1e-3`` a fixed-step
    scheme of order one would need ``dt ~ eps``, so the plan takes ``rk23`` at ``rtol = eps /
-   10`` (:data:`RTOL_SHARE`), and
-   ``atol = rtol / 100`` (``kappa0`` is of order ``Lambda``, 1 to 100 / L); at or above it the
-   config's own scheme is kept.  The beam's snaps are located to ``eps / 100`` of a tau
-   (``clamped.snap_xtol``).  The mesh: the config's own ``rod.nodes``; the beam, whose mesh
-   error is a clean power series, is extrapolated from three meshes, the finest of at least
-   :data:`START_NODES` segments scaled to the request.
+   10`` (:data:`RTOL_SHARE`), and ``atol = rtol / 100`` (``kappa0`` is of order ``Lambda``, 1 to 100
+   / L); at or above it the config's own scheme is kept.  The beam's snaps are located to ``eps /
+   100`` of a tau (``clamped.snap_xtol``).  The mesh: the config's own ``rod.nodes``; the beam,
+   whose mesh error is a clean power series, is extrapolated from three meshes, the finest of at
+   least :data:`START_NODES` segments scaled to the request.
 2. **From the estimates** (:func:`next_plan`).  When a round's stated error exceeds
    ``eps``, each part over its third is scaled by its order: ``dt`` by ``(eps_t /
    e_t)^(1/p)``, ``rtol`` in proportion, ``h`` by ``(eps_m / e_m)^(1/2)`` or, extrapolated,

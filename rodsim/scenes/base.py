@@ -5,8 +5,7 @@ what drives ``kappa0`` (light, or a prescribed program), what it checks and reco
 accepted step, what it does when its equilibrium branch ends, its summary and its table
 columns.  Everything else is the same for every scene and lives here: the model and the
 stepper, the time loop (:func:`rodsim.stepping.timeloop.integrate`), the shape cadence, ``kappa0``
-at the
-nodes, progress, the error estimate of ``kappa0`` and its verdict, the work counters and the
+at the nodes, progress, the error estimate of ``kappa0`` and its verdict, the work counters and the
 tables.  A new scene is one file: subclass :class:`Scene`, fill in the hooks.
 """
 

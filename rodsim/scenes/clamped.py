@@ -2,8 +2,7 @@
 
 Constraints: both ends clamped horizontally and ``x_N - x_1 = l_f e1`` with ``l_f < L``.  The
 clamps are the second-order ones of :mod:`rodsim.mechanics.rod` by default (``scheme="seed"`` gives
-the
-supplement's frozen end segments).
+the supplement's frozen end segments).
 
 The initial buckled state comes from continuation (supplement A.2: "decreasing l_f from 1 to
 its actual value in small steps"): the end shortening ``L - l_f`` is increased in steps, each
@@ -505,8 +504,7 @@ class ClampedScene(Scene):
     def headline_estimate(self, summary: dict) -> dict[str, float] | None:
         """The headlines at the exact solution's snap times (the embedded estimate,
         :mod:`rodsim.stepping.global_error`), or None when the run has none, or when it grazed a
-        fold
-        (:func:`rodsim.scenes.snap.near_miss`: whether it snaps there is what a companion
+        fold (:func:`rodsim.scenes.snap.near_miss`: whether it snaps there is what a companion
         run at another step tells)."""
         events = self.records.events
         shifted = self.carrier.shifted(events) if self.carrier else None

@@ -2,8 +2,7 @@
 
 Shared by the time-stepping ring (:mod:`rodsim.scenes.ring`) and the travelling wave
 (:mod:`rodsim.bifurcation.travelling`), which rest the same ring on the same ground (supplement,
-section
-A.1).
+section A.1).
 
 The ring of ``N - 1`` distinct segments freezes segment 1 at angle 0 and imposes closure
 ``x_N = x_1`` (:meth:`rodsim.mechanics.rod.Rod.ring`, :func:`rodsim.mechanics.constraints.closure`).

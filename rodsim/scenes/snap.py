@@ -3,8 +3,7 @@
 Every accepted step checks that the new equilibrium is on the branch (the solve stays within
 the branch guard of :class:`rodsim.stepping.dynamics.QuasiStatic`) and stable (the lowest reduced
 eigenvalue ``mu1 > 0``, :func:`rodsim.mechanics.stability.lowest_modes`).  When a step fails either
-test,
-the branch has ended (a fold: ``mu1 -> 0`` and the branch disappears) or lost stability (a
+test, the branch has ended (a fold: ``mu1 -> 0`` and the branch disappears) or lost stability (a
 bifurcation: ``mu1`` crosses zero).  The stages, in order (:func:`resolve`):
 
 1. **bracket** the end of the branch on the step's dense output, by bisection to

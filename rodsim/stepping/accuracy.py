@@ -12,10 +12,9 @@ headline itself, and is ``ok`` only when the largest relative estimate is within
   ``C dt^p`` (``p`` their order), so that ``D = 2^p - 1`` (Richardson extrapolation; Hairer,
   Norsett & Wanner, *Solving ODEs I*, section II.4); ten times ``rtol`` and ``atol`` for the
   adaptive ``rk23``, whose error goes as ``rtol^0.7`` (:data:`ADAPTIVE_ORDER`), so that
-  ``D = 10^0.7 - 1 = 4.0``.
-  The companion costs about half a run.  If it ends in another regime (static against
-  periodic, rolling against tumbling) the run is ``inaccurate``: its outcome depends on the
-  step.
+  ``D = 10^0.7 - 1 = 4.0``. The companion costs about half a run.  If it ends in another regime
+  (static against periodic, rolling against tumbling) the run is ``inaccurate``: its outcome depends
+  on the step.
 * ``kappa_rel_error`` is the run's own a posteriori estimate of the natural curvature's
   time-step error (:mod:`rodsim.stepping.timeloop`); it is a second, independent
   estimate (within 1.5x of the beam's headline errors; it under-reads the ring's velocity,
@@ -397,8 +396,7 @@ def format_headline(summary: Mapping[str, Any], scene: str | None = None, length
     (error 2.2e-05 L/tau, relative 0.067%, of which mesh 2.2e-05 L/tau)``.  The errors are the
     summary's absolute estimates (``<headline>_error``, :func:`headline_errors`; the steady
     wave's Newton and mesh errors, :mod:`rodsim.bifurcation.steady_ring`), the relative error their
-    ratio
-    to the value.  A beam gives its snap count first; a run with no headline error gives the
+    ratio to the value.  A beam gives its snap count first; a run with no headline error gives the
     natural curvature's relative time-step estimate (``kappa_rel_error``) instead; the static
     beam (``time.t_end: 0``) its mid-height beside the continuum elastica's.  Numbers are
     rounded by :func:`format_value` and :func:`format_error`.

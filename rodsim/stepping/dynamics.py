@@ -5,11 +5,9 @@ The state is the natural curvature ``kappa0`` at the joints; its rate is
 ``d kappa0 / dt = -kappa0 + T(t, theta*(kappa0))``     (supplement eq. 35)
 
 where ``theta*(kappa0)`` is the constrained equilibrium (:mod:`rodsim.mechanics.equilibrium`) and
-``T``
-the target set by the light (:mod:`rodsim.mechanics.light`) in the scene's lab frame.  Each
-evaluation
-of the right-hand side is one equilibrium solve, warm started from the last accepted state
-and, by default, from the implicit-function (tangent) predictor
+``T`` the target set by the light (:mod:`rodsim.mechanics.light`) in the scene's lab frame.  Each
+evaluation of the right-hand side is one equilibrium solve, warm started from the last accepted
+state and, by default, from the implicit-function (tangent) predictor
 
 ``[W A^T; A 0] [d theta; d lam] = [joint_divergence(B d kappa0); 0]``
 
@@ -150,8 +148,7 @@ def light_target(rod, light, frame: Callable | None = None, backend: str = "nump
     """Target ``T(t, kappa0, eq)`` of the light at the joints, for a rod.
 
     The Lambert target of :func:`rodsim.mechanics.light.target` at the rod's nodes (supplement eq.
-    35);
-    on the compiled backend with local shadowing, the kernels'
+    35); on the compiled backend with local shadowing, the kernels'
     (:func:`rodsim.kernels.backend.compiled_light_target`, equal to round-off).
 
     Parameters

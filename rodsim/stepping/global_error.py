@@ -3,9 +3,8 @@ carried along the run by the linearised scheme, and the shift it gives each snap
 
 For exponential Euler on the reduced ODE ``y' = -y + T(y)`` (``y = kappa0`` at the joints,
 ``T`` the light's target at the equilibrium ``theta*(y)``; :mod:`rodsim.stepping.steppers`), the
-global
-error ``e_n = y_n - y(t_n)`` of the numerical solution obeys, to first order (Hairer, Norsett &
-Wanner, *Solving ODEs I*, section II.8, the global error's variational equation; Hochbruck &
+global error ``e_n = y_n - y(t_n)`` of the numerical solution obeys, to first order (Hairer, Norsett
+& Wanner, *Solving ODEs I*, section II.8, the global error's variational equation; Hochbruck &
 Ostermann, Acta Numerica 19, 2010, for the local error of exponential Euler):
 
 ``e_{n+1} = e^{-h} e_n + (1 - e^{-h}) J_n e_n - d_n``,
@@ -67,8 +66,7 @@ def propagate(error: np.ndarray, h: float, jacobian_error: np.ndarray, local: np
 def target_derivative(rod, light, theta: np.ndarray, d_theta: np.ndarray):
     """``dT`` at the joints for a change ``d_theta`` of the free angles: the Lambert target
     ``Lambda cos(phi - theta_I) [lit, active]`` (:func:`rodsim.mechanics.light.target`, uniform
-    light,
-    local shadowing) differentiated along the node tangents ``phi``, which are linear in the
+    light, local shadowing) differentiated along the node tangents ``phi``, which are linear in the
     angles (:func:`rodsim.mechanics.rod.node_tangents`).  1/L per unit of ``d_theta``."""
     nodes = rod.joint_nodes
     phi = rodmod.node_tangents(rod, theta)
@@ -113,8 +111,7 @@ class ErrorCarrier:
         Where the sensitivity solves run (:func:`rodsim.kernels.backend.predict`).
     target : callable ``target(t, kappa0, eq)``
         The light's target (:func:`rodsim.stepping.dynamics.light_target`): at a step that ends
-        where
-        the light switches, the local error takes the target the step saw, not the one after
+        where the light switches, the local error takes the target the step saw, not the one after
         the switch (a jump of the right-hand side is no error of the scheme's).
     """
 

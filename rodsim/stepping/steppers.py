@@ -20,8 +20,7 @@ It never changes the state it was given (the loop in :mod:`rodsim.stepping.timel
   (``scipy.integrate._ivp.rk``), design order 3.  The step size is chosen by
   :class:`Controller`.
 * ``program`` -- a prescribed ``kappa0(s, t)`` (:mod:`rodsim.mechanics.prescribed`): ``kappa0`` is
-  given,
-  so there is no time-step error; one solve per step.
+  given, so there is no time-step error; one solve per step.
 
 Each scheme is its coefficients and two formulas (the step and its dense output), in the
 spirit of Dedalus' timesteppers; the registry :data:`STEPPERS` is what configs name.

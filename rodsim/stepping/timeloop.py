@@ -2,8 +2,7 @@
 and the hand-over to the scene when its equilibrium branch ends.
 
 :func:`integrate` advances a :class:`rodsim.stepping.steppers.Stepper` from a state to ``t_end``.
-At
-each attempted step:
+At each attempted step:
 
 1. the step is cut to land exactly on the next breakpoint (a light switching on or off) or on
    ``t_end``;

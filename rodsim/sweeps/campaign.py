@@ -337,8 +337,8 @@ def describe_row(row: Mapping[str, Any], swept_keys: Sequence[str], cached: bool
     ``run 3 light.theta_I=0.2 light.intensity=-6: ok, regime periodic, 5 snaps, first snap
     1.0214 tau (error 0.0026 tau, relative 0.26%), ... [runs/<key>]``
     (:func:`rodsim.stepping.accuracy.format_headline`).  A run that is not ok, or whose regime has
-    no
-    headline (:data:`~rodsim.stepping.accuracy.NO_HEADLINE_REGIMES`), ends with its reason instead:
+    no headline (:data:`~rodsim.stepping.accuracy.NO_HEADLINE_REGIMES`), ends with its reason
+    instead:
     ``...: ok, regime no-wave: no steady wave at theta_I = 0.9: ...``; a cached run says
     ``cached``.
 
