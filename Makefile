@@ -80,6 +80,7 @@ bench: kernels $(TESTSTAMP)
 	$(BIN)/python benchmarks/bench_steady.py
 	$(BIN)/python benchmarks/bench_boundary.py
 	$(BIN)/python benchmarks/bench_figures.py
+	$(BIN)/python benchmarks/bench_libraries.py
 	$(BIN)/python benchmarks/targets.py
 	$(BIN)/python benchmarks/report.py
 
@@ -117,8 +118,7 @@ DATA := $(FIG)/data
 SWEEP = $(BIN)/rodsim sweep
 OKFAIL = || test $$? -eq 1
 # a figure is redrawn when its data or the code that draws it changes
-FIGCODE := $(addprefix rodsim/,plots.py run_plots.py sweep_plots.py figures.py drawing.py \
-	notebook.py)
+FIGCODE := $(wildcard rodsim/plots/*.py) rodsim/api/drawing.py
 
 $(DATA)/ring-transient/results.csv: configs/fig_ring.yaml $(STAMP) | kernels
 	$(SWEEP) configs/fig_ring.yaml light.theta_I=0.2,0.3 light.intensity=0.5,1,2 \

@@ -131,3 +131,20 @@ def test_the_code_the_docs_name_exists():
             else:
                 missing.append(f"{path.name}: {dotted}")
     assert missing == []
+
+
+def test_every_file_a_make_target_needs_exists(tmp_path):
+    """``make -n`` (nothing run) over every target the Makefile declares: a rule that names a
+    file the tree no longer has (a module moved, a config renamed) fails here, not on the day
+    someone runs ``make figures``."""
+    makefile = (ROOT / "Makefile").read_text()
+    phony = re.search(r"^\.PHONY:(.*)$", makefile, re.M).group(1).split()
+    assert {"run", "test", "figures", "bench"} <= set(phony)
+    res = subprocess.run(
+        ["make", "-n", *phony, f"FIG={tmp_path}/figures"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "No rule to make target" not in res.stderr
