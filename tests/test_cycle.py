@@ -1,0 +1,114 @@
+"""The flapping cycle as the fixed point of its return map (rodsim.bifurcation.cycle):
+against long time-stepping runs, the transient's decay, the mirror symmetries, and the
+period's convergence in the step and the mesh."""
+
+import math
+
+import numpy as np
+import pytest
+
+import rodsim
+from rodsim.api.cycles import cycle
+from rodsim.bifurcation.cycle_map import start_state
+from rodsim.runs.config_rules import ConfigError
+
+BEAM = "configs/default.yaml"
+COARSE = {"rod.nodes": 41}
+POINTS = [
+    {"light.theta_I": math.pi / 4, "light.intensity": 10},
+    {"light.theta_I": 0.6, "light.intensity": 15},
+    {"light.theta_I": 1.0, "light.intensity": 20},
+]
+
+
+@pytest.mark.parametrize("point", POINTS)
+def test_the_period_is_the_long_runs_within_both_errors(point):
+    """The cycle solved at once and the period a 30 tau run measures agree within the sum of
+    their stated errors, and the run's regime is periodic."""
+    c = cycle(BEAM, {**COARSE, **point})
+    r = rodsim.run(BEAM, {**COARSE, **point, "time.t_end": 30})
+    assert c.ok and r.summary["regime"] == "periodic"
+    err = c.errors["total"]["period"] + r.errors["period"]
+    assert abs(c.period - r.headline["period"]) <= err
+    # the same discretisation: they agree far better than the errors, to the run's own
+    # measurement of its period (the spread of its last cycles and the snap's bracket)
+    assert abs(c.period - r.headline["period"]) < 1e-3 * c.period
+    assert 0 < c.half < c.period and c.stable
+
+
+def test_the_error_covers_the_period_of_a_finer_cycle():
+    """The stated error of the N = 41, dt = 0.01 cycle covers its distance to the cycle of four
+    times the resolution in both (N = 161, dt = 0.0025), whose own error is 16 times smaller
+    in the mesh and 4 times in the step; and is not ten times larger than that distance."""
+    c = cycle(BEAM, COARSE)
+    fine = cycle(BEAM, {"rod.nodes": 161, "time.dt": 0.0025}, errors=False)
+    gap = abs(c.period - fine.period)
+    assert gap <= c.errors["total"]["period"] <= 10 * gap
+
+
+def test_the_leading_multiplier_is_the_transient_decay_per_period():
+    """Time stepping from the unlit arch: the natural curvature at successive snaps in the
+    same direction approaches the cycle by the leading multiplier each period."""
+    cfg = rodsim.configure(BEAM, {**COARSE, **POINTS[2]})
+    c = cycle(cfg, errors=False)
+    run = start_state(cfg, 60.0, snaps=13)
+    ys = [p.kappa0 for p in run.snaps]
+    assert len(ys) == 13
+    same = ys[0::2]  # the first snap's direction
+    d = [np.linalg.norm(b - a) for a, b in zip(same[:-1], same[1:], strict=True)]
+    rates = [b / a for a, b in zip(d[1:-1], d[2:], strict=True)]
+    mu1 = abs(c.multipliers[0])
+    assert 0.1 < mu1 < 0.9  # a multiplier apart from the cloud at e^-T
+    assert abs(rates[-1] / mu1 - 1) < 0.05
+
+
+def test_mirrored_light_and_the_upside_down_beam_have_the_same_cycle():
+    base = cycle(BEAM, {**COARSE, **POINTS[1]}, errors=False)
+    mirrored = cycle(BEAM, {**COARSE, **POINTS[1], "light.theta_I": -0.6}, errors=False)
+    flipped = cycle(
+        BEAM,
+        {**COARSE, **POINTS[1], "light.intensity": -15, "clamped.direction": "down"},
+        errors=False,
+    )
+    for other in (mirrored, flipped):
+        assert other.ok
+        assert other.period == pytest.approx(base.period, rel=1e-8)
+        assert other.half == pytest.approx(base.half, rel=1e-8)
+        assert abs(other.multipliers[0]) == pytest.approx(abs(base.multipliers[0]), rel=1e-3)
+
+
+def _periods(overrides: list[dict]) -> np.ndarray:
+    return np.array([cycle(BEAM, {**COARSE, **o}, errors=False).period for o in overrides])
+
+
+def test_the_period_converges_at_the_schemes_order_in_the_step():
+    """Exponential Euler is first order: halving the step halves the period's change."""
+    t = _periods([{"time.dt": dt} for dt in (0.02, 0.01, 0.005)])
+    assert (t[0] - t[1]) / (t[1] - t[2]) == pytest.approx(2.0, rel=0.15)
+
+
+def test_the_period_converges_at_second_order_in_the_mesh():
+    t = _periods([{"rod.nodes": n} for n in (21, 41, 81)])
+    assert (t[0] - t[1]) / (t[1] - t[2]) == pytest.approx(4.0, rel=0.2)
+
+
+def test_a_beam_that_does_not_flap_has_no_cycle_and_says_why():
+    c = cycle(BEAM, {**COARSE, "light.intensity": 3})
+    assert not c.ok and math.isnan(c.period)
+    assert "no cycle" in c.why and "snaps" in c.why
+
+
+@pytest.mark.parametrize(
+    "overrides, kwargs, key",
+    [
+        ({"time.integrator": "rk23"}, {}, "time.integrator"),
+        ({}, {"tol": 0.0}, "tol"),
+        ({}, {"tol": "1e-8"}, "tol"),
+        ({}, {"errors": 1}, "errors"),
+        ({"scene": "ring", "light.faces": "outer"}, {}, "scene"),
+    ],
+)
+def test_what_the_cycle_cannot_take_is_a_config_error_naming_it(overrides, kwargs, key):
+    with pytest.raises(ConfigError) as e:
+        cycle(BEAM, overrides, **kwargs)
+    assert key in str(e.value)
