@@ -265,11 +265,12 @@ def init(name: str | None, out: str | None, list_: bool) -> None:
 
 
 def _register() -> None:
-    from rodsim.cli import boundary, onset, plotting, sweeping
+    from rodsim.cli import boundary, cycle, onset, plotting, sweeping
 
     main.add_command(sweeping.sweep)
     main.add_command(onset.onset)
     main.add_command(boundary.boundary)
+    main.add_command(cycle.cycle)
     main.add_command(plotting.plot)
     main.add_command(plotting.figure)
 

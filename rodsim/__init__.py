@@ -13,6 +13,8 @@ From Python (the command line is a thin layer over these; see ``docs/tutorial.md
 * :func:`steady` -- a ring's branch of steady rolling waves (-> :class:`SteadyBranch`);
 * :func:`onset` -- the light at which a beam starts to snap (-> :class:`Run`);
 * :func:`boundary` -- regime boundaries traced as curves (-> :class:`Run`);
+* :func:`cycle` -- the flapping cycle solved as a periodic orbit, with its Floquet multipliers
+  (-> :class:`Run`);
 * :func:`load` -- a run or sweep directory read back;
 * :func:`configure` -- a resolved config; :class:`ConfigError` for any invalid input;
   :func:`show`, :func:`schema`, :func:`examples`, :func:`init` -- what ``rodsim show``,
@@ -44,7 +46,7 @@ from rodsim.core.version import __version__
 
 API = (
     *("run", "sweep", "steady", "onset", "load", "configure"),
-    *("show", "schema", "examples", "init", "boundary"),
+    *("show", "schema", "examples", "init", "boundary", "cycle"),
     *("Run", "Sweep", "SteadyBranch", "ConfigError", "OutputError", "SweepError"),
 )
 """The names of :mod:`rodsim.api` this package offers, loaded on first use (the same as

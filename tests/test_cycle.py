@@ -3,16 +3,19 @@ against long time-stepping runs, the transient's decay, the mirror symmetries, a
 period's convergence in the step and the mesh."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import rodsim
 from rodsim.api.cycles import cycle
+from rodsim.bifurcation.cycle import solve_cycle
 from rodsim.bifurcation.cycle_map import start_state
 from rodsim.runs.config_rules import ConfigError
 
-BEAM = "configs/default.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+BEAM = str(ROOT / "configs/default.yaml")
 COARSE = {"rod.nodes": 41}
 POINTS = [
     {"light.theta_I": math.pi / 4, "light.intensity": 10},
@@ -28,12 +31,13 @@ def test_the_period_is_the_long_runs_within_both_errors(point):
     c = cycle(BEAM, {**COARSE, **point})
     r = rodsim.run(BEAM, {**COARSE, **point, "time.t_end": 30})
     assert c.ok and r.summary["regime"] == "periodic"
-    err = c.errors["total"]["period"] + r.errors["period"]
-    assert abs(c.period - r.headline["period"]) <= err
+    period = c.headline["period"]
+    err = c.errors["period"] + r.errors["period"]
+    assert abs(period - r.headline["period"]) <= err
     # the same discretisation: they agree far better than the errors, to the run's own
     # measurement of its period (the spread of its last cycles and the snap's bracket)
-    assert abs(c.period - r.headline["period"]) < 1e-3 * c.period
-    assert 0 < c.half < c.period and c.stable
+    assert abs(period - r.headline["period"]) < 1e-3 * period
+    assert 0 < c.headline["snap_interval"] < period and c.summary["stable"]
 
 
 def test_the_error_covers_the_period_of_a_finer_cycle():
@@ -42,15 +46,15 @@ def test_the_error_covers_the_period_of_a_finer_cycle():
     in the mesh and 4 times in the step; and is not ten times larger than that distance."""
     c = cycle(BEAM, COARSE)
     fine = cycle(BEAM, {"rod.nodes": 161, "time.dt": 0.0025}, errors=False)
-    gap = abs(c.period - fine.period)
-    assert gap <= c.errors["total"]["period"] <= 10 * gap
+    gap = abs(c.headline["period"] - fine.headline["period"])
+    assert gap <= c.errors["period"] <= 10 * gap
 
 
 def test_the_leading_multiplier_is_the_transient_decay_per_period():
     """Time stepping from the unlit arch: the natural curvature at successive snaps in the
     same direction approaches the cycle by the leading multiplier each period."""
     cfg = rodsim.configure(BEAM, {**COARSE, **POINTS[2]})
-    c = cycle(cfg, errors=False)
+    c = solve_cycle(cfg, errors=False)
     run = start_state(cfg, 60.0, snaps=13)
     ys = [p.kappa0 for p in run.snaps]
     assert len(ys) == 13
@@ -62,14 +66,14 @@ def test_the_leading_multiplier_is_the_transient_decay_per_period():
     assert abs(rates[-1] / mu1 - 1) < 0.05
 
 
+def _solved(overrides: dict, errors: bool = False):
+    return solve_cycle(rodsim.configure(BEAM, {**COARSE, **overrides}), errors=errors)
+
+
 def test_mirrored_light_and_the_upside_down_beam_have_the_same_cycle():
-    base = cycle(BEAM, {**COARSE, **POINTS[1]}, errors=False)
-    mirrored = cycle(BEAM, {**COARSE, **POINTS[1], "light.theta_I": -0.6}, errors=False)
-    flipped = cycle(
-        BEAM,
-        {**COARSE, **POINTS[1], "light.intensity": -15, "clamped.direction": "down"},
-        errors=False,
-    )
+    base = _solved(POINTS[1])
+    mirrored = _solved({**POINTS[1], "light.theta_I": -0.6})
+    flipped = _solved({**POINTS[1], "light.intensity": -15, "clamped.direction": "down"})
     for other in (mirrored, flipped):
         assert other.ok
         assert other.period == pytest.approx(base.period, rel=1e-8)
@@ -78,7 +82,7 @@ def test_mirrored_light_and_the_upside_down_beam_have_the_same_cycle():
 
 
 def _periods(overrides: list[dict]) -> np.ndarray:
-    return np.array([cycle(BEAM, {**COARSE, **o}, errors=False).period for o in overrides])
+    return np.array([_solved(o).period for o in overrides])
 
 
 def test_the_period_converges_at_the_schemes_order_in_the_step():
@@ -94,8 +98,43 @@ def test_the_period_converges_at_second_order_in_the_mesh():
 
 def test_a_beam_that_does_not_flap_has_no_cycle_and_says_why():
     c = cycle(BEAM, {**COARSE, "light.intensity": 3})
-    assert not c.ok and math.isnan(c.period)
-    assert "no cycle" in c.why and "snaps" in c.why
+    assert not c.ok and c.status == "other" and math.isnan(c.headline["period"])
+    assert "no cycle" in c.message and "snaps" in c.message
+
+
+def test_without_its_companions_a_cycle_has_no_error_and_is_not_ok():
+    c = cycle(BEAM, COARSE, errors=False)
+    assert c.status == "inaccurate" and math.isnan(c.errors["period"])
+    assert c.summary["period_iteration_error"] <= 1e-8 * c.headline["period"]
+
+
+def test_rodsim_cycle_writes_a_run_directory_that_loads_back(tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "cyc"
+    res = subprocess.run(
+        [sys.executable, "-m", "rodsim", "cycle", BEAM, "rod.nodes=41", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == str(out) and "cycle: status ok, period" in res.stderr
+    back = rodsim.load(out)
+    assert back.headline["period"] == pytest.approx(3.02768, abs=1e-4)
+    assert {"multipliers.csv", "events.csv", "shapes.csv"} <= {p.name for p in out.iterdir()}
+    assert len(back.events) == 2 and len(back.tables["multipliers"]) >= 6
+    # bad input: exit 2, nothing written
+    bad = tmp_path / "bad"
+    res = subprocess.run(
+        [sys.executable, "-m", "rodsim", "cycle", BEAM, "--tol", "0", "-o", str(bad)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert res.returncode == 2 and "--tol" in res.stderr and not bad.exists()
+    assert "Traceback" not in res.stderr
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,8 @@ One verb a module: :mod:`~rodsim.api.configs` (configure, show, schema, examples
 :mod:`~rodsim.api.runs` (run, :class:`Run`), :mod:`~rodsim.api.loading` (load),
 :mod:`~rodsim.api.sweeps` (sweep, :class:`Sweep`), :mod:`~rodsim.api.branches` (steady,
 :class:`SteadyBranch`), :mod:`~rodsim.api.onsets` (onset), :mod:`~rodsim.api.boundaries`
-(boundary) and :mod:`~rodsim.api.drawing` (the figures: plot, figure, animate, savefig).
+(boundary), :mod:`~rodsim.api.cycles` (cycle) and :mod:`~rodsim.api.drawing` (the figures:
+plot, figure, animate, savefig).
 A single run loads none of what only the other verbs need (the sweep's process pool, the
 onset's search, the boundaries): those import it when called.
 
@@ -27,6 +28,7 @@ below.
 from rodsim.api.boundaries import boundary
 from rodsim.api.branches import SteadyBranch, steady
 from rodsim.api.configs import configure, examples, init, schema, show
+from rodsim.api.cycles import cycle
 from rodsim.api.loading import load
 from rodsim.api.onsets import onset
 from rodsim.api.runs import Run, run
@@ -44,6 +46,7 @@ __all__ = [
     "Sweep",
     "SweepError",
     "configure",
+    "cycle",
     "examples",
     "init",
     "load",

@@ -15,6 +15,7 @@ import yaml
 
 from rodsim.api.configs import configure, with_accuracy
 from rodsim.core.registry import SCENES
+from rodsim.core.status import CYCLE_HEADLINES
 from rodsim.core.table import as_frame, pd
 from rodsim.files.jobs import run_and_write
 from rodsim.files.markers import read_json
@@ -192,6 +193,8 @@ class Run:
             return ()
         if "onset_intensity" in self._summary:
             return ("onset_intensity",)
+        if "multipliers" in self._tables:  # a cycle (rodsim.api.cycles)
+            return CYCLE_HEADLINES
         scene = self.config.get("scene", "clamped")
         return tuple(SCENES[scene].HEADLINES) if scene in SCENES else ()
 

@@ -38,6 +38,7 @@ import numpy as np
 from scipy.sparse.linalg import LinearOperator, gmres
 
 from rodsim.bifurcation.cycle_map import MAP_XTOL, MapImage, return_map, start_state
+from rodsim.core.table import pd
 from rodsim.stepping.accuracy import companion
 from rodsim.stepping.mesh_error import coarse_nodes, mesh_errors
 
@@ -329,3 +330,70 @@ def solve_cycle(cfg: dict[str, Any], tol: float = 1e-8, errors: bool = True) -> 
             out["mesh"] = {h: math.inf for h in heads}
     out["total"] = {h: sum(out[k][h] for k in ("iteration", "time", "mesh")) for h in heads}
     return Cycle(heads["period"], heads["half"], out, mu, mu_err, point, comps)
+
+
+MULTIPLIER_COLUMNS = ("index", "real", "imag", "modulus", "residual")
+"""The columns of ``multipliers.csv``: each Ritz value of ``M`` and its Arnoldi residual."""
+
+
+def cycle_summary(cyc: Cycle, tolerance: float) -> dict[str, Any]:
+    """The ``summary.csv`` row of a cycle: its headlines (``period``, ``snap_interval``, tau)
+    with their errors (``<name>_error``, and the period's parts), the leading multiplier's
+    modulus, the stability, the work; ``ok`` only when each headline's error is within
+    ``tolerance`` of it (``time.tolerance``)."""
+    p = cyc.point
+    conv = p.convergence
+    row: dict[str, Any] = {
+        "status": "ok",
+        "reason": "",
+        "regime": "periodic" if cyc.ok else "other",
+        "period": cyc.period,
+        "snap_interval": cyc.half,
+        "section": p.image.snaps[-1].direction if cyc.ok else "",
+    }
+    names = {"period": "period", "half": "snap_interval"}
+    for h, name in names.items():
+        e = cyc.errors.get("total", {}).get(h, math.nan)
+        row[f"{name}_error"] = e
+        for part in ("time", "mesh", "iteration"):
+            row[f"{name}_{part}_error"] = cyc.errors.get(part, {}).get(h, math.nan)
+    mu = cyc.multipliers
+    row["leading_multiplier"] = float(np.abs(mu[0])) if mu.size else math.nan
+    row["stable"] = cyc.stable if cyc.ok else False
+    row["maps"] = conv.maps + sum(c.convergence.maps for c in cyc.companions.values())
+    row["newton_steps"] = sum(1 for k, _, _ in conv.steps if k == "newton")
+    if not cyc.ok:
+        row.update(status="other", reason=cyc.why)
+        return row
+    too_large = [
+        f"{name} {row[f'{name}_error'] / row[name]:.2g}"
+        for name in names.values()
+        if not row[f"{name}_error"] <= tolerance * abs(row[name])
+    ]
+    if too_large:
+        row["status"] = "inaccurate"
+        row["reason"] = (
+            f"estimated relative error of the {', '.join(too_large)} exceeds time.tolerance "
+            f"{tolerance:g}: a smaller time.dt or a larger rod.nodes"
+        )
+    return row
+
+
+def cycle_result(cyc: Cycle, tolerance: float) -> dict[str, Any]:
+    """``cyc`` in the form of a run's result (:func:`rodsim.runs.runner.simulate`), for
+    :mod:`rodsim.files.outputs`: the summary, the last map's timeseries (one period), its
+    events (the two snaps) and shapes (before and after each snap), and ``multipliers``."""
+    summary = cycle_summary(cyc, tolerance)
+    mu, res = cyc.multipliers, cyc.multiplier_errors
+    rows = [(i, z.real, z.imag, abs(z), r) for i, (z, r) in enumerate(zip(mu, res, strict=True))]
+    tables = cyc.point.image.tables if cyc.ok else {}
+    frames = {
+        k: tables[k].to_frame() if k in tables else pd.DataFrame()
+        for k in ("timeseries", "events", "shapes")
+    }
+    return {
+        "summary": summary,
+        **frames,
+        "multipliers": pd.DataFrame(rows, columns=list(MULTIPLIER_COLUMNS)),
+        "ok": summary["status"] == "ok",
+    }

@@ -68,14 +68,16 @@ class SnapPoint:
 class MapImage:
     """``P(y)``: the natural curvature at the return (``y``, 1/L), the state just after the
     return snap (``eq``, the start of the next map), the snaps (``snaps``, two when the map
-    completed), why it did not complete (``why``, empty when it did), and the equilibrium
-    the map started from (``start_eq``)."""
+    completed), why it did not complete (``why``, empty when it did), the equilibrium the
+    map started from (``start_eq``) and the map's records (``tables``: the timeseries of
+    its steps, its events and the shapes just before and after each snap, as a run's)."""
 
     y: np.ndarray | None
     eq: Any
     snaps: list[SnapPoint] = field(default_factory=list)
     why: str = ""
     start_eq: Any = None  # the equilibrium the map started from (solved at its y)
+    tables: dict[str, Any] = field(default_factory=dict)  # timeseries, events, shapes
 
     @property
     def ok(self) -> bool:
@@ -208,7 +210,8 @@ def _image(scene: ReturnMapScene, out, snaps: int, t_max: float) -> MapImage:
     start = getattr(scene, "start_eq", None)
     if len(points) >= snaps and hasattr(scene, "end_state"):
         end = scene.end_state
-        return MapImage(end.y.copy(), end.eq, list(points), "", start)
+        tables = {"timeseries": out.timeseries, "events": out.events, "shapes": out.shapes}
+        return MapImage(end.y.copy(), end.eq, list(points), "", start, tables)
     if summary.get("status") not in (RunStatus.OK.value, None):
         why = f"the run stopped: {summary.get('reason') or summary.get('status')}"
     else:

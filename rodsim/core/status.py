@@ -12,6 +12,7 @@ from enum import Enum, IntEnum
 __all__ = [
     "BEAM_CURVES",
     "BOUNDARY_RTOL",
+    "CYCLE_HEADLINES",
     "BeamRegime",
     "RingRegime",
     "RunStatus",
@@ -92,6 +93,10 @@ class BeamRegime(str, Enum):
     PERIODIC = "periodic"
     OTHER = "other"
 
+
+CYCLE_HEADLINES = ("period", "snap_interval")
+"""A flapping cycle's headlines (:mod:`rodsim.bifurcation.cycle`): its period and the time from
+its section's snap to the opposite one (tau)."""
 
 BOUNDARY_RTOL = 1e-2
 """A boundary point's default tolerance (``rodsim boundary --rtol``): 1% of its threshold,

@@ -401,10 +401,11 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
         fh.close()  # releases the lock
 
 
-EXTRA_TABLES = ("branch", "onset", "boundary")
+EXTRA_TABLES = ("branch", "onset", "boundary", "multipliers")
 """Tables some results add to a run directory, as ``<name>.csv``: a steady ring's branch
 (:mod:`rodsim.bifurcation.steady_ring`), a flapping onset's probes (:mod:`rodsim.runs.snap_onset`),
-a regime boundary's curve points (:mod:`rodsim.bifurcation.regime_boundary`)."""
+a regime boundary's curve points (:mod:`rodsim.bifurcation.regime_boundary`), a cycle's Floquet
+multipliers (:mod:`rodsim.bifurcation.cycle`)."""
 
 
 def run_files(

@@ -271,6 +271,7 @@ NO_HEADLINE_REGIMES = (
 HEADLINE_LABELS: dict[str, tuple[str, str, str]] = {
     "first_snap_time": ("first snap", "tau", "first_snap_time_error"),
     "period": ("period", "tau", "period_error"),
+    "snap_interval": ("snap interval", "tau", "snap_interval_error"),
     "steady_velocity": ("velocity", "L/tau", "steady_velocity_error"),
     "onset_intensity": ("onset Lambda", "1/L", "onset_error"),
     "mid_height": ("mid-height", "L", "mid_height_error"),
