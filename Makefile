@@ -79,6 +79,7 @@ bench: kernels $(TESTSTAMP)
 	$(BIN)/python benchmarks/bench_hard.py
 	$(BIN)/python benchmarks/bench_steady.py
 	$(BIN)/python benchmarks/bench_boundary.py
+	$(BIN)/python benchmarks/bench_cycle.py
 	$(BIN)/python benchmarks/bench_figures.py
 	$(BIN)/python benchmarks/bench_libraries.py
 	$(BIN)/python benchmarks/targets.py

@@ -9,7 +9,9 @@ measurement here): ``docs/bench/targets.csv``, which the README shows.
 * the default run with its mesh error against the same run without it (``mesh-cost.csv``,
   1.5x);
 * the default beam's period to a true 1e-6 and the ring's velocity to 1e-8, in CPU seconds
-  (``precision.csv``: the cheapest row that reaches it; 10 s and 5 s).
+  (``precision.csv``: the cheapest row that reaches it; 10 s and 5 s);
+* the default beam's cycle to 1e-8 against its time stepping to 1e-4 (``cycle.csv``, at most
+  1x).
 
 ``make bench`` runs it after those benchmarks.  Usage: python benchmarks/targets.py
 """
@@ -51,6 +53,7 @@ def main() -> None:
     )
     ring, _ = _value("marginal", "ring, rk23: a real run", "ratio_to_bare_step")
     mesh, _ = _value("mesh-cost", "rodsim run configs/default.yaml, the whole command", "ratio")
+    cycle, _ = _value("cycle", "cycle to 1e-8 / time stepping to 1e-4", "cpu_s")
     rows = [
         ("rodsim run configs/default.yaml / its warm compute", ratio, "x", 2.0),
         ("a fresh clone's kernel build / its pip install", build / pip, "x", 1.0),
@@ -61,6 +64,7 @@ def main() -> None:
         ("rodsim run configs/default.yaml with its mesh error / without", mesh, "x", 1.5),
         ("the default beam's period to 1e-6, true (CPU)", _reached("beam", 1e-6), "s", 10.0),
         ("the ring's velocity to 1e-8, true (CPU)", _reached("ring", 1e-8), "s", 5.0),
+        ("the default beam's cycle to 1e-8 / time stepping to 1e-4 (CPU)", cycle, "x", 1.0),
     ]
     df = pd.DataFrame(
         [

@@ -48,7 +48,7 @@ def cycle(config, overrides, tol, no_errors, outdir, force) -> None:
 
     The cycle is the fixed point of the return map from a snap to the next snap in the same
     direction (Picard while the map contracts fast, Newton-Krylov where it does not), from
-    the state one cycle after the first snap of a run from the unlit arch. Its Floquet
+    the state just after the first snap of a run from the unlit arch. Its Floquet
     multipliers come from Arnoldi on the map's Jacobian, its errors from the same cycle at
     twice the step and on the coarser mesh.
 

@@ -99,7 +99,7 @@ def test_the_period_converges_at_second_order_in_the_mesh():
 def test_a_beam_that_does_not_flap_has_no_cycle_and_says_why():
     c = cycle(BEAM, {**COARSE, "light.intensity": 3})
     assert not c.ok and c.status == "other" and math.isnan(c.headline["period"])
-    assert "no cycle" in c.message and "snaps" in c.message
+    assert "no cycle" in c.message and "snap within" in c.message
 
 
 def test_without_its_companions_a_cycle_has_no_error_and_is_not_ok():

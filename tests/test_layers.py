@@ -82,6 +82,7 @@ DEFERRABLE: dict[str, str] = {
     "rodsim.runs.snap_onset": "rodsim onset only",
     "rodsim.bifurcation.regime_boundary": "rodsim boundary only",
     "rodsim.bifurcation.ring_boundary": "rodsim boundary, and where a steady ring's branch ends",
+    "rodsim.bifurcation.cycle": "rodsim cycle only (it imports scipy.sparse.linalg: 0.1 s)",
     "rodsim.runs.example_configs": "rodsim init only",
     "rodsim.api.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
 }

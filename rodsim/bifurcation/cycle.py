@@ -50,6 +50,14 @@ __all__ = [
     "multipliers",
 ]
 
+COARSE_XTOL = 1e-7
+"""The snaps' bracket (tau) of the maps far from the fixed point: their images move by
+``y' dt``, far below their distance to it, for half the work of :data:`MAP_XTOL`'s."""
+
+COARSE_UNTIL = 1e-4
+"""The maps take :data:`COARSE_XTOL` while the residual ``|P(y) - y|`` exceeds this
+fraction of ``max(1, |y|)``; the fixed point is judged only on maps at :data:`MAP_XTOL`."""
+
 PICARD_RATE = 0.5
 """Picard's iteration is kept while it contracts the residual by at least this per step."""
 
@@ -101,9 +109,9 @@ class _Map:
     def __init__(self, cfg: dict[str, Any], t_max: float) -> None:
         self.cfg, self.t_max, self.count = cfg, t_max, 0
 
-    def __call__(self, y: np.ndarray, eq, eq_at=None) -> MapImage:
+    def __call__(self, y: np.ndarray, eq, eq_at=None, xtol: float = MAP_XTOL) -> MapImage:
         self.count += 1
-        return return_map(self.cfg, y, eq, self.t_max, eq_at=eq_at)
+        return return_map(self.cfg, y, eq, self.t_max, eq_at=eq_at, xtol=xtol)
 
     def jvp(self, y: np.ndarray, eq, base: MapImage, v: np.ndarray) -> np.ndarray | None:
         """``M v`` by the forward difference ``(P(y + eps v) - P(y)) / eps``, or None when the
@@ -139,8 +147,8 @@ def fixed_point(
     t_max : float, optional
         The longest map (tau); default ``max(10, 4 t_end)``.
     start : (y, eq), optional
-        A state just after a snap to start from (a nearby cycle's); default the state one
-        cycle after the first snap of the run from the unlit arch.
+        A state just after a snap to start from (a nearby cycle's); default the state just
+        after the first snap of the run from the unlit arch.
 
     Returns
     -------
@@ -149,31 +157,37 @@ def fixed_point(
     t_max = float(t_max if t_max is not None else max(10.0, 4.0 * cfg["time"]["t_end"]))
     P, conv = _Map(cfg, t_max), Convergence()
     if start is None:
-        first = start_state(cfg, t_max)
+        first = start_state(cfg, t_max, xtol=COARSE_XTOL)
         if not first.ok:
             why = f"no cycle from the unlit arch: {first.why}"
             return FixedPoint(None, None, None, conv, why)
-        y, eq, at, t_prev = first.y, first.eq, first.y, first.period - first.half
+        y, eq, at = first.y, first.eq, first.y
     else:
-        (y, eq), at, t_prev = start, None, math.nan
-    last_res = math.inf
+        (y, eq), at = start, None
+    t_prev, last_res, fine = math.nan, math.inf, start is not None
     while True:
-        img = P(y, eq, at)
+        img = P(y, eq, at, MAP_XTOL if fine else COARSE_XTOL)
         conv.maps = P.count
         if not img.ok:
             why = f"the return map did not complete: {img.why}"
+            if start is None and not conv.steps:  # the first map, from the first snap
+                why = f"no cycle after the first snap: {img.why}"
             return FixedPoint(y, eq, None, conv, why)
         eq, at = img.start_eq, y  # the equilibrium the map solved at y
         r = img.y - y
         res = float(np.linalg.norm(r))
         rate = res / last_res if last_res > 0 else 0.0
         conv.error = max(_distance(img.period, t_prev, rate), 2.0 * MAP_XTOL)
+        if not fine:
+            conv.error = math.inf  # a coarse map's period is not the fixed point's
         if conv.error <= tol * img.period:
             return FixedPoint(y, eq, img, conv)
         if P.count >= max_maps:
             why = f"not converged after {P.count} maps (period change {conv.error:.2g} tau)"
             return FixedPoint(y, eq, img, conv, why)
-        if rate < PICARD_RATE:
+        was_fine = fine
+        fine = fine or res <= COARSE_UNTIL * max(1.0, float(np.max(np.abs(y))))
+        if rate < PICARD_RATE or not was_fine:
             y, eq, at, kind = img.y, img.eq, img.y, "picard"
         else:
             d = _newton_step(P, y, eq, img, r)
@@ -182,7 +196,8 @@ def fixed_point(
                 return FixedPoint(y, eq, img, conv, why)
             y, kind = y + d, "newton"
         conv.steps.append((kind, res, img.period))
-        t_prev, last_res = img.period, res
+        t_prev = img.period if was_fine else math.nan
+        last_res = res
 
 
 def _distance(period: float, previous: float, rate: float) -> float:
@@ -214,7 +229,7 @@ def _newton_step(P: _Map, y, eq, img: MapImage, r: np.ndarray) -> np.ndarray | N
 
 def multipliers(
     cfg: dict[str, Any], point: FixedPoint, krylov: int = KRYLOV, seed: int = 0
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, int]:
     """The leading Floquet multipliers of the cycle ``point`` and the bound of their errors.
 
     Arnoldi on ``M = dP(y*)`` (see the module): ``krylov`` products from a fixed random start
@@ -223,8 +238,9 @@ def multipliers(
 
     Returns
     -------
-    (values, errors) : ndarray, ndarray
-        The Ritz values by decreasing modulus (complex) and their residual bounds.
+    (values, errors, maps) : ndarray, ndarray, int
+        The Ritz values by decreasing modulus (complex), their residual bounds, and the maps
+        the products took.
     """
     P = _Map(cfg, max(10.0, 4.0 * point.period))
     y, eq, base = point.y, point.eq, point.image
@@ -251,7 +267,7 @@ def multipliers(
     theta, S = np.linalg.eig(H[:m, :m])
     resid = np.abs(H[m, m - 1] * S[m - 1, :]) if m < H.shape[0] else np.zeros(m)
     order = np.argsort(-np.abs(theta))
-    return theta[order], resid[order]
+    return theta[order], resid[order], P.count
 
 
 @dataclass
@@ -272,6 +288,7 @@ class Cycle:
     multiplier_errors: np.ndarray
     point: FixedPoint
     companions: dict[str, FixedPoint]
+    products: int = 0  # the maps of the multipliers' Arnoldi products
     why: str = ""
 
     @property
@@ -306,10 +323,10 @@ def solve_cycle(cfg: dict[str, Any], tol: float = 1e-8, errors: bool = True) -> 
     nan = {h: math.nan for h in HEADLINES}
     if not point.ok:
         empty = np.zeros(0, dtype=complex)
-        return Cycle(math.nan, math.nan, {}, empty, np.zeros(0), point, {}, point.why)
+        return Cycle(math.nan, math.nan, {}, empty, np.zeros(0), point, {}, 0, point.why)
     heads = _heads(point)
     it = {h: point.convergence.error for h in HEADLINES}  # the half's no larger: one map
-    mu, mu_err = multipliers(cfg, point)
+    mu, mu_err, products = multipliers(cfg, point)
     out = {"iteration": it, "time": dict(nan), "mesh": dict(nan)}
     comps: dict[str, FixedPoint] = {}
     if errors:
@@ -329,7 +346,7 @@ def solve_cycle(cfg: dict[str, Any], tol: float = 1e-8, errors: bool = True) -> 
         else:
             out["mesh"] = {h: math.inf for h in heads}
     out["total"] = {h: sum(out[k][h] for k in ("iteration", "time", "mesh")) for h in heads}
-    return Cycle(heads["period"], heads["half"], out, mu, mu_err, point, comps)
+    return Cycle(heads["period"], heads["half"], out, mu, mu_err, point, comps, products)
 
 
 MULTIPLIER_COLUMNS = ("index", "real", "imag", "modulus", "residual")
@@ -360,7 +377,9 @@ def cycle_summary(cyc: Cycle, tolerance: float) -> dict[str, Any]:
     mu = cyc.multipliers
     row["leading_multiplier"] = float(np.abs(mu[0])) if mu.size else math.nan
     row["stable"] = cyc.stable if cyc.ok else False
-    row["maps"] = conv.maps + sum(c.convergence.maps for c in cyc.companions.values())
+    row["maps"] = (
+        conv.maps + cyc.products + sum(c.convergence.maps for c in cyc.companions.values())
+    )
     row["newton_steps"] = sum(1 for k, _, _ in conv.steps if k == "newton")
     if not cyc.ok:
         row.update(status="other", reason=cyc.why)

@@ -166,7 +166,13 @@ def _scene(cfg: dict[str, Any]) -> ReturnMapScene:
 
 
 def return_map(
-    cfg: dict[str, Any], y: np.ndarray, eq, t_max: float, snaps: int = 2, eq_at=None
+    cfg: dict[str, Any],
+    y: np.ndarray,
+    eq,
+    t_max: float,
+    snaps: int = 2,
+    eq_at=None,
+    xtol: float = MAP_XTOL,
 ) -> MapImage:
     """``P(y)`` for the beam of ``cfg`` (a validated clamped, light-driven config).
 
@@ -186,21 +192,25 @@ def return_map(
         The snaps the map takes (2: a whole cycle).
     eq_at : ndarray, optional
         The natural curvature ``eq`` is the equilibrium of.
+    xtol : float
+        The snaps' bracket (tau), at most the config's ``clamped.snap_xtol``.
 
     Returns
     -------
     MapImage
     """
-    scene = _scene(cfg).prepare(y, eq, snaps, eq_at)
+    scene = _scene(cfg).prepare(y, eq, snaps, eq_at, xtol)
     out = run_scene(scene, _settings(cfg, t_max))
     return _image(scene, out, snaps, t_max)
 
 
-def start_state(cfg: dict[str, Any], t_max: float, snaps: int = 3) -> MapImage:
+def start_state(
+    cfg: dict[str, Any], t_max: float, snaps: int = 1, xtol: float = MAP_XTOL
+) -> MapImage:
     """The state just after the ``snaps``-th snap of the run of ``cfg`` from its unlit arch:
-    the start of the cycle's solution, one cycle after the first snap with ``snaps = 3``
-    (the section then has the first snap's direction)."""
-    scene = _scene(cfg).prepare(np.zeros(0), None, snaps)
+    the start of the cycle's solution (the section then has the first snap's direction for
+    an odd ``snaps``)."""
+    scene = _scene(cfg).prepare(np.zeros(0), None, snaps, None, xtol)
     out = run_scene(scene, _settings(cfg, t_max))
     return _image(scene, out, snaps, t_max)
 
@@ -215,5 +225,5 @@ def _image(scene: ReturnMapScene, out, snaps: int, t_max: float) -> MapImage:
     if summary.get("status") not in (RunStatus.OK.value, None):
         why = f"the run stopped: {summary.get('reason') or summary.get('status')}"
     else:
-        why = f"{len(points)} of {snaps} snaps within {t_max:g} tau"
+        why = f"{len(points)} of {snaps} snap{'s' if snaps > 1 else ''} within {t_max:g} tau"
     return MapImage(None, None, points, why, start)
