@@ -151,3 +151,23 @@ def test_what_the_cycle_cannot_take_is_a_config_error_naming_it(overrides, kwarg
     with pytest.raises(ConfigError) as e:
         cycle(BEAM, overrides, **kwargs)
     assert key in str(e.value)
+
+
+def test_the_cycle_followed_down_in_the_light_ends_at_the_onset_curve(tmp_path):
+    """Followed down in Lambda at theta_I = pi/4 the period grows and the cycle ends where
+    the boundary command's onset lies (N = 41: Lambda L = 6.383): below it the unlit arch's
+    side is stable under the light, so that the snap back lands on a stable state (the map's
+    second snap never comes); its end is said, and the points found are kept."""
+    values = [7.0, 6.75, 6.5, 6.25, 6.0]
+    r = cycle(BEAM, COARSE, along=("light.intensity", values), output=tmp_path / "b")
+    table = r.tables["cycle_branch"]
+    assert list(table["value"]) == [7.0, 6.75, 6.5]
+    assert (np.diff(table["period"]) > 0).all() and (table["status"] == "ok").all()
+    assert "no cycle at 6.25" in r.summary["end"] and "1 of 2 snaps" in r.summary["end"]
+    onset = rodsim.boundary(BEAM, COARSE, along="light.theta_I=0.7853981633974483")
+    lam = onset.tables["boundary"].query("curve == 'onset'")["threshold"].iloc[0]
+    assert 6.25 < lam < 6.5
+    back = rodsim.load(tmp_path / "b")
+    assert back.tables["cycle_branch"]["period"].tolist() == pytest.approx(table["period"])
+    with pytest.raises(ConfigError, match="along rod.nodes"):
+        cycle(BEAM, COARSE, along="rod.nodes=21,41")

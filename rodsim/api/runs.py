@@ -189,8 +189,8 @@ class Run:
         }
 
     def _headline_names(self) -> tuple[str, ...]:
-        if "boundary" in self._tables:  # a curve: its points are in tables["boundary"]
-            return ()
+        if "boundary" in self._tables or "cycle_branch" in self._tables:
+            return ()  # a curve: its points are in its table
         if "onset_intensity" in self._summary:
             return ("onset_intensity",)
         if "multipliers" in self._tables:  # a cycle (rodsim.api.cycles)

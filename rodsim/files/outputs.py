@@ -401,11 +401,12 @@ def open_sweep_dir(path: Path) -> Iterator[Path]:
         fh.close()  # releases the lock
 
 
-EXTRA_TABLES = ("branch", "onset", "boundary", "multipliers")
+EXTRA_TABLES = ("branch", "onset", "boundary", "multipliers", "cycle_branch")
 """Tables some results add to a run directory, as ``<name>.csv``: a steady ring's branch
 (:mod:`rodsim.bifurcation.steady_ring`), a flapping onset's probes (:mod:`rodsim.runs.snap_onset`),
 a regime boundary's curve points (:mod:`rodsim.bifurcation.regime_boundary`), a cycle's Floquet
-multipliers (:mod:`rodsim.bifurcation.cycle`)."""
+multipliers (:mod:`rodsim.bifurcation.cycle`) and a followed cycle's points
+(:mod:`rodsim.bifurcation.cycle_branch`)."""
 
 
 def run_files(
