@@ -83,6 +83,7 @@ DEFERRABLE: dict[str, str] = {
     "rodsim.bifurcation.regime_boundary": "rodsim boundary only",
     "rodsim.bifurcation.ring_boundary": "rodsim boundary, and where a steady ring's branch ends",
     "rodsim.bifurcation.cycle": "rodsim cycle only (it imports scipy.sparse.linalg: 0.1 s)",
+    "rodsim.bifurcation.cycle_branch": "rodsim cycle --along only, with rodsim.bifurcation.cycle",
     "rodsim.runs.example_configs": "rodsim init only",
     "rodsim.api.drawing": "the package's face loads the figures' API on first use, like rodsim.api",
 }

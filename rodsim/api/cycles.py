@@ -12,6 +12,7 @@ from typing import Any
 from rodsim.api.boundaries import parse_along
 from rodsim.api.configs import configure
 from rodsim.api.runs import Run, finished_run
+from rodsim.core.table import pd
 from rodsim.files.outputs import check_run_dir
 from rodsim.runs.arguments import check_callable, check_flag, check_number, check_path
 from rodsim.runs.config_rules import ConfigError
@@ -156,7 +157,6 @@ def configs_along(cfg: dict, key: str, values: list[float]) -> dict[float, dict]
 def _branch_result(cfg, key, configs, tol, errors, tolerance, progress) -> dict[str, Any]:
     """The result of a cycle followed along ``key`` (its table, and why it ended)."""
     from rodsim.bifurcation.cycle_branch import branch_table, follow  # deferred: scipy
-    from rodsim.core.table import pd
 
     values = list(configs)
     main = follow(configs.__getitem__, values, tol, progress=progress)
