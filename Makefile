@@ -43,12 +43,13 @@ test: kernels $(TESTSTAMP)
 
 # the same suite on the numpy reference backend, less the tests of files, processes and the
 # command line, which do not depend on the backend, and those that already run each backend
-# by name (the golden cases, the backends' agreement): make test runs them
+# by name (the golden cases, the backends' agreement, the cycle's, whose numpy run costs
+# 5 min for what its one agreement test checks): make test runs them
 NOT_BACKEND := $(addprefix --ignore=tests/,test_processes.py test_edges.py test_outputs.py \
 	test_sweep.py test_input.py test_docs.py test_figures.py test_code_shape.py \
 	test_golden.py test_backends.py test_layers.py test_api.py test_tutorial.py test_drawing.py \
 	test_schema.py test_progress.py test_boundary.py test_aot.py test_honesty.py \
-	test_accuracy_request.py test_commands.py test_trust.py)
+	test_accuracy_request.py test_commands.py test_trust.py test_cycle.py)
 test-numpy: kernels $(TESTSTAMP)
 	RODSIM_BACKEND=numpy $(BIN)/python -m pytest $(NOT_BACKEND)
 
@@ -59,7 +60,8 @@ test-numpy: kernels $(TESTSTAMP)
 PORTABLE_ENV := RODSIM_KERNELS=jit NUMBA_CACHE_DIR=$(VENV)/numba-host OPENBLAS_CORETYPE=Nehalem
 test-portable: kernels $(TESTSTAMP)
 	$(PORTABLE_ENV) $(BIN)/python -m pytest tests/test_golden.py tests/test_backends.py \
-	    tests/test_stability.py tests/test_aot.py
+	    tests/test_stability.py tests/test_aot.py \
+	    tests/test_cycle.py::test_the_cycle_is_the_same_on_both_backends
 
 # a hostile user's campaign against the command line (about 180 cases, ~6 min): bad input,
 # paths, signals, concurrency, every command and every default of every scene

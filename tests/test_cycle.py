@@ -171,3 +171,15 @@ def test_the_cycle_followed_down_in_the_light_ends_at_the_onset_curve(tmp_path):
     assert back.tables["cycle_branch"]["period"].tolist() == pytest.approx(table["period"])
     with pytest.raises(ConfigError, match="along rod.nodes"):
         cycle(BEAM, COARSE, along="rod.nodes=21,41")
+
+
+def test_the_cycle_is_the_same_on_both_backends():
+    """The numpy reference backend and the compiled kernels give the same cycle (make
+    test-numpy leaves this file out: it runs each backend by name here; make test-portable
+    runs it under numba's JIT for this machine's CPU)."""
+    cycles = {b: _solved({"rod.nodes": 21, "solver.backend": b}) for b in ("numpy", "compiled")}
+    assert all(c.ok for c in cycles.values())
+    assert cycles["numpy"].period == pytest.approx(cycles["compiled"].period, rel=1e-8)
+    assert cycles["numpy"].half == pytest.approx(cycles["compiled"].half, rel=1e-8)
+    mu = {b: abs(c.multipliers[0]) for b, c in cycles.items()}
+    assert mu["numpy"] == pytest.approx(mu["compiled"], rel=1e-3)
