@@ -68,16 +68,19 @@ def cycle(config, overrides, tol, no_errors, along, outdir, force) -> None:
     """
     from rodsim.api.cycles import CYCLE_RESOLUTION, check_cycle
     from rodsim.api.cycles import cycle as api_cycle
+    from rodsim.runs.arguments import check_number
     from rodsim.runs.config_rules import ConfigError
 
     cfg, stem = load(config, list(overrides))
     problems = []
-    if not (math.isfinite(tol) and CYCLE_RESOLUTION <= tol <= 0.1):
-        problems.append(f"--tol {tol:g}: must be from {CYCLE_RESOLUTION:g} to 0.1")
-    try:
-        check_cycle(cfg)
-    except ConfigError as err:
-        problems.extend(err.problems)
+    for check in (
+        lambda: check_number("--tol", tol, CYCLE_RESOLUTION, 0.1),
+        lambda: check_cycle(cfg),
+    ):
+        try:
+            check()
+        except ConfigError as err:
+            problems.extend(err.problems)
     if problems:
         fail(problems)
     options = {"tol": tol, "errors": not no_errors}

@@ -12,7 +12,7 @@ from typing import Any
 from rodsim.api.boundaries import parse_along
 from rodsim.api.configs import configure
 from rodsim.api.runs import Run, finished_run
-from rodsim.core.table import pd
+from rodsim.core.table import table_result
 from rodsim.files.outputs import check_run_dir
 from rodsim.runs.arguments import check_callable, check_flag, check_number, check_path
 from rodsim.runs.config_rules import ConfigError
@@ -156,12 +156,15 @@ def configs_along(cfg: dict, key: str, values: list[float]) -> dict[float, dict]
 
 def _branch_result(cfg, key, configs, tol, errors, tolerance, progress) -> dict[str, Any]:
     """The result of a cycle followed along ``key`` (its table, and why it ended)."""
-    from rodsim.bifurcation.cycle_branch import branch_table, follow  # deferred: scipy
+    from rodsim.bifurcation.cycle_branch import (  # deferred: scipy
+        CycleBranch,
+        branch_table,
+        follow,
+    )
 
     values = list(configs)
     main = follow(configs.__getitem__, values, tol, progress=progress)
-    empty = follow(configs.__getitem__, [], tol)
-    time_b = mesh_b = empty
+    time_b = mesh_b = CycleBranch([])
     comp, nodes = companion(cfg["time"]), int(cfg["rod"]["nodes"])
     coarse = (coarse_nodes(nodes) or [nodes])[0]
     done = [p.value for p in main.points]
@@ -197,12 +200,4 @@ def _branch_result(cfg, key, configs, tol, errors, tolerance, progress) -> dict[
         "last_value": done[-1] if done else math.nan,
         "end": main.end,
     }
-    empty_frame = pd.DataFrame()
-    return {
-        "summary": summary,
-        "timeseries": empty_frame,
-        "events": empty_frame,
-        "shapes": empty_frame,
-        "cycle_branch": table,
-        "ok": status == "ok",
-    }
+    return table_result(summary, cycle_branch=table)

@@ -43,7 +43,7 @@ from rodsim.bifurcation import lit_boundary as lb
 from rodsim.bifurcation import lit_state as ls
 from rodsim.bifurcation import lit_systems as lsys
 from rodsim.core.status import BEAM_CURVES
-from rodsim.core.table import pd
+from rodsim.core.table import pd, table_result
 from rodsim.mechanics import rod as rodmod
 from rodsim.mechanics.light import Light
 from rodsim.scenes.clamped import buckled_state, clamped_problem
@@ -502,12 +502,4 @@ def curve_result(
         "rtol": rtol,
         **counts,
     }
-    empty = pd.DataFrame()
-    return {
-        "summary": summary,
-        "timeseries": empty,
-        "events": empty,
-        "shapes": empty,
-        "boundary": table,
-        "ok": status == "ok",
-    }
+    return table_result(summary, boundary=table)

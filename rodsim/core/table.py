@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Table", "as_frame", "pandas_module", "pd", "swept_keys"]
+__all__ = ["Table", "as_frame", "pandas_module", "pd", "swept_keys", "table_result"]
 
 
 def pandas_module():
@@ -232,3 +232,19 @@ def swept_keys(res: Any) -> list[str]:
     """The config keys (dotted columns) of a sweep's results (a DataFrame) that take
     several values."""
     return [c for c in res.columns if "." in c and res[c].nunique(dropna=False) > 1]
+
+
+def table_result(summary: dict[str, Any], **tables: Any) -> dict[str, Any]:
+    """A result whose answer is its summary and its own tables (an onset's probes, a
+    boundary's or a followed cycle's points), in the form of a run's result
+    (:func:`rodsim.runs.runner.simulate`): no timeseries, events or shapes, and ``ok``
+    when the summary's status is."""
+    empty = pd.DataFrame()
+    return {
+        "summary": summary,
+        "timeseries": empty,
+        "events": empty,
+        "shapes": empty,
+        **tables,
+        "ok": summary["status"] == "ok",
+    }

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rodsim.core.status import BeamRegime
-from rodsim.core.table import pd
+from rodsim.core.table import pd, table_result
 from rodsim.runs import runner
 from rodsim.stepping import accuracy, mesh_error
 
@@ -306,12 +306,4 @@ def onset_result(
         "probes": len(found.probes),
         "solves": int(probes["solves"].sum()) if len(probes) else 0,
     }
-    empty = pd.DataFrame()
-    return {
-        "summary": summary,
-        "timeseries": empty,
-        "events": empty,
-        "shapes": empty,
-        "onset": probes,
-        "ok": status == "ok",
-    }
+    return table_result(summary, onset=probes)
