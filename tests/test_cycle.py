@@ -183,3 +183,16 @@ def test_the_cycle_is_the_same_on_both_backends():
     assert cycles["numpy"].half == pytest.approx(cycles["compiled"].half, rel=1e-8)
     mu = {b: abs(c.multipliers[0]) for b, c in cycles.items()}
     assert mu["numpy"] == pytest.approx(mu["compiled"], rel=1e-3)
+
+
+@pytest.mark.parametrize("coarser", [{"rod.nodes": 11}, {"time.dt": 0.2}])
+def test_a_coarser_mesh_or_step_states_a_larger_error_and_is_not_ok(coarser):
+    """Lowering N or raising dt: the stated error grows (from 0.024 tau at N = 41, dt = 0.01)
+    past time.tolerance, and the cycle says inaccurate and what to change, while still
+    covering its distance to the fine cycle."""
+    base = cycle(BEAM, COARSE)
+    coarse = cycle(BEAM, {**COARSE, **coarser})
+    assert base.ok and coarse.status == "inaccurate"
+    assert coarse.errors["period"] > 3 * base.errors["period"]
+    assert "time.dt or a larger rod.nodes" in coarse.message
+    assert abs(coarse.headline["period"] - base.headline["period"]) <= coarse.errors["period"]
